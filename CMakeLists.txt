@@ -1,0 +1,66 @@
+cmake_minimum_required(VERSION 3.25)
+project(scaratune VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SCARATUNE_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(NLopt 2.7 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(OpenMP REQUIRED)
+
+execute_process(COMMAND git rev-parse --short HEAD
+                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                OUTPUT_VARIABLE SCARATUNE_GIT_REVISION
+                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SCARATUNE_GIT_REVISION)
+  set(SCARATUNE_GIT_REVISION "unknown")
+endif()
+
+add_library(scaratune
+  src/model.cc
+  src/integrator.cc
+  src/simulator.cc
+  src/metrics.cc
+  src/spec.cc
+  src/report.cc)
+add_library(scaratune::scaratune ALIAS scaratune)
+target_include_directories(scaratune PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(scaratune PUBLIC cxx_std_17)
+target_compile_definitions(scaratune
+  PUBLIC JSON_DIAGNOSTICS=1
+  PRIVATE SCARATUNE_VERSION="${PROJECT_VERSION}"
+          SCARATUNE_GIT_REVISION="${SCARATUNE_GIT_REVISION}")
+# -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
+target_compile_options(scaratune PRIVATE -Wall -Wextra -Wno-array-bounds -Wno-stringop-overflow)
+target_link_libraries(scaratune PUBLIC
+  Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+
+add_executable(scaratune_cli src/cli/main.cc)
+set_target_properties(scaratune_cli PROPERTIES OUTPUT_NAME scaratune)
+target_link_libraries(scaratune_cli PRIVATE scaratune::scaratune)
+target_compile_options(scaratune_cli PRIVATE -Wall -Wextra)
+
+if(SCARATUNE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB SCARATUNE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
+  foreach(test_source ${SCARATUNE_TEST_SOURCES})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    add_executable(${test_name} ${test_source})
+    target_link_libraries(${test_name} PRIVATE scaratune::scaratune GTest::gtest_main)
+    target_compile_definitions(${test_name} PRIVATE
+      SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+      SCARATUNE_CLI="$<TARGET_FILE:scaratune_cli>")
+    add_dependencies(${test_name} scaratune_cli)
+    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
+  endforeach()
+endif()

@@ -1,0 +1,116 @@
+// The paper's three control laws, templated on the scalar type so that the
+// gains (and T_C) can carry ceres::Jet derivatives.
+//  - backstepping, paper Eq. (21) for a general reference (READING.md);
+//  - PCH, paper Eq. (10) in its matrix form (READING.md):
+//      tau = −Md M^{-1} K_P (q − qd) − K_D Md^{-1} M (dq − dqd) + dH/dq;
+//  - hybrid, paper Eqs. (25)–(26): tau = c_PCH tau_PCH + c_BS tau_BS with
+//      c_BS = exp(−(t − t1)/T_C), c_PCH = 1 − c_BS for t ≥ t1, c_BS = 1 before.
+// Any gain left out of a spec takes the paper's value (the defaults below).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "scaratune/model.h"
+#include "scaratune/reference.h"
+
+namespace scaratune {
+
+enum class ControllerType { kBackstepping, kPch, kHybrid };
+const char* ToString(ControllerType type);
+bool FromString(const std::string& name, ControllerType* type);
+
+template <typename T>
+struct BacksteppingGains {
+  Vec2<T> k1 = Vec2<T>(T(1000.0), T(1000.0));      // 1/s, K1 = diag(k1)
+  Vec2<T> k2 = Vec2<T>(T(200000.0), T(200000.0));  // 1/s, K2 = diag(k2)
+};
+
+template <typename T>
+struct PchGains {
+  Vec2<T> KP = Vec2<T>(T(200000.0), T(20000.0));  // K_P = diag(K_P_PCH1, K_P_PCH2)
+  Vec2<T> KD = Vec2<T>(T(10000.0), T(1.0));       // K_D = diag(K_D_PCH1, K_D_PCH2)
+  Eigen::Matrix<T, 3, 1> a = Eigen::Matrix<T, 3, 1>(T(0.05), T(0.0001), T(0.0001));  // Md = [[a1, a2], [a2, a3]]
+
+  Mat2<T> Md() const {
+    Mat2<T> m;
+    m << a(0), a(1), a(1), a(2);
+    return m;
+  }
+};
+
+// Md = [[a1, a2], [a2, a3]] is symmetric positive definite iff a1 > 0 and
+// a1 a3 − a2² > 0 (Sylvester's criterion).
+template <typename T>
+bool IsMdPositiveDefinite(const PchGains<T>& pch) {
+  const double a1 = Value(pch.a(0)), a2 = Value(pch.a(1)), a3 = Value(pch.a(2));
+  return a1 > 0.0 && a1 * a3 - a2 * a2 > 0.0;
+}
+
+template <typename T>
+struct ControllerParams {
+  ControllerType type = ControllerType::kHybrid;
+  BacksteppingGains<T> backstepping;
+  PchGains<T> pch;
+  T T_C = T(0.3);               // s, coordination time
+  double t1 = 0.0001;           // s, blend start
+  std::optional<double> beta;   // rad, optional re-trigger threshold
+};
+
+template <typename T>
+struct ControllerInput {
+  Vec2<T> q, dq;
+  ReferenceSample ref;
+};
+
+// paper Eq. (21).
+template <typename T>
+Vec2<T> BacksteppingTorque(ModelType model, const BacksteppingGains<T>& g, const ControllerInput<T>& in) {
+  const ModelTerms<T> terms = EvaluateModel(model, in.q, in.dq);
+  const Vec2<T> e1 = in.q - in.ref.qd.template cast<T>();
+  const Vec2<T> x2d = -g.k1.cwiseProduct(e1) + in.ref.dqd.template cast<T>();
+  const Vec2<T> e2 = in.dq - x2d;
+  const Vec2<T> dx2d = -g.k1.cwiseProduct(in.dq - in.ref.dqd.template cast<T>()) + in.ref.ddqd.template cast<T>();
+  return terms.M * (-g.k2.cwiseProduct(e2) + dx2d) + terms.C * in.dq;
+}
+
+// paper Eq. (10), matrix form.
+template <typename T>
+Vec2<T> PchTorque(ModelType model, const PchGains<T>& g, const ControllerInput<T>& in) {
+  const ModelTerms<T> terms = EvaluateModel(model, in.q, in.dq);
+  const Mat2<T> Md = g.Md();
+  const Vec2<T> e = in.q - in.ref.qd.template cast<T>();
+  const Vec2<T> de = in.dq - in.ref.dqd.template cast<T>();
+  const Vec2<T> p_term = Md * (Inverse2<T>(terms.M) * g.KP.cwiseProduct(e));
+  const Vec2<T> d_term = g.KD.cwiseProduct(Inverse2<T>(Md) * (terms.M * de));
+  return -p_term - d_term + terms.dHdq;
+}
+
+// Coordination weight c_BS(t) of paper Eq. (25); c_PCH = 1 − c_BS.
+template <typename T>
+T BacksteppingWeight(const T& T_C, double t, double t1) {
+  using std::exp;
+  if (t < t1) return T(1.0);
+  return exp(-(t - t1) / T_C);
+}
+
+// The controller law at time t; `t1` is the blend start in force (paper
+// Eq. (25), possibly re-triggered by β).
+template <typename T>
+Vec2<T> ControllerTorque(ModelType model, const ControllerParams<T>& c, double t, double t1,
+                         const ControllerInput<T>& in) {
+  switch (c.type) {
+    case ControllerType::kBackstepping:
+      return BacksteppingTorque(model, c.backstepping, in);
+    case ControllerType::kPch:
+      return PchTorque(model, c.pch, in);
+    case ControllerType::kHybrid:
+      break;
+  }
+  const T c_bs = BacksteppingWeight(c.T_C, t, t1);
+  // paper Eq. (26); before t1 the PCH term has zero weight and is not evaluated.
+  if (t < t1) return BacksteppingTorque(model, c.backstepping, in);
+  return c_bs * BacksteppingTorque(model, c.backstepping, in) + (T(1.0) - c_bs) * PchTorque(model, c.pch, in);
+}
+
+}  // namespace scaratune

@@ -1,0 +1,65 @@
+// Performance metrics of one closed-loop run, computed on the continuous
+// (dense) solution: crossing times are roots of the dense output, integrals
+// use Gauss–Legendre quadrature on every step (split at the zero crossings of
+// the error for ∫|e|), so no metric depends on the CSV output grid.
+// Definitions (e_j = q_j − qd_j; S_j = target_j − q_j(0) for step references):
+//   rise_time          t(90 % of S_j) − t(10 % of S_j), null if 90 % is never reached
+//   settling_time      time after which |e_j| ≤ band·|S_j| holds to the end, null if never
+//   overshoot          100·max(0, max_t sign(S_j)(q_j − target_j))/|S_j|, percent
+//   (the three above are null when S_j = 0 or the reference is not a step)
+//   steady_state_error |e_j(T)|;  max_abs_error max_t |e_j|
+//   iae ∫|e_j| dt,  ise ∫e_j² dt,  itae ∫t|e_j| dt
+//   peak_torque        max_t |tau_j| of the applied torque (after saturation and
+//                      hold, without disturbances); control_energy ∫ tauᵀtau dt
+//   with disturbances, from the first disturbance start t_d:
+//   peak_deviation     max_{t ≥ t_d} |e_j|
+//   recovery_time      from t_d until |e_j| ≤ disturbance_band holds to the end (null if never)
+//   iae_after          ∫_{t_d}^T |e_j| dt
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+
+#include "scaratune/simulator.h"
+
+namespace scaratune {
+
+struct MetricsOptions {
+  double settling_band = 0.02;     // fraction of |S_j|
+  double disturbance_band = 1e-3;  // rad
+
+  bool IsValid(std::string* error) const;
+};
+
+struct JointMetrics {
+  std::optional<double> rise_time;      // s
+  std::optional<double> settling_time;  // s
+  std::optional<double> overshoot;      // percent
+  double steady_state_error = 0.0;      // rad
+  double max_abs_error = 0.0;           // rad
+  double iae = 0.0;                     // rad·s
+  double ise = 0.0;                     // rad²·s
+  double itae = 0.0;                    // rad·s²
+  double peak_torque = 0.0;             // N·m
+  std::optional<double> peak_deviation;  // rad
+  std::optional<double> recovery_time;   // s
+  std::optional<double> iae_after;       // rad·s
+};
+
+struct RunMetrics {
+  std::array<JointMetrics, 2> joints;
+  double control_energy = 0.0;  // N²·m²·s
+  bool has_disturbance = false;
+};
+
+// Metric names in JSON order; per-joint ones first.
+const std::array<const char*, 12>& JointMetricNames();
+
+// A named metric of joint j (0-based), or of the run ("control_energy").
+std::optional<double> MetricValue(const RunMetrics& metrics, const std::string& name, int joint);
+
+RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
+                          const MetricsOptions& options);
+
+}  // namespace scaratune

@@ -1,0 +1,210 @@
+// Closed loop = plant + controller + actuator + scenario, integrated from
+// breakpoint to breakpoint (blend start t1, disturbance edges, sample
+// instants, the horizon) so that no step straddles a known discontinuity.
+// The optional β re-trigger of the hybrid law (READING.md, Eq. (25)) is a
+// state event located on the dense output.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scaratune/actuator.h"
+#include "scaratune/controllers.h"
+#include "scaratune/integrator.h"
+#include "scaratune/model.h"
+#include "scaratune/reference.h"
+
+namespace scaratune {
+
+// A step torque on one joint from `start` to `end` (or to the end of the run).
+struct Disturbance {
+  int joint = 0;  // 0-based
+  double start = 0.0;
+  std::optional<double> end;
+  double torque = 0.0;  // N·m
+};
+
+struct ScenarioOptions {
+  std::string name = "step";
+  ReferenceOptions reference;
+  std::array<double, 4> initial_state{0, 0, 0, 0};  // q1, q2, dq1, dq2
+  std::vector<Disturbance> disturbances;
+  ActuatorOptions actuator;
+  PlantOptions plant;  // with the scenario's overrides applied
+};
+
+struct SimulationOptions {
+  double duration = 2.0;      // s
+  double output_step = 1e-4;  // s, CSV grid only; metrics use the dense solution
+  IntegratorOptions integrator;
+};
+
+// State of the hybrid system that is constant between events.
+template <typename T>
+struct DiscreteState {
+  double t1 = 0.0;             // blend start in force
+  bool holding = false;        // zero-order hold active
+  Vec2<T> held_tau = Vec2<T>::Zero();
+  Eigen::Vector2d disturbance = Eigen::Vector2d::Zero();  // N·m
+};
+
+template <typename T>
+struct SimulationResult {
+  SolverStatus status = SolverStatus::kOk;
+  double t_stop = 0.0;  // where the run ended (the horizon if ok)
+  std::string message;
+  SolverStats stats;
+  DenseSolution<T, 4> solution;
+  std::vector<DiscreteState<T>> modes;  // indexed by Segment::mode
+  std::vector<double> blend_starts;     // t1 and every β re-trigger
+  double wall_time_s = 0.0;
+};
+
+template <typename T>
+class ClosedLoop {
+ public:
+  ClosedLoop(ModelType controller_model, const ControllerParams<T>& controller, const ScenarioOptions& scenario)
+      : controller_model_(controller_model), controller_(controller), scenario_(scenario) {}
+
+  void SetMode(const DiscreteState<T>* mode) { mode_ = mode; }
+
+  // Controller output after saturation (before the hold).
+  Vec2<T> SaturatedControl(double t, const Vec4<T>& x, double t1) const {
+    ControllerInput<T> in;
+    in.q = x.template head<2>();
+    in.dq = x.template tail<2>();
+    in.ref = EvaluateReference(scenario_.reference, t);
+    return Saturate(scenario_.actuator, ControllerTorque(controller_model_, controller_, t, t1, in));
+  }
+
+  // The torque the actuator applies (after saturation and hold, without disturbances).
+  Vec2<T> AppliedTorque(double t, const Vec4<T>& x, const DiscreteState<T>& mode) const {
+    if (mode.holding) return mode.held_tau;
+    return SaturatedControl(t, x, mode.t1);
+  }
+
+  void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const {
+    const Vec2<T> tau = AppliedTorque(t, x, *mode_) + mode_->disturbance.template cast<T>();
+    const Vec2<T> q = x.template head<2>();
+    const Vec2<T> dq = x.template tail<2>();
+    dx->template head<2>() = dq;
+    dx->template tail<2>() = PlantAcceleration<T>(scenario_.plant, q, dq, tau);
+  }
+
+  // max_j |q_j − qd_j| − β: rises through zero when the β re-trigger fires.
+  double BetaEvent(double t, const Vec4<T>& x) const {
+    const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+    const double e = std::max(std::abs(Value(x(0)) - ref.qd(0)), std::abs(Value(x(1)) - ref.qd(1)));
+    return e - *controller_.beta;
+  }
+
+  const ControllerParams<T>& controller() const { return controller_; }
+  const ScenarioOptions& scenario() const { return scenario_; }
+
+ private:
+  ModelType controller_model_;
+  ControllerParams<T> controller_;
+  ScenarioOptions scenario_;
+  const DiscreteState<T>* mode_ = nullptr;
+};
+
+// Every time at which the right-hand side may jump, sorted, within [0, duration].
+std::vector<double> Breakpoints(const ScenarioOptions& scenario, const ControllerParams<double>& controller_values,
+                                double duration);
+
+template <typename T>
+ControllerParams<double> ControllerValues(const ControllerParams<T>& c) {
+  ControllerParams<double> v;
+  v.type = c.type;
+  for (int j = 0; j < 2; ++j) {
+    v.backstepping.k1(j) = Value(c.backstepping.k1(j));
+    v.backstepping.k2(j) = Value(c.backstepping.k2(j));
+    v.pch.KP(j) = Value(c.pch.KP(j));
+    v.pch.KD(j) = Value(c.pch.KD(j));
+  }
+  for (int i = 0; i < 3; ++i) v.pch.a(i) = Value(c.pch.a(i));
+  v.T_C = Value(c.T_C);
+  v.t1 = c.t1;
+  v.beta = c.beta;
+  return v;
+}
+
+template <typename T, typename Integrator>
+void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integrator& integrator,
+                   SimulationResult<T>* result) {
+  const ScenarioOptions& scenario = loop.scenario();
+  const ControllerParams<T>& controller = loop.controller();
+  const std::vector<double> breaks = Breakpoints(scenario, ControllerValues(controller), options.duration);
+  const bool use_beta = controller.type == ControllerType::kHybrid && controller.beta.has_value();
+  const double sample_time = scenario.actuator.sample_time.value_or(0.0);
+
+  Vec4<T> x;
+  for (int i = 0; i < 4; ++i) x(i) = T(scenario.initial_state[i]);
+  DiscreteState<T> mode;
+  mode.t1 = controller.t1;
+  result->blend_starts.push_back(controller.t1);
+  result->modes.reserve(breaks.size() + 8);
+  result->solution.segments.reserve(1024);
+
+  for (std::size_t b = 0; b + 1 < breaks.size(); ++b) {
+    double t = breaks[b];
+    const double t_b = breaks[b + 1];
+    const double mid = 0.5 * (t + t_b);
+    mode.disturbance.setZero();
+    for (const Disturbance& d : scenario.disturbances) {
+      if (mid >= d.start && (!d.end || mid < *d.end)) mode.disturbance(d.joint) += d.torque;
+    }
+    if (sample_time > 0.0) {
+      const double k = std::round(t / sample_time);
+      if (std::abs(t - k * sample_time) <= 1e-9 * std::max(1.0, t) || !mode.holding) {
+        mode.held_tau = loop.SaturatedControl(t, x, mode.t1);
+        mode.holding = true;
+      }
+    }
+    while (true) {
+      result->modes.push_back(mode);
+      loop.SetMode(&result->modes.back());
+      const int mode_index = static_cast<int>(result->modes.size()) - 1;
+      AdvanceResult adv;
+      if (use_beta) {
+        adv = integrator.Advance(loop, t, t_b, mode_index, &x, &result->solution, &result->stats,
+                                 [&loop](double tt, const Vec4<T>& xx) { return loop.BetaEvent(tt, xx); });
+      } else {
+        adv = integrator.Advance(loop, t, t_b, mode_index, &x, &result->solution, &result->stats);
+      }
+      if (adv.status != SolverStatus::kOk) {
+        result->status = adv.status;
+        result->t_stop = adv.t;
+        result->message = adv.message;
+        return;
+      }
+      if (!adv.event) break;
+      t = adv.t;
+      mode.t1 = t;  // β re-trigger: the blend clock restarts
+      result->blend_starts.push_back(t);
+    }
+  }
+  result->t_stop = options.duration;
+}
+
+template <typename T>
+SimulationResult<T> Simulate(ModelType controller_model, const ControllerParams<T>& controller,
+                             const ScenarioOptions& scenario, const SimulationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  SimulationResult<T> result;
+  ClosedLoop<T> loop(controller_model, controller, scenario);
+  if (options.integrator.type == IntegratorType::kRk4) {
+    Rk4Integrator<T, 4> integrator(options.integrator);
+    RunClosedLoop(loop, options, integrator, &result);
+  } else {
+    Radau5Integrator<T, 4> integrator(options.integrator);
+    RunClosedLoop(loop, options, integrator, &result);
+  }
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace scaratune

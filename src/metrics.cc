@@ -1,0 +1,280 @@
+#include "scaratune/metrics.h"
+
+#include <cmath>
+#include <functional>
+#include <limits>
+
+namespace scaratune {
+namespace {
+
+using Seg = Segment<double, 4>;
+
+constexpr int kSamples = 8;  // sub-intervals per step scanned for extrema and crossings
+
+// Gauss–Legendre, 5 nodes on [-1, 1] (exact for degree 9).
+constexpr double kGaussNode[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
+                                  0.9061798459386640};
+constexpr double kGaussWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                                    0.4786286704993665, 0.2369268850561891};
+
+template <typename F>
+double Gauss(const F& f, double a, double b) {
+  const double mid = 0.5 * (a + b), half = 0.5 * (b - a);
+  double sum = 0.0;
+  for (int i = 0; i < 5; ++i) sum += kGaussWeight[i] * f(mid + half * kGaussNode[i]);
+  return sum * half;
+}
+
+double SampleTime(double a, double b, int i) { return i == kSamples ? b : a + (b - a) * i / kSamples; }
+
+// Root of f on [a, b] with f(a), f(b) of opposite sign (Illinois).
+template <typename F>
+double Root(const F& f, double a, double fa, double b, double fb) {
+  if (fa == 0.0) return a;
+  if (fb == 0.0) return b;
+  int side = 0;
+  for (int it = 0; it < 200; ++it) {
+    const double c = (a * fb - b * fa) / (fb - fa);
+    const double fc = f(c);
+    if (fc == 0.0 || b - a < 1e-15 * std::max(1.0, std::abs(b))) return c;
+    if ((fc > 0.0) == (fb > 0.0)) {
+      b = c;
+      fb = fc;
+      if (side == -1) fa *= 0.5;
+      side = -1;
+    } else {
+      a = c;
+      fa = fc;
+      if (side == 1) fb *= 0.5;
+      side = 1;
+    }
+  }
+  return 0.5 * (a + b);
+}
+
+// max of f on [a, b]: scan, then golden-section refinement around the best sample.
+template <typename F>
+double Maximum(const F& f, double a, double b) {
+  double best = -std::numeric_limits<double>::infinity();
+  int best_i = 0;
+  for (int i = 0; i <= kSamples; ++i) {
+    const double v = f(SampleTime(a, b, i));
+    if (v > best) {
+      best = v;
+      best_i = i;
+    }
+  }
+  if (best_i == 0 || best_i == kSamples) return best;
+  double lo = SampleTime(a, b, best_i - 1), hi = SampleTime(a, b, best_i + 1);
+  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  for (int it = 0; it < 40; ++it) {
+    if (f1 > f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - r * (hi - lo);
+      f1 = f(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + r * (hi - lo);
+      f2 = f(x2);
+    }
+  }
+  return std::max(best, std::max(f1, f2));
+}
+
+// ∫|f| over [a, b], split at the sign changes of f.
+template <typename F, typename W>
+double IntegralOfAbs(const F& f, const W& weight, double a, double b) {
+  double sum = 0.0;
+  double left = a;
+  double f_prev = f(a);
+  for (int i = 1; i <= kSamples; ++i) {
+    const double t = SampleTime(a, b, i);
+    const double fv = f(t);
+    if ((f_prev < 0.0 && fv > 0.0) || (f_prev > 0.0 && fv < 0.0)) {
+      const double root = Root(f, SampleTime(a, b, i - 1), f_prev, t, fv);
+      sum += Gauss([&](double s) { return std::abs(f(s)) * weight(s); }, left, root);
+      left = root;
+    }
+    f_prev = fv;
+  }
+  sum += Gauss([&](double s) { return std::abs(f(s)) * weight(s); }, left, b);
+  return sum;
+}
+
+class RunProbe {
+ public:
+  RunProbe(const ClosedLoop<double>& loop, const SimulationResult<double>& result) : loop_(loop), result_(result) {}
+
+  double Error(const Seg& s, int j, double t) const {
+    return s.Evaluate(t)(j) - EvaluateReference(loop_.scenario().reference, t).qd(j);
+  }
+  Eigen::Vector2d Torque(const Seg& s, double t) const {
+    return loop_.AppliedTorque(t, s.Evaluate(t), result_.modes[s.mode]);
+  }
+
+ private:
+  const ClosedLoop<double>& loop_;
+  const SimulationResult<double>& result_;
+};
+
+// First time in [t_from, T] at which f ≥ 0, if any.
+std::optional<double> FirstCrossing(const std::vector<Seg>& segs, double t_from,
+                                    const std::function<double(const Seg&, double)>& f) {
+  for (const Seg& s : segs) {
+    if (s.t_end <= t_from) continue;
+    const double a = std::max(s.t0, t_from);
+    double t_prev = a, f_prev = f(s, a);
+    if (f_prev >= 0.0) return a;
+    for (int i = 1; i <= kSamples; ++i) {
+      const double t = SampleTime(a, s.t_end, i);
+      const double fv = f(s, t);
+      if (fv >= 0.0) {
+        return Root([&](double u) { return f(s, u); }, t_prev, f_prev, t, fv);
+      }
+      t_prev = t;
+      f_prev = fv;
+    }
+  }
+  return std::nullopt;
+}
+
+// Last time in [t_from, T] at which f > 0 (f ≤ 0 from then on); t_from if f
+// is never positive; nullopt if f > 0 at the end.
+std::optional<double> LastExit(const std::vector<Seg>& segs, double t_from,
+                               const std::function<double(const Seg&, double)>& f) {
+  if (segs.empty()) return std::nullopt;
+  if (f(segs.back(), segs.back().t_end) > 0.0) return std::nullopt;
+  for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
+    const Seg& s = *it;
+    if (s.t_end <= t_from) break;
+    const double a = std::max(s.t0, t_from);
+    double next_t = s.t_end, next_f = f(s, s.t_end);
+    for (int i = kSamples - 1; i >= 0; --i) {
+      const double t = SampleTime(a, s.t_end, i);
+      const double fv = f(s, t);
+      if (fv > 0.0) return Root([&](double u) { return f(s, u); }, t, fv, next_t, next_f);
+      next_t = t;
+      next_f = fv;
+    }
+  }
+  return t_from;
+}
+
+}  // namespace
+
+bool MetricsOptions::IsValid(std::string* error) const {
+  if (!(settling_band > 0.0 && settling_band < 1.0)) {
+    *error = "settling_band must be in (0, 1)";
+    return false;
+  }
+  if (!(disturbance_band > 0.0) || !std::isfinite(disturbance_band)) {
+    *error = "disturbance_band must be a positive finite number";
+    return false;
+  }
+  return true;
+}
+
+const std::array<const char*, 12>& JointMetricNames() {
+  static const std::array<const char*, 12> names = {
+      "rise_time", "settling_time", "overshoot", "steady_state_error", "max_abs_error", "iae",
+      "ise",       "itae",          "peak_torque", "peak_deviation",   "recovery_time", "iae_after"};
+  return names;
+}
+
+std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, int joint) {
+  if (name == "control_energy") return m.control_energy;
+  const JointMetrics& j = m.joints[joint];
+  if (name == "rise_time") return j.rise_time;
+  if (name == "settling_time") return j.settling_time;
+  if (name == "overshoot") return j.overshoot;
+  if (name == "steady_state_error") return j.steady_state_error;
+  if (name == "max_abs_error") return j.max_abs_error;
+  if (name == "iae") return j.iae;
+  if (name == "ise") return j.ise;
+  if (name == "itae") return j.itae;
+  if (name == "peak_torque") return j.peak_torque;
+  if (name == "peak_deviation") return j.peak_deviation;
+  if (name == "recovery_time") return j.recovery_time;
+  if (name == "iae_after") return j.iae_after;
+  return std::nullopt;
+}
+
+RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
+                          const MetricsOptions& options) {
+  RunMetrics m;
+  const std::vector<Seg>& segs = result.solution.segments;
+  if (segs.empty()) return m;
+  const RunProbe probe(loop, result);
+  const ScenarioOptions& scenario = loop.scenario();
+  const bool is_step = scenario.reference.type == ReferenceType::kStep;
+
+  std::optional<double> t_d;
+  for (const Disturbance& d : scenario.disturbances) {
+    if (!t_d || d.start < *t_d) t_d = d.start;
+  }
+  m.has_disturbance = t_d.has_value();
+
+  for (const Seg& s : segs) {
+    m.control_energy += Gauss([&](double t) { return probe.Torque(s, t).squaredNorm(); }, s.t0, s.t_end);
+  }
+
+  for (int j = 0; j < 2; ++j) {
+    JointMetrics& jm = m.joints[j];
+    const auto err = [&](const Seg& s, double t) { return probe.Error(s, j, t); };
+    for (const Seg& s : segs) {
+      const auto e = [&](double t) { return err(s, t); };
+      jm.iae += IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
+      jm.itae += IntegralOfAbs(e, [](double t) { return t; }, s.t0, s.t_end);
+      jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
+      jm.max_abs_error = std::max(jm.max_abs_error, Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
+      jm.peak_torque =
+          std::max(jm.peak_torque, Maximum([&](double t) { return std::abs(probe.Torque(s, t)(j)); }, s.t0, s.t_end));
+      if (t_d && s.t0 >= *t_d - 1e-15) {
+        jm.iae_after = jm.iae_after.value_or(0.0) + IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
+        jm.peak_deviation =
+            std::max(jm.peak_deviation.value_or(0.0), Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
+      }
+    }
+    jm.steady_state_error = std::abs(err(segs.back(), segs.back().t_end));
+
+    if (t_d) {
+      if (!jm.iae_after) {  // disturbance at or after the horizon
+        jm.iae_after = 0.0;
+        jm.peak_deviation = jm.steady_state_error;
+      }
+      const double band = options.disturbance_band;
+      const auto outside = [&](const Seg& s, double t) { return std::abs(err(s, t)) - band; };
+      const std::optional<double> exit = LastExit(segs, *t_d, outside);
+      if (exit) jm.recovery_time = *exit - *t_d;
+    }
+
+    const double q0 = scenario.initial_state[j];
+    const double target = scenario.reference.target[j];
+    const double S = target - q0;
+    if (is_step && S != 0.0) {
+      const auto progress = [&](const Seg& s, double t) { return (s.Evaluate(t)(j) - q0) / S; };
+      const std::optional<double> t10 =
+          FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.1; });
+      const std::optional<double> t90 =
+          FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.9; });
+      if (t10 && t90) jm.rise_time = *t90 - *t10;
+      const double threshold = options.settling_band * std::abs(S);
+      jm.settling_time = LastExit(segs, 0.0, [&](const Seg& s, double t) { return std::abs(err(s, t)) - threshold; });
+      const double sign = S > 0.0 ? 1.0 : -1.0;
+      double peak = -std::numeric_limits<double>::infinity();
+      for (const Seg& s : segs) {
+        peak = std::max(peak, Maximum([&](double t) { return sign * (s.Evaluate(t)(j) - target); }, s.t0, s.t_end));
+      }
+      jm.overshoot = 100.0 * std::max(0.0, peak) / std::abs(S);
+    }
+  }
+  return m;
+}
+
+}  // namespace scaratune

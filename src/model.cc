@@ -1,0 +1,96 @@
+#include "scaratune/model.h"
+
+#include <cmath>
+
+#include "scaratune/actuator.h"
+#include "scaratune/controllers.h"
+#include "scaratune/reference.h"
+
+namespace scaratune {
+
+const char* ToString(ModelType type) { return type == ModelType::kPaper ? "paper" : "consistent"; }
+
+bool FromString(const std::string& name, ModelType* type) {
+  if (name == "paper") {
+    *type = ModelType::kPaper;
+  } else if (name == "consistent") {
+    *type = ModelType::kConsistent;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* ToString(ControllerType type) {
+  switch (type) {
+    case ControllerType::kBackstepping:
+      return "backstepping";
+    case ControllerType::kPch:
+      return "pch";
+    case ControllerType::kHybrid:
+      return "hybrid";
+  }
+  return "unknown";
+}
+
+bool FromString(const std::string& name, ControllerType* type) {
+  if (name == "backstepping") {
+    *type = ControllerType::kBackstepping;
+  } else if (name == "pch") {
+    *type = ControllerType::kPch;
+  } else if (name == "hybrid") {
+    *type = ControllerType::kHybrid;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* ToString(ReferenceType type) { return type == ReferenceType::kStep ? "step" : "cosine"; }
+
+bool FromString(const std::string& name, ReferenceType* type) {
+  if (name == "step") {
+    *type = ReferenceType::kStep;
+  } else if (name == "cosine") {
+    *type = ReferenceType::kCosine;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+bool PlantOptions::IsValid(std::string* error) const {
+  if (!(inertia_scale > 0.0) || !std::isfinite(inertia_scale)) {
+    *error = "inertia_scale must be a positive finite number";
+    return false;
+  }
+  for (int j = 0; j < 2; ++j) {
+    if (!(viscous_friction[j] >= 0.0) || !(coulomb_friction[j] >= 0.0)) {
+      *error = "friction coefficients must be non-negative";
+      return false;
+    }
+  }
+  if (!(coulomb_velocity > 0.0)) {
+    *error = "coulomb_velocity must be positive";
+    return false;
+  }
+  return true;
+}
+
+bool ActuatorOptions::IsValid(std::string* error) const {
+  if (torque_limit) {
+    for (double limit : *torque_limit) {
+      if (!(limit > 0.0) || !std::isfinite(limit)) {
+        *error = "torque_limit must be positive and finite";
+        return false;
+      }
+    }
+  }
+  if (sample_time && (!(*sample_time > 0.0) || !std::isfinite(*sample_time))) {
+    *error = "sample_time must be positive and finite";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace scaratune
