@@ -48,6 +48,13 @@ set_target_properties(scaratune_cli PROPERTIES OUTPUT_NAME scaratune)
 target_link_libraries(scaratune_cli PRIVATE scaratune::scaratune)
 target_compile_options(scaratune_cli PRIVATE -Wall -Wextra)
 
+option(SCARATUNE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+if(SCARATUNE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(scaratune_bench bench/simulate_bench.cc)
+  target_link_libraries(scaratune_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+endif()
+
 if(SCARATUNE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -214,7 +214,10 @@ std::vector<std::string> WriteFigures(const Study& study, const std::vector<RunR
         gp << "set terminal pngcairo size 900,540 font 'sans,10'\n"
            << "set output '" << dir << "/" << tmp_png << "'\n"
            << "set datafile separator ','\nset key top right\nset grid\n"
-           << "set xlabel 't [s]'\n"
+           << (tracking ? "set xlabel 't [s]'\n"
+                        : "set xlabel 't [s] (log scale: the backstepping transient lasts milliseconds)'\n"
+                          "set logscale x\nset xrange [" + Format(study.simulation.output_step) + ":" +
+                              Format(study.simulation.duration) + "]\n")
            << "set title '" << study.name << ": " << scenario.name << ", joint " << j << "' noenhanced\n";
         gp << (kind == 0 ? "set ylabel 'q" + std::to_string(j) + " [rad]'\n"
                          : "set ylabel 'e" + std::to_string(j) + " = q" + std::to_string(j) + " - q" +

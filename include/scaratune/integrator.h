@@ -43,6 +43,9 @@ struct IntegratorOptions {
   double rtol = 1e-6;
   double atol = 1e-9;
   double rk4_step = 1e-5;           // s, only for kRk4
+  // If > 0, Radau takes steps of exactly this size without error control
+  // (for convergence-order tests); 0 = adaptive.
+  double radau_fixed_step = 0.0;
   long max_steps = 1000000;         // accepted + rejected, per simulation
   double divergence_bound = 1e10;   // |x_i| above this is a blow-up
 
@@ -392,7 +395,11 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
       return result;
     }
     const double remaining = t_b - t;
-    double h_step = h;
+    double h_step = options_.radau_fixed_step > 0.0 ? options_.radau_fixed_step : h;
+    if (options_.radau_fixed_step > 0.0) {
+      const long n = std::max(1L, static_cast<long>(std::ceil(remaining / h_step - 1e-9)));
+      h_step = remaining / n;
+    }
     if (h_step * 1.1 >= remaining) {
       h_step = remaining;
     } else if (h_step * 2.0 > remaining) {
@@ -427,13 +434,19 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
         DoStep(system, t, *x, fx, h_step, &Z, &error_norm, &newton_iterations, stats);
     if (outcome == StepOutcome::kFailed) {
       ++stats->rejected_steps;
+      if (options_.radau_fixed_step > 0.0) {
+        result.status = SolverStatus::kDiverged;
+        result.t = t;
+        result.message = "Newton iteration failed at the fixed step size";
+        return result;
+      }
       h = 0.5 * h_step;
       rejected = true;
       have_previous = false;
       continue;
     }
     const double safety = 0.9 * (2 * kMaxNewton + 1) / (2 * kMaxNewton + newton_iterations);
-    if (outcome == StepOutcome::kRejected) {
+    if (outcome == StepOutcome::kRejected && options_.radau_fixed_step <= 0.0) {
       ++stats->rejected_steps;
       h = h_step * std::max(0.2, safety * std::pow(error_norm, -0.25));
       rejected = true;
