@@ -30,7 +30,12 @@ add_library(scaratune
   src/simulator.cc
   src/metrics.cc
   src/spec.cc
-  src/report.cc)
+  src/runs.cc
+  src/report.cc
+  src/parameters.cc
+  src/cost.cc
+  src/tuner.cc
+  src/tuning_report.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
 target_include_directories(scaratune PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(scaratune PUBLIC cxx_std_17)

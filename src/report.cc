@@ -1,5 +1,8 @@
 #include "scaratune/report.h"
 
+#include "scaratune/cost.h"
+#include "scaratune/tuning_report.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -47,11 +50,35 @@ std::string Format(double v) {
 
 bool HaveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
+}  // namespace
+
 std::string CsvName(const Study& study, const RunRecord& run) {
   return study.scenarios[run.scenario].name + "__" + study.controllers[run.controller].name + ".csv";
 }
 
-}  // namespace
+bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings) {
+  static const bool have_gnuplot = HaveGnuplot();
+  if (!have_gnuplot) {
+    *warnings += "gnuplot not found: " + Basename(png_path) + " skipped\n";
+    return false;
+  }
+  const std::string dir = Dirname(png_path);
+  const std::string tmp_png = dir + "/." + Basename(png_path) + ".tmp";
+  const std::string script = "set terminal pngcairo size 900,540 font 'sans,10'\nset output '" + tmp_png + "'\n" +
+                             plot_commands + "\nset output\n";
+  const std::string script_path = dir + "/." + Basename(png_path) + ".gp";
+  WriteFileAtomic(script_path, script);
+  const std::string cmd = "gnuplot '" + script_path + "' 2>&1";
+  const int rc = std::system(cmd.c_str());
+  std::remove(script_path.c_str());
+  if (rc != 0 || std::rename(tmp_png.c_str(), png_path.c_str()) != 0) {
+    std::remove(tmp_png.c_str());
+    *warnings += "gnuplot failed for " + Basename(png_path) + "\n";
+    return false;
+  }
+  FsyncDirectory(dir);
+  return true;
+}
 
 void EnsureDirectory(const std::string& path) {
   std::error_code ec;
@@ -92,37 +119,6 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   FsyncDirectory(dir);
 }
 
-std::vector<RunRecord> SimulateStudy(const Study& study, int threads) {
-  std::vector<RunRecord> runs;
-  for (std::size_t s = 0; s < study.scenarios.size(); ++s) {
-    for (std::size_t c = 0; c < study.controllers.size(); ++c) {
-      RunRecord r;
-      r.scenario = s;
-      r.controller = c;
-      runs.push_back(std::move(r));
-    }
-  }
-  const int n = static_cast<int>(runs.size());
-  const int nthreads = threads > 0 ? threads : omp_get_max_threads();
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads)
-  for (int i = 0; i < n; ++i) {
-    RunRecord& r = runs[i];
-    const ScenarioOptions& scenario = study.scenarios[r.scenario];
-    const ControllerParams<double>& controller = study.controllers[r.controller].params;
-    try {
-      r.result = Simulate<double>(study.controller_model, controller, scenario, study.simulation);
-      if (r.result.status == SolverStatus::kOk) {
-        const ClosedLoop<double> loop(study.controller_model, controller, scenario);
-        r.metrics = ComputeMetrics(loop, r.result, study.metrics);
-      }
-    } catch (const std::exception& e) {  // never let an exception leave the parallel region
-      r.result.status = SolverStatus::kDiverged;
-      r.result.message = std::string("internal error: ") + e.what();
-    }
-  }
-  return runs;
-}
-
 json Provenance(const Study& study) {
   return json{{"scaratune_version", SCARATUNE_VERSION},
               {"git_revision", SCARATUNE_GIT_REVISION},
@@ -158,6 +154,10 @@ json SummaryJson(const Study& study, const std::vector<RunRecord>& runs) {
     list.push_back(j);
   }
   out["runs"] = list;
+  if (study.tuning) {
+    // The cost of the study's tuning block, by the code path `tune` uses.
+    out["tuning_cost"] = ToJson(CostFromRuns(study, *study.tuning, runs));
+  }
   out["provenance"] = Provenance(study);
   return out;
 }
@@ -199,21 +199,14 @@ namespace {
 std::vector<std::string> WriteFigures(const Study& study, const std::vector<RunRecord>& runs, const std::string& dir,
                                       std::string* warnings) {
   std::vector<std::string> written;
-  if (!HaveGnuplot()) {
-    *warnings += "gnuplot not found: figures skipped\n";
-    return written;
-  }
   for (std::size_t s = 0; s < study.scenarios.size(); ++s) {
     const ScenarioOptions& scenario = study.scenarios[s];
     const bool tracking = scenario.reference.type != ReferenceType::kStep;
     for (int j = 1; j <= 2; ++j) {
       for (int kind = 0; kind < (tracking ? 2 : 1); ++kind) {
         const std::string png = scenario.name + (kind == 0 ? "_q" : "_e") + std::to_string(j) + ".png";
-        const std::string tmp_png = "." + png + ".tmp";
         std::ostringstream gp;
-        gp << "set terminal pngcairo size 900,540 font 'sans,10'\n"
-           << "set output '" << dir << "/" << tmp_png << "'\n"
-           << "set datafile separator ','\nset key top right\nset grid\n"
+        gp << "set datafile separator ','\nset key top right\nset grid\n"
            << (tracking ? "set xlabel 't [s]'\n"
                         : "set xlabel 't [s] (log scale: the backstepping transient lasts milliseconds)'\n"
                           "set logscale x\nset xrange [" + Format(study.simulation.output_step) + ":" +
@@ -240,25 +233,10 @@ std::vector<std::string> WriteFigures(const Study& study, const std::vector<RunR
         if (plots.empty()) continue;
         plots.resize(plots.size() - 2);
         gp << "plot " << plots << "\n";
-        const std::string script = dir + "/." + png + ".gp";
-        WriteFileAtomic(script, gp.str());
-        const std::string cmd = "gnuplot '" + script + "' 2>&1";
-        const int rc = std::system(cmd.c_str());
-        std::remove(script.c_str());
-        if (rc != 0) {
-          *warnings += "gnuplot failed for " + png + "\n";
-          std::remove((dir + "/" + tmp_png).c_str());
-          continue;
-        }
-        if (std::rename((dir + "/" + tmp_png).c_str(), (dir + "/" + png).c_str()) != 0) {
-          *warnings += "cannot rename " + png + "\n";
-          continue;
-        }
-        written.push_back(dir + "/" + png);
+        if (RenderPng(gp.str(), dir + "/" + png, warnings)) written.push_back(dir + "/" + png);
       }
     }
   }
-  FsyncDirectory(dir);
   return written;
 }
 

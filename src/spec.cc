@@ -1,17 +1,60 @@
 #include "scaratune/spec.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
 
+#include <nlopt.h>
+
 namespace scaratune {
 
 using nlohmann::json;
 
+namespace {
+
+// Control characters shown as JSON escapes, so that a report stays on one line.
+std::string Printable(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", static_cast<unsigned>(c));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+// RFC 6901: '~' becomes "~0" and '/' becomes "~1" inside a reference token.
+std::string PointerToken(const std::string& key) {
+  std::string out;
+  for (char c : key) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 SpecError::SpecError(const std::string& file, const std::string& pointer, const std::string& message)
-    : std::runtime_error(file + ": " + (pointer.empty() ? std::string("") : pointer + ": ") + message),
+    : std::runtime_error(Printable(file + ": " + (pointer.empty() ? std::string("") : pointer + ": ") + message)),
       file_(file),
       pointer_(pointer) {}
 
@@ -41,7 +84,7 @@ class Reader {
       if (!allowed.count(item.key())) {
         std::string list;
         for (const std::string& k : allowed) list += (list.empty() ? "" : ", ") + k;
-        Fail(pointer + "/" + item.key(), "unknown key \"" + item.key() + "\" (allowed here: " + list + ")");
+        Fail(pointer + "/" + PointerToken(item.key()), "unknown key " + json(item.key()).dump() + " (allowed here: " + list + ")");
       }
     }
   }
@@ -97,9 +140,9 @@ class Reader {
   }
   std::string Name(const json& j, const std::string& pointer) const {
     const std::string s = String(j, pointer);
-    bool ok = !s.empty() && s.size() <= 64;
+    bool ok = !s.empty() && s.size() <= 64 && s.find("__") == std::string::npos;
     for (char c : s) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.');
-    if (!ok || s[0] == '.') Expected(pointer, j, "a name of 1-64 letters, digits, '_', '-' or '.'");
+    if (!ok || s[0] == '.') Expected(pointer, j, "a name of 1-64 letters, digits, '_', '-' or '.', not starting with '.' and without \"__\" (the CSV file separator)");
     return s;
   }
 
@@ -304,12 +347,277 @@ void ReadController(const Reader& r, const json& j, const std::string& p, Contro
   c->name = Reader::Has(j, "name") ? r.Name(j["name"], p + "/name") : std::string(ToString(cp.type));
 }
 
+
+json PlantJson(const PlantOptions& p) {
+  return json{{"model", ToString(p.model)},
+              {"inertia_scale", p.inertia_scale},
+              {"viscous_friction", p.viscous_friction},
+              {"coulomb_friction", p.coulomb_friction},
+              {"coulomb_velocity", p.coulomb_velocity}};
+}
+
+bool IsTimeMetric(const std::string& m) {
+  return m == "rise_time" || m == "settling_time" || m == "recovery_time";
+}
+
+bool IsKnownMetric(const std::string& m) {
+  if (m == "control_energy") return true;
+  for (const char* n : JointMetricNames()) {
+    if (m == n) return true;
+  }
+  return false;
+}
+
+std::string MetricList() {
+  std::string list;
+  for (const char* n : JointMetricNames()) list += std::string(list.empty() ? "" : ", ") + n;
+  return list + ", control_energy";
+}
+
+std::vector<std::size_t> ReadScenarioSelection(const Reader& r, const json& j, const std::string& p,
+                                               const Study& study) {
+  std::vector<std::size_t> out;
+  if (j.is_string() && j.get<std::string>() == "all") {
+    for (std::size_t i = 0; i < study.scenarios.size(); ++i) out.push_back(i);
+    return out;
+  }
+  const auto one = [&](const json& v, const std::string& q) {
+    if (!v.is_string()) r.Expected(q, v, "a scenario name");
+    const int i = ScenarioIndex(study, v.get<std::string>());
+    if (i < 0) r.Expected(q, v, "the name of a scenario of this study");
+    out.push_back(static_cast<std::size_t>(i));
+  };
+  if (j.is_array()) {
+    if (j.empty()) r.Expected(p, j, "a scenario name, a non-empty list of names, or \"all\"");
+    for (std::size_t i = 0; i < j.size(); ++i) one(j[i], p + "/" + std::to_string(i));
+  } else {
+    one(j, p);
+  }
+  return out;
+}
+
+MetricTerm ReadTerm(const Reader& r, const json& j, const std::string& p, const Study& study, bool constraint) {
+  std::set<std::string> keys{"metric", "scenario", "controller", "joint", "aggregate", "weight", "scale", "penalty"};
+  if (constraint) {
+    keys.erase("weight");
+    keys.insert("max");
+    keys.insert("min");
+  }
+  r.CheckObject(j, p, keys);
+  MetricTerm t;
+  if (!Reader::Has(j, "metric")) r.Fail(p + "/metric", "missing; expected one of " + MetricList());
+  t.metric = r.String(j["metric"], p + "/metric");
+  if (!IsKnownMetric(t.metric)) r.Expected(p + "/metric", j["metric"], "one of " + MetricList());
+  if (Reader::Has(j, "scenario")) {
+    t.scenarios = ReadScenarioSelection(r, j["scenario"], p + "/scenario", study);
+  } else if (study.scenarios.size() == 1) {
+    t.scenarios = {0};
+  } else {
+    r.Fail(p + "/scenario", "missing; the study has several scenarios: name one, a list, or \"all\"");
+  }
+  if (Reader::Has(j, "controller")) {
+    const int c = j["controller"].is_string() ? ControllerIndex(study, j["controller"].get<std::string>()) : -1;
+    if (c < 0) r.Expected(p + "/controller", j["controller"], "the name of a controller of this study");
+    t.controller = static_cast<std::size_t>(c);
+  }
+  if (Reader::Has(j, "joint")) {
+    const json& v = j["joint"];
+    if (v.is_string() && v.get<std::string>() == "max") {
+      t.joint = JointSelector::kMax;
+    } else if (v.is_string() && v.get<std::string>() == "sum") {
+      t.joint = JointSelector::kSum;
+    } else if (v.is_number() && !v.is_boolean() && (v.get<double>() == 1.0 || v.get<double>() == 2.0)) {
+      t.joint = v.get<double>() == 1.0 ? JointSelector::kJoint1 : JointSelector::kJoint2;
+    } else {
+      r.Expected(p + "/joint", v, "1, 2, \"max\" or \"sum\"");
+    }
+  }
+  if (Reader::Has(j, "aggregate")) t.aggregate = r.Choice<Aggregate>(j["aggregate"], p + "/aggregate", "\"mean\", \"worst\"");
+  if (Reader::Has(j, "weight")) t.weight = r.NonNegative(j["weight"], p + "/weight");
+  if (Reader::Has(j, "scale")) t.scale = r.Positive(j["scale"], p + "/scale");
+  t.penalty = IsTimeMetric(t.metric) ? 2.0 * study.simulation.duration : 0.0;
+  if (Reader::Has(j, "penalty")) t.penalty = r.NonNegative(j["penalty"], p + "/penalty");
+  if (constraint) {
+    if (Reader::Has(j, "max")) t.max = r.Number(j["max"], p + "/max");
+    if (Reader::Has(j, "min")) t.min = r.Number(j["min"], p + "/min");
+    if (!t.max && !t.min) r.Fail(p, "a constraint needs \"max\" or \"min\"");
+    if (t.max && t.min && *t.min > *t.max) r.Fail(p + "/min", "min " + Shown(*t.min) + " exceeds max " + Shown(*t.max));
+  }
+  // Metrics that exist only for some scenarios.
+  const bool step_metric = t.metric == "rise_time" || t.metric == "settling_time" || t.metric == "overshoot";
+  const bool disturbance_metric = t.metric == "peak_deviation" || t.metric == "recovery_time" || t.metric == "iae_after";
+  for (std::size_t s : t.scenarios) {
+    const ScenarioOptions& sc = study.scenarios[s];
+    if (step_metric) {
+      if (sc.reference.type != ReferenceType::kStep) {
+        r.Fail(p + "/metric", t.metric + " is defined for step references only; scenario \"" + sc.name + "\" is not one");
+      }
+      for (int jj = 0; jj < 2; ++jj) {
+        const bool used = t.joint == JointSelector::kMax || t.joint == JointSelector::kSum ||
+                          (t.joint == JointSelector::kJoint1 && jj == 0) || (t.joint == JointSelector::kJoint2 && jj == 1);
+        if (used && sc.reference.target[jj] == sc.initial_state[jj]) {
+          r.Fail(p + "/joint", t.metric + " is undefined for joint " + std::to_string(jj + 1) + " of scenario \"" +
+                                   sc.name + "\": its step size is 0");
+        }
+      }
+    }
+    if (disturbance_metric && sc.disturbances.empty()) {
+      r.Fail(p + "/metric", t.metric + " needs a disturbance; scenario \"" + sc.name + "\" has none");
+    }
+  }
+  return t;
+}
+
+void ReadOptimizer(const Reader& r, const json& j, const std::string& p, const Study& study, OptimizerOptions* o) {
+  if (!j.is_object()) r.Expected(p, j, "an object");
+  if (Reader::Has(j, "library")) {
+    const std::string lib = r.String(j["library"], p + "/library");
+    if (lib == "nlopt") {
+      o->library = OptimizerLibrary::kNlopt;
+    } else if (lib == "ceres") {
+      o->library = OptimizerLibrary::kCeres;
+    } else {
+      r.Expected(p + "/library", j["library"], "\"nlopt\" or \"ceres\"");
+    }
+  }
+  if (o->library == OptimizerLibrary::kNlopt) {
+    r.CheckObject(j, p, {"library", "algorithm", "max_evaluations", "max_time", "xtol_rel", "ftol_rel", "ftol_abs",
+                         "seed", "restarts", "local"});
+    if (Reader::Has(j, "algorithm")) {
+      o->algorithm = r.String(j["algorithm"], p + "/algorithm");
+      if (nlopt_algorithm_from_string(o->algorithm.c_str()) < 0) {
+        r.Expected(p + "/algorithm", j["algorithm"], "an NLopt algorithm name such as \"GN_DIRECT_L\" or \"LN_BOBYQA\"");
+      }
+      const char c = o->algorithm.size() > 1 ? o->algorithm[1] : ' ';
+      if (c == 'D') {
+        r.Fail(p + "/algorithm", "\"" + o->algorithm + "\" needs gradients; use a derivative-free (GN_/LN_) algorithm");
+      }
+    }
+    if (Reader::Has(j, "max_evaluations"))
+      o->max_evaluations = r.Integer(j["max_evaluations"], p + "/max_evaluations", 1, 100000000L);
+    if (Reader::Has(j, "max_time")) o->max_time_s = r.Positive(j["max_time"], p + "/max_time");
+    if (Reader::Has(j, "xtol_rel")) o->xtol_rel = r.Positive(j["xtol_rel"], p + "/xtol_rel");
+    if (Reader::Has(j, "ftol_rel")) o->ftol_rel = r.Positive(j["ftol_rel"], p + "/ftol_rel");
+    if (Reader::Has(j, "ftol_abs")) o->ftol_abs = r.Positive(j["ftol_abs"], p + "/ftol_abs");
+    if (Reader::Has(j, "seed")) o->seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", 0, 4294967295L));
+    if (Reader::Has(j, "restarts")) o->restarts = static_cast<int>(r.Integer(j["restarts"], p + "/restarts", 1, 1024));
+    if (Reader::Has(j, "local")) {
+      const json& l = j["local"];
+      const std::string lp = p + "/local";
+      r.CheckObject(l, lp, {"algorithm", "max_evaluations"});
+      NloptLocalOptions local;
+      if (Reader::Has(l, "algorithm")) {
+        local.algorithm = r.String(l["algorithm"], lp + "/algorithm");
+        if (nlopt_algorithm_from_string(local.algorithm.c_str()) < 0 || local.algorithm.rfind("LN_", 0) != 0) {
+          r.Expected(lp + "/algorithm", l["algorithm"], "a local derivative-free NLopt algorithm (LN_...)");
+        }
+      }
+      if (Reader::Has(l, "max_evaluations"))
+        local.max_evaluations = r.Integer(l["max_evaluations"], lp + "/max_evaluations", 1, 100000000L);
+      o->local = local;
+    }
+  } else {
+    r.CheckObject(j, p, {"library", "max_iterations", "sample_step", "torque_weight", "scenario", "controller"});
+    if (Reader::Has(j, "max_iterations"))
+      o->max_iterations = r.Integer(j["max_iterations"], p + "/max_iterations", 1, 100000L);
+    if (Reader::Has(j, "sample_step")) o->sample_step = r.Positive(j["sample_step"], p + "/sample_step");
+    if (study.simulation.duration / o->sample_step > 1e6) {
+      r.Fail(p + "/sample_step", "sample_step " + Shown(o->sample_step) + " gives more than 1e6 residual samples");
+    }
+    if (Reader::Has(j, "torque_weight")) o->torque_weight = r.NonNegative(j["torque_weight"], p + "/torque_weight");
+    if (Reader::Has(j, "scenario")) {
+      o->residual_scenarios = ReadScenarioSelection(r, j["scenario"], p + "/scenario", study);
+    } else {
+      for (std::size_t i = 0; i < study.scenarios.size(); ++i) o->residual_scenarios.push_back(i);
+    }
+    if (Reader::Has(j, "controller")) {
+      const int c = j["controller"].is_string() ? ControllerIndex(study, j["controller"].get<std::string>()) : -1;
+      if (c < 0) r.Expected(p + "/controller", j["controller"], "the name of a controller of this study");
+      o->residual_controller = static_cast<std::size_t>(c);
+    }
+  }
+}
+
+void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* study) {
+  r.CheckObject(j, p, {"parameters", "objective", "constraints", "optimizer", "threads", "failure_cost"});
+  TuningOptions t;
+  const json resolved = ResolvedJson(*study);
+  if (!Reader::Has(j, "parameters") || !j["parameters"].is_array() || j["parameters"].empty()) {
+    r.Expected(p + "/parameters", j.value("parameters", json()), "a non-empty array of parameters");
+  }
+  std::set<std::string> paths;
+  for (std::size_t i = 0; i < j["parameters"].size(); ++i) {
+    const json& pj = j["parameters"][i];
+    const std::string pp = p + "/parameters/" + std::to_string(i);
+    r.CheckObject(pj, pp, {"path", "lower", "upper", "scale"});
+    ParameterOptions par;
+    if (!Reader::Has(pj, "path")) r.Fail(pp + "/path", "missing; expected a JSON pointer such as \"/controllers/0/T_C\"");
+    par.path = r.String(pj["path"], pp + "/path");
+    json::json_pointer ptr;
+    try {
+      ptr = json::json_pointer(par.path);
+    } catch (const json::exception&) {
+      r.Expected(pp + "/path", pj["path"], "a JSON pointer (RFC 6901) such as \"/controllers/0/T_C\"");
+    }
+    if (par.path.empty() || !resolved.contains(ptr) || !resolved.at(ptr).is_number()) {
+      r.Expected(pp + "/path", pj["path"], "a pointer to a numeric field of the study (with defaults filled in)");
+    }
+    if (!paths.insert(par.path).second) r.Fail(pp + "/path", "parameter \"" + par.path + "\" is listed twice");
+    par.initial = resolved.at(ptr).get<double>();
+    if (!Reader::Has(pj, "lower")) r.Fail(pp + "/lower", "missing; expected the lower bound");
+    if (!Reader::Has(pj, "upper")) r.Fail(pp + "/upper", "missing; expected the upper bound");
+    par.lower = r.Number(pj["lower"], pp + "/lower");
+    par.upper = r.Number(pj["upper"], pp + "/upper");
+    if (!(par.upper > par.lower)) {
+      r.Fail(pp + "/upper", "upper " + Shown(par.upper) + " must exceed lower " + Shown(par.lower) + " (empty or inverted bounds)");
+    }
+    if (Reader::Has(pj, "scale")) par.scale = r.Choice<ParameterScale>(pj["scale"], pp + "/scale", "\"linear\", \"log\"");
+    if (par.scale == ParameterScale::kLog && !(par.lower > 0.0)) {
+      r.Fail(pp + "/lower", "a log-scale parameter needs lower > 0, got " + Shown(par.lower));
+    }
+    if (par.initial < par.lower || par.initial > par.upper) {
+      r.Fail(pp + "/path", "initial value " + Shown(par.initial) + " at \"" + par.path + "\" is outside [" +
+                               Shown(par.lower) + ", " + Shown(par.upper) + "]");
+    }
+    t.parameters.push_back(par);
+  }
+  if (!Reader::Has(j, "objective") || !j["objective"].is_array() || j["objective"].empty()) {
+    r.Expected(p + "/objective", j.value("objective", json()), "a non-empty array of objective terms");
+  }
+  for (std::size_t i = 0; i < j["objective"].size(); ++i) {
+    t.objective.push_back(ReadTerm(r, j["objective"][i], p + "/objective/" + std::to_string(i), *study, false));
+  }
+  if (Reader::Has(j, "constraints")) {
+    if (!j["constraints"].is_array()) r.Expected(p + "/constraints", j["constraints"], "an array of constraints");
+    for (std::size_t i = 0; i < j["constraints"].size(); ++i) {
+      t.constraints.push_back(ReadTerm(r, j["constraints"][i], p + "/constraints/" + std::to_string(i), *study, true));
+    }
+  }
+  if (Reader::Has(j, "optimizer")) ReadOptimizer(r, j["optimizer"], p + "/optimizer", *study, &t.optimizer);
+  if (t.optimizer.library == OptimizerLibrary::kCeres) {
+    if (!t.constraints.empty()) r.Fail(p + "/constraints", "the Ceres backend takes bounds only, no constraints");
+    if (t.optimizer.residual_scenarios.empty()) {
+      for (std::size_t i = 0; i < study->scenarios.size(); ++i) t.optimizer.residual_scenarios.push_back(i);
+    }
+    const std::string prefix = "/controllers/" + std::to_string(t.optimizer.residual_controller) + "/";
+    for (std::size_t i = 0; i < t.parameters.size(); ++i) {
+      if (t.parameters[i].path.rfind(prefix, 0) != 0) {
+        r.Fail(p + "/parameters/" + std::to_string(i) + "/path",
+               "the Ceres backend differentiates controller gains only: expected a pointer under \"" + prefix + "\"");
+      }
+    }
+  }
+  if (Reader::Has(j, "threads")) t.threads = static_cast<int>(r.Integer(j["threads"], p + "/threads", 0, 256));
+  if (Reader::Has(j, "failure_cost")) t.failure_cost = r.Positive(j["failure_cost"], p + "/failure_cost");
+  study->tuning = t;
+}
+
 }  // namespace
 
 Study ParseStudy(const json& doc, const std::string& file) {
   const Reader r(file);
   r.CheckObject(doc, "", {"version", "name", "description", "plant", "controller_model", "simulation", "metrics",
-                          "scenarios", "controllers"});
+                          "scenarios", "controllers", "tuning"});
   Study study;
   study.file = file;
   study.source = doc;
@@ -358,7 +666,72 @@ Study ParseStudy(const json& doc, const std::string& file) {
     }
     study.controllers.push_back(c);
   }
+  if (Reader::Has(doc, "tuning")) ReadTuning(r, doc["tuning"], "/tuning", &study);
   return study;
+}
+
+int ScenarioIndex(const Study& study, const std::string& name) {
+  for (std::size_t i = 0; i < study.scenarios.size(); ++i) {
+    if (study.scenarios[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int ControllerIndex(const Study& study, const std::string& name) {
+  for (std::size_t i = 0; i < study.controllers.size(); ++i) {
+    if (study.controllers[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+json ResolvedJson(const Study& study) {
+  json doc;
+  doc["version"] = study.version;
+  doc["name"] = study.name;
+  doc["plant"] = PlantJson(study.plant);
+  doc["controller_model"] = ToString(study.controller_model);
+  const IntegratorOptions& in = study.simulation.integrator;
+  json sim = {{"duration", study.simulation.duration}, {"output_step", study.simulation.output_step},
+              {"rtol", in.rtol}, {"atol", in.atol}, {"integrator", ToString(in.type)}, {"max_steps", in.max_steps}};
+  if (in.type == IntegratorType::kRk4) sim["step"] = in.rk4_step;
+  doc["simulation"] = sim;
+  doc["metrics"] = {{"settling_band", study.metrics.settling_band},
+                    {"disturbance_band", study.metrics.disturbance_band}};
+  json scenarios = json::array();
+  for (std::size_t i = 0; i < study.scenarios.size(); ++i) {
+    const ScenarioOptions& s = study.scenarios[i];
+    json sj;
+    sj["name"] = s.name;
+    if (s.reference.type == ReferenceType::kStep) {
+      sj["reference"] = {{"type", "step"}, {"target", s.reference.target}};
+    } else {
+      sj["reference"] = {{"type", "cosine"}, {"offset", s.reference.offset}, {"amplitude", s.reference.amplitude},
+                         {"omega", s.reference.omega}};
+    }
+    sj["initial_state"] = s.initial_state;
+    json dist = json::array();
+    for (const Disturbance& d : s.disturbances) {
+      json dj = {{"joint", d.joint + 1}, {"start", d.start}, {"torque", d.torque}};
+      if (d.end) dj["end"] = *d.end;
+      dist.push_back(dj);
+    }
+    sj["disturbances"] = dist;
+    sj["torque_limit"] = s.actuator.torque_limit ? json(*s.actuator.torque_limit) : json(nullptr);
+    sj["sample_time"] = s.actuator.sample_time ? json(*s.actuator.sample_time) : json(nullptr);
+    // Overrides stay partial, so that a pointer into /plant still reaches every scenario.
+    const json& src = study.source;
+    if (src.contains("scenarios") && src["scenarios"].is_array() && i < src["scenarios"].size() &&
+        src["scenarios"][i].is_object() && src["scenarios"][i].contains("plant") &&
+        !src["scenarios"][i]["plant"].is_null()) {
+      sj["plant"] = src["scenarios"][i]["plant"];
+    }
+    scenarios.push_back(sj);
+  }
+  doc["scenarios"] = scenarios;
+  json controllers = json::array();
+  for (const ControllerSpec& c : study.controllers) controllers.push_back(ToJson(c));
+  doc["controllers"] = controllers;
+  return doc;
 }
 
 Study LoadStudy(const std::string& path) {
@@ -384,6 +757,30 @@ namespace {
 json Optional(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 }  // namespace
+
+const char* ToString(ParameterScale scale) { return scale == ParameterScale::kLog ? "log" : "linear"; }
+bool FromString(const std::string& name, ParameterScale* scale) {
+  if (name == "linear") {
+    *scale = ParameterScale::kLinear;
+  } else if (name == "log") {
+    *scale = ParameterScale::kLog;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* ToString(Aggregate aggregate) { return aggregate == Aggregate::kWorst ? "worst" : "mean"; }
+bool FromString(const std::string& name, Aggregate* aggregate) {
+  if (name == "mean") {
+    *aggregate = Aggregate::kMean;
+  } else if (name == "worst") {
+    *aggregate = Aggregate::kWorst;
+  } else {
+    return false;
+  }
+  return true;
+}
 
 json ToJson(const JointMetrics& m) {
   json j = json::object();

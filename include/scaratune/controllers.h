@@ -57,6 +57,22 @@ struct ControllerParams {
   std::optional<double> beta;   // rad, optional re-trigger threshold
 };
 
+// The same controller with gains of another scalar type (derivative parts zero).
+template <typename T>
+ControllerParams<T> CastGains(const ControllerParams<double>& c) {
+  ControllerParams<T> out;
+  out.type = c.type;
+  out.backstepping.k1 = c.backstepping.k1.template cast<T>();
+  out.backstepping.k2 = c.backstepping.k2.template cast<T>();
+  out.pch.KP = c.pch.KP.template cast<T>();
+  out.pch.KD = c.pch.KD.template cast<T>();
+  out.pch.a = c.pch.a.template cast<T>();
+  out.T_C = T(c.T_C);
+  out.t1 = c.t1;
+  out.beta = c.beta;
+  return out;
+}
+
 template <typename T>
 struct ControllerInput {
   Vec2<T> q, dq;

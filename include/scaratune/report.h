@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/metrics.h"
+#include "scaratune/runs.h"
 #include "scaratune/spec.h"
 
 namespace scaratune {
@@ -18,17 +18,6 @@ void WriteFileAtomic(const std::string& path, const std::string& content);
 
 // Creates the folder (and parents) if missing. Throws on failure.
 void EnsureDirectory(const std::string& path);
-
-// One simulated run of a study: scenario × controller.
-struct RunRecord {
-  std::size_t scenario = 0;
-  std::size_t controller = 0;
-  SimulationResult<double> result;
-  std::optional<RunMetrics> metrics;  // absent if the simulation failed
-};
-
-// Simulates every scenario × controller of the study (in parallel over runs).
-std::vector<RunRecord> SimulateStudy(const Study& study, int threads = 0);
 
 // The whole summary.json document.
 nlohmann::json SummaryJson(const Study& study, const std::vector<RunRecord>& runs);
@@ -43,6 +32,14 @@ nlohmann::json Provenance(const Study& study);
 // figures into `dir`. Returns the list of files written.
 std::vector<std::string> WriteSimulationOutputs(const Study& study, const std::vector<RunRecord>& runs,
                                                 const std::string& dir, std::string* warnings);
+
+// File name of a run's CSV: <scenario>__<controller>.csv.
+std::string CsvName(const Study& study, const RunRecord& run);
+
+// Renders `plot_commands` (gnuplot, after terminal and output are set) into
+// `png_path` atomically. Returns false (with a warning) if gnuplot is
+// missing or fails.
+bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings);
 
 // A plain-text table of the main metrics, for the console.
 std::string MetricsTable(const Study& study, const std::vector<RunRecord>& runs);

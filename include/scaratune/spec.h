@@ -12,6 +12,7 @@
 
 #include "scaratune/metrics.h"
 #include "scaratune/simulator.h"
+#include "scaratune/tuning_options.h"
 
 namespace scaratune {
 
@@ -41,8 +42,18 @@ struct Study {
   MetricsOptions metrics;
   std::vector<ScenarioOptions> scenarios;
   std::vector<ControllerSpec> controllers;
+  std::optional<TuningOptions> tuning;
   nlohmann::json source;  // the document as read
 };
+
+// The study with every default written out, in the layout of the input
+// (scenario plant overrides stay partial), without "tuning": tuning
+// parameters are JSON pointers into this document.
+nlohmann::json ResolvedJson(const Study& study);
+
+// Index of a scenario / controller by name, or -1.
+int ScenarioIndex(const Study& study, const std::string& name);
+int ControllerIndex(const Study& study, const std::string& name);
 
 // Reads and validates a study file.
 Study LoadStudy(const std::string& path);
@@ -54,5 +65,39 @@ nlohmann::json ToJson(const JointMetrics& m);
 nlohmann::json ToJson(const RunMetrics& m);
 nlohmann::json ToJson(const SolverStats& s);
 nlohmann::json ToJson(const ControllerSpec& c);
+
+}  // namespace scaratune
+
+namespace scaratune {
+
+// Sets the controller gain addressed by `relative` (a JSON pointer below
+// "/controllers/<i>", e.g. "/pch/KP/0", "/k1/1", "/T_C") to `value`. Returns
+// false if the pointer does not name a differentiable gain of this type.
+template <typename T>
+bool SetControllerGain(const std::string& relative, const T& value, ControllerParams<T>* c) {
+  const auto index = [&](const std::string& prefix, int size, int* i) {
+    if (relative.size() != prefix.size() + 2 || relative.compare(0, prefix.size(), prefix) != 0 ||
+        relative[prefix.size()] != '/') {
+      return false;
+    }
+    *i = relative.back() - '0';
+    return *i >= 0 && *i < size;
+  };
+  int i = 0;
+  const bool hybrid = c->type == ControllerType::kHybrid;
+  const std::string bs = hybrid ? "/backstepping" : "";
+  const std::string pch = hybrid ? "/pch" : "";
+  if (c->type != ControllerType::kPch) {
+    if (index(bs + "/k1", 2, &i)) return c->backstepping.k1(i) = value, true;
+    if (index(bs + "/k2", 2, &i)) return c->backstepping.k2(i) = value, true;
+  }
+  if (c->type != ControllerType::kBackstepping) {
+    if (index(pch + "/KP", 2, &i)) return c->pch.KP(i) = value, true;
+    if (index(pch + "/KD", 2, &i)) return c->pch.KD(i) = value, true;
+    if (index(pch + "/a", 3, &i)) return c->pch.a(i) = value, true;
+  }
+  if (hybrid && relative == "/T_C") return c->T_C = value, true;
+  return false;
+}
 
 }  // namespace scaratune

@@ -1,0 +1,63 @@
+// Tuning studies: minimise the cost of cost.h over the parameter space.
+//  - NLopt (derivative-free, local or global) on the unit cube, any algorithm
+//    by name; constraints go to algorithms that take them (COBYLA, ISRES,
+//    AGS, ORIG_DIRECT) or through AUGLAG with the chosen algorithm as the
+//    subsidiary; an optional local polish from the best point; `restarts`
+//    independent starts run in parallel (deterministic algorithms) or one
+//    after another (randomised ones: NLopt's generator is global).
+//  - Ceres (Levenberg–Marquardt with bounds on the unit cube) on sampled
+//    tracking-error residuals r = √Δt · e_j(t_k) (and √(w Δt) · tau_j(t_k)),
+//    derivatives from ceres::Jet through the templated simulator.
+// Every evaluation is recorded; `best` is the feasible evaluation of least
+// cost (the least cost overall if none is feasible).
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "scaratune/cost.h"
+
+namespace scaratune {
+
+struct EvaluationRecord {
+  long evaluation = 0;  // 1-based, in the deterministic order of the study
+  std::vector<double> values;
+  CostResult result;
+};
+
+struct TuningSummary {
+  std::string library;
+  std::string algorithm;
+  std::string termination_reason;  // NLopt result name or Ceres termination type
+  std::string message;
+  long evaluations = 0;
+  int threads = 1;
+  double wall_time_s = 0.0;
+  nlohmann::json details;  // per-phase information
+
+  std::string BriefReport() const;
+};
+
+struct TuningResult {
+  TuningSummary summary;
+  EvaluationRecord baseline;
+  EvaluationRecord best;
+  std::vector<EvaluationRecord> history;
+};
+
+struct TuneControl {
+  // Called from the optimizer thread after each evaluation.
+  std::function<void(long evaluations, double best_cost)> progress;
+  const std::atomic<bool>* stop = nullptr;  // set to stop the study early
+};
+
+TuningResult Tune(const Study& study, const TuneControl& control = TuneControl());
+
+// Name of an NLopt result code ("xtol_reached", "roundoff_limited", ...).
+const char* NloptResultName(int code);
+
+}  // namespace scaratune

@@ -1,0 +1,82 @@
+// Plain options of a tuning study (the "tuning" block of a study file):
+// parameters addressed by JSON pointer, objective terms and constraints over
+// simulator metrics, and the optimizer. Parsed and validated by spec.h; used
+// by parameters.h, cost.h and tuner.h.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace scaratune {
+
+enum class ParameterScale { kLinear, kLog };
+const char* ToString(ParameterScale scale);
+bool FromString(const std::string& name, ParameterScale* scale);
+
+struct ParameterOptions {
+  std::string path;  // JSON pointer into the resolved study document
+  double lower = 0.0;
+  double upper = 0.0;
+  ParameterScale scale = ParameterScale::kLinear;
+  double initial = 0.0;  // the value in the spec
+};
+
+enum class JointSelector { kJoint1, kJoint2, kMax, kSum };
+enum class Aggregate { kMean, kWorst };
+const char* ToString(Aggregate aggregate);
+bool FromString(const std::string& name, Aggregate* aggregate);
+
+// One metric of one controller over one or more scenarios, reduced over the
+// joints and then aggregated over the scenarios.
+struct MetricTerm {
+  std::string metric;                  // a name of JointMetricNames() or "control_energy"
+  std::vector<std::size_t> scenarios;  // indices into Study::scenarios
+  std::size_t controller = 0;          // index into Study::controllers
+  JointSelector joint = JointSelector::kMax;
+  Aggregate aggregate = Aggregate::kMean;
+  double weight = 1.0;
+  double scale = 1.0;     // the term is weight · value / scale
+  double penalty = 0.0;   // value used where the metric is null (never settles, ...)
+  std::optional<double> max;  // constraints only: value ≤ max
+  std::optional<double> min;  // constraints only: value ≥ min
+};
+
+enum class OptimizerLibrary { kNlopt, kCeres };
+
+struct NloptLocalOptions {
+  std::string algorithm = "LN_BOBYQA";
+  long max_evaluations = 300;
+};
+
+struct OptimizerOptions {
+  OptimizerLibrary library = OptimizerLibrary::kNlopt;
+  // NLopt
+  std::string algorithm = "LN_BOBYQA";  // NLopt name without the NLOPT_ prefix
+  long max_evaluations = 500;
+  double max_time_s = 0.0;  // 0 = no limit
+  double xtol_rel = 0.0;    // 0 = unused
+  double ftol_rel = 0.0;
+  double ftol_abs = 0.0;
+  std::uint64_t seed = 1;
+  int restarts = 1;  // independent starts (the first at the spec's point), run in parallel
+  std::optional<NloptLocalOptions> local;
+  // Ceres
+  long max_iterations = 50;
+  double sample_step = 0.01;    // s, spacing of the sampled tracking-error residuals
+  double torque_weight = 0.0;   // weight of the sampled torque residuals
+  std::vector<std::size_t> residual_scenarios;
+  std::size_t residual_controller = 0;
+};
+
+struct TuningOptions {
+  std::vector<ParameterOptions> parameters;
+  std::vector<MetricTerm> objective;
+  std::vector<MetricTerm> constraints;
+  OptimizerOptions optimizer;
+  int threads = 0;              // 0 = all cores
+  double failure_cost = 1e6;    // cost of a candidate whose simulation fails or that is infeasible (Md)
+};
+
+}  // namespace scaratune

@@ -1,0 +1,437 @@
+#include "scaratune/tuner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <ceres/dynamic_autodiff_cost_function.h>
+#include <nlopt.h>
+#include <omp.h>
+
+namespace scaratune {
+
+using nlohmann::json;
+
+const char* NloptResultName(int code) {
+  switch (code) {
+    case NLOPT_SUCCESS:
+      return "success";
+    case NLOPT_STOPVAL_REACHED:
+      return "stopval_reached";
+    case NLOPT_FTOL_REACHED:
+      return "ftol_reached";
+    case NLOPT_XTOL_REACHED:
+      return "xtol_reached";
+    case NLOPT_MAXEVAL_REACHED:
+      return "maxeval_reached";
+    case NLOPT_MAXTIME_REACHED:
+      return "maxtime_reached";
+    case NLOPT_FAILURE:
+      return "failure";
+    case NLOPT_INVALID_ARGS:
+      return "invalid_args";
+    case NLOPT_OUT_OF_MEMORY:
+      return "out_of_memory";
+    case NLOPT_ROUNDOFF_LIMITED:
+      return "roundoff_limited";
+    case NLOPT_FORCED_STOP:
+      return "forced_stop";
+    default:
+      return "unknown";
+  }
+}
+
+std::string TuningSummary::BriefReport() const {
+  std::ostringstream out;
+  out << library << " " << algorithm << ": " << termination_reason << " after " << evaluations << " evaluations in "
+      << wall_time_s << " s on " << threads << " thread(s)";
+  if (!message.empty()) out << " (" << message << ")";
+  return out.str();
+}
+
+namespace {
+
+bool Better(const CostResult& a, const CostResult& b) {
+  if (a.feasible != b.feasible) return a.feasible;
+  return a.cost < b.cost;
+}
+
+bool TakesConstraints(const std::string& algorithm) {
+  return algorithm == "LN_COBYLA" || algorithm == "GN_ISRES" || algorithm == "GN_AGS" || algorithm == "GN_ORIG_DIRECT" ||
+         algorithm == "GN_ORIG_DIRECT_L" || algorithm == "AUGLAG" || algorithm == "LN_AUGLAG";
+}
+
+bool IsRandomised(const std::string& algorithm) {
+  for (const char* key : {"RAND", "CRS2", "ISRES", "ESCH", "MLSL", "STOGO"}) {
+    if (algorithm.find(key) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// Shared by the NLopt callbacks of one phase.
+struct PhaseContext {
+  const Evaluator* evaluator = nullptr;
+  const TuningOptions* tuning = nullptr;
+  std::vector<EvaluationRecord>* records = nullptr;
+  long budget = 0;  // evaluations this phase may add
+  long used = 0;
+  bool budget_spent = false;
+  nlopt_opt opt = nullptr;
+  const TuneControl* control = nullptr;
+  bool report_progress = false;
+  const CostResult* best = nullptr;
+  std::vector<double> last_unit;
+
+  const CostResult& Evaluate(unsigned n, const double* u) {
+    if (!records->empty() && last_unit.size() == n && std::equal(last_unit.begin(), last_unit.end(), u)) {
+      return records->back().result;
+    }
+    last_unit.assign(u, u + n);
+    EvaluationRecord rec;
+    rec.values = evaluator->space().Values(last_unit);
+    rec.result = evaluator->Evaluate(rec.values, /*parallel_runs=*/omp_get_level() == 0);
+    records->push_back(std::move(rec));
+    ++used;
+    if (!best || Better(records->back().result, *best)) best = &records->back().result;
+    if (report_progress && control->progress) control->progress(static_cast<long>(records->size()), best->cost);
+    if (used >= budget) {
+      budget_spent = true;
+      nlopt_force_stop(opt);
+    }
+    if (control->stop && control->stop->load()) nlopt_force_stop(opt);
+    return records->back().result;
+  }
+};
+
+double NloptObjective(unsigned n, const double* u, double*, void* data) {
+  auto* ctx = static_cast<PhaseContext*>(data);
+  return ctx->Evaluate(n, u).cost;
+}
+
+struct ConstraintData {
+  PhaseContext* ctx;
+  std::size_t index;
+};
+
+double NloptConstraint(unsigned n, const double* u, double*, void* data) {
+  auto* c = static_cast<ConstraintData*>(data);
+  return c->ctx->Evaluate(n, u).constraint_values[c->index];
+}
+
+struct PhaseOutcome {
+  int code = NLOPT_FAILURE;
+  std::string reason;
+};
+
+// One NLopt run of `algorithm` from `start` (unit cube), appending to `records`.
+PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuning, const std::string& algorithm,
+                           const std::string& subsidiary, long budget, const std::vector<double>& start,
+                           std::uint64_t seed, const TuneControl& control, bool report_progress,
+                           std::vector<EvaluationRecord>* records) {
+  const unsigned n = static_cast<unsigned>(start.size());
+  const bool constrained = !tuning.constraints.empty();
+  const std::string main_algorithm = (constrained && !TakesConstraints(algorithm)) ? "AUGLAG" : algorithm;
+  const std::string inner = main_algorithm == "AUGLAG" ? (algorithm == "AUGLAG" ? subsidiary : algorithm) : "";
+
+  nlopt_opt opt = nlopt_create(nlopt_algorithm_from_string(main_algorithm.c_str()), n);
+  nlopt_opt local = nullptr;
+  PhaseOutcome outcome;
+  if (!opt) {
+    outcome.reason = "invalid_args";
+    return outcome;
+  }
+  nlopt_srand(seed);
+  std::vector<double> lower(n, 0.0), upper(n, 1.0);
+  nlopt_set_lower_bounds(opt, lower.data());
+  nlopt_set_upper_bounds(opt, upper.data());
+  PhaseContext ctx;
+  ctx.evaluator = &evaluator;
+  ctx.tuning = &tuning;
+  ctx.records = records;
+  ctx.budget = budget;
+  ctx.opt = opt;
+  ctx.control = &control;
+  ctx.report_progress = report_progress;
+  for (const EvaluationRecord& r : *records) {
+    if (!ctx.best || Better(r.result, *ctx.best)) ctx.best = &r.result;
+  }
+  nlopt_set_min_objective(opt, NloptObjective, &ctx);
+  std::vector<ConstraintData> cdata;
+  cdata.reserve(tuning.constraints.size());
+  for (std::size_t i = 0; i < tuning.constraints.size(); ++i) {
+    cdata.push_back({&ctx, i});
+    nlopt_add_inequality_constraint(opt, NloptConstraint, &cdata.back(), 0.0);
+  }
+  nlopt_set_maxeval(opt, static_cast<int>(std::min<long>(budget + 1, std::numeric_limits<int>::max())));
+  const OptimizerOptions& o = tuning.optimizer;
+  const auto set_tolerances = [&](nlopt_opt target) {
+    if (o.max_time_s > 0.0) nlopt_set_maxtime(target, o.max_time_s);
+    if (o.xtol_rel > 0.0) nlopt_set_xtol_rel(target, o.xtol_rel);
+    if (o.ftol_rel > 0.0) nlopt_set_ftol_rel(target, o.ftol_rel);
+    if (o.ftol_abs > 0.0) nlopt_set_ftol_abs(target, o.ftol_abs);
+  };
+  set_tolerances(opt);
+  if (!inner.empty()) {
+    local = nlopt_create(nlopt_algorithm_from_string(inner.c_str()), n);
+    if (!local) {
+      nlopt_destroy(opt);
+      outcome.reason = "invalid_args";
+      return outcome;
+    }
+    nlopt_set_maxeval(local, static_cast<int>(std::min<long>(budget + 1, std::numeric_limits<int>::max())));
+    set_tolerances(local);
+    if (o.xtol_rel <= 0.0 && o.ftol_rel <= 0.0 && o.ftol_abs <= 0.0) nlopt_set_xtol_rel(local, 1e-6);
+    nlopt_set_local_optimizer(opt, local);
+  }
+  std::vector<double> x = start;
+  double f = 0.0;
+  const nlopt_result code = nlopt_optimize(opt, x.data(), &f);
+  outcome.code = code;
+  if (code == NLOPT_FORCED_STOP && ctx.budget_spent) {
+    outcome.code = NLOPT_MAXEVAL_REACHED;
+  }
+  outcome.reason = NloptResultName(outcome.code);
+  if (control.stop && control.stop->load() && code == NLOPT_FORCED_STOP && !ctx.budget_spent) {
+    outcome.reason = "interrupted";
+  }
+  if (local) nlopt_destroy(local);
+  nlopt_destroy(opt);
+  return outcome;
+}
+
+const EvaluationRecord* BestOf(const std::vector<EvaluationRecord>& records) {
+  const EvaluationRecord* best = nullptr;
+  for (const EvaluationRecord& r : records) {
+    if (!best || Better(r.result, best->result)) best = &r;
+  }
+  return best;
+}
+
+void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
+                   TuningResult* result) {
+  const OptimizerOptions& o = tuning.optimizer;
+  const std::size_t n = evaluator.space().size();
+  const std::vector<double> initial_unit = evaluator.space().Units(evaluator.space().InitialValues());
+
+  std::vector<std::vector<double>> starts{initial_unit};
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (int r = 1; r < o.restarts; ++r) {
+    std::vector<double> s(n);
+    for (double& v : s) v = uniform(rng);
+    starts.push_back(s);
+  }
+  const long per_start = std::max<long>(1, o.max_evaluations / o.restarts);
+  std::vector<std::vector<EvaluationRecord>> per_restart(starts.size());
+  std::vector<PhaseOutcome> outcomes(starts.size());
+  const bool parallel = starts.size() > 1 && !IsRandomised(o.algorithm);
+  const int threads = tuning.threads > 0 ? tuning.threads : omp_get_max_threads();
+  const std::string subsidiary = o.local ? o.local->algorithm : "LN_BOBYQA";
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (parallel)
+  for (int r = 0; r < static_cast<int>(starts.size()); ++r) {
+    try {
+      outcomes[r] = RunNloptPhase(evaluator, tuning, o.algorithm, subsidiary, per_start, starts[r], o.seed + r, control,
+                                  /*report_progress=*/!parallel, &per_restart[r]);
+    } catch (const std::exception& e) {
+      outcomes[r].reason = std::string("failure: ") + e.what();
+    }
+  }
+  std::vector<EvaluationRecord> records;
+  json phases = json::array();
+  for (std::size_t r = 0; r < starts.size(); ++r) {
+    phases.push_back({{"phase", starts.size() > 1 ? "restart " + std::to_string(r) : std::string("main")},
+                      {"algorithm", o.algorithm},
+                      {"evaluations", per_restart[r].size()},
+                      {"reason", outcomes[r].reason}});
+    for (EvaluationRecord& rec : per_restart[r]) records.push_back(std::move(rec));
+  }
+  std::string reason = outcomes.back().reason;
+  std::string message = o.algorithm + ": " + outcomes.front().reason;
+  const bool interrupted = control.stop && control.stop->load();
+  if (o.local && !interrupted && !records.empty()) {
+    const EvaluationRecord* best = BestOf(records);
+    const std::vector<double> start = evaluator.space().Units(best->values);
+    std::vector<EvaluationRecord> local_records;
+    const PhaseOutcome local = RunNloptPhase(evaluator, tuning, o.local->algorithm, "LN_BOBYQA", o.local->max_evaluations,
+                                             start, o.seed, control, true, &local_records);
+    phases.push_back({{"phase", "local"},
+                      {"algorithm", o.local->algorithm},
+                      {"evaluations", local_records.size()},
+                      {"reason", local.reason}});
+    for (EvaluationRecord& rec : local_records) records.push_back(std::move(rec));
+    reason = local.reason;
+    message += "; local " + o.local->algorithm + ": " + local.reason;
+  }
+  if (interrupted) reason = "interrupted";
+  for (std::size_t i = 0; i < records.size(); ++i) records[i].evaluation = static_cast<long>(i) + 1;
+  result->summary.termination_reason = reason;
+  result->summary.message = message;
+  result->summary.details["phases"] = phases;
+  result->history = std::move(records);
+}
+
+// Sampled tracking errors (and torques) of the residual scenarios.
+class TrackingResiduals {
+ public:
+  TrackingResiduals(const Study& study, const ParameterSpace& space, const OptimizerOptions& options)
+      : study_(study), space_(space), options_(options) {
+    const std::string prefix = "/controllers/" + std::to_string(options.residual_controller);
+    for (std::size_t i = 0; i < space.size(); ++i) relative_.push_back(space[i].path.substr(prefix.size()));
+    samples_ = static_cast<int>(std::floor(study.simulation.duration / options.sample_step + 1e-9));
+    per_sample_ = options.torque_weight > 0.0 ? 4 : 2;
+  }
+
+  int NumResiduals() const { return static_cast<int>(options_.residual_scenarios.size()) * samples_ * per_sample_; }
+
+  template <typename T>
+  bool operator()(T const* const* u, T* residuals) const {
+    ControllerParams<T> c = CastGains<T>(study_.controllers[options_.residual_controller].params);
+    for (std::size_t i = 0; i < space_.size(); ++i) {
+      if (!SetControllerGain(relative_[i], space_.ToValue(i, u[0][i]), &c)) return false;
+    }
+    if (!IsMdPositiveDefinite(c.pch)) return false;
+    const double w_e = std::sqrt(options_.sample_step);
+    const double w_tau = std::sqrt(options_.torque_weight * options_.sample_step);
+    int k = 0;
+    for (std::size_t s : options_.residual_scenarios) {
+      const ScenarioOptions& scenario = study_.scenarios[s];
+      const SimulationResult<T> run = Simulate<T>(study_.controller_model, c, scenario, study_.simulation);
+      if (run.status != SolverStatus::kOk) return false;
+      const ClosedLoop<T> loop(study_.controller_model, c, scenario);
+      for (int i = 1; i <= samples_; ++i) {
+        const double t = std::min(i * options_.sample_step, study_.simulation.duration);
+        const std::size_t seg = run.solution.Find(t);
+        const Vec4<T> x = run.solution.segments[seg].Evaluate(t);
+        const ReferenceSample ref = EvaluateReference(scenario.reference, t);
+        residuals[k++] = w_e * (x(0) - ref.qd(0));
+        residuals[k++] = w_e * (x(1) - ref.qd(1));
+        if (per_sample_ == 4) {
+          const Vec2<T> tau = loop.AppliedTorque(t, x, run.modes[run.solution.segments[seg].mode]);
+          residuals[k++] = w_tau * tau(0);
+          residuals[k++] = w_tau * tau(1);
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  const Study& study_;
+  const ParameterSpace& space_;
+  OptimizerOptions options_;
+  std::vector<std::string> relative_;
+  int samples_ = 0;
+  int per_sample_ = 2;
+};
+
+class RecordIterations : public ceres::IterationCallback {
+ public:
+  RecordIterations(const Evaluator& evaluator, const std::vector<double>& unit, const TuneControl& control,
+                   std::vector<EvaluationRecord>* records)
+      : evaluator_(evaluator), unit_(unit), control_(control), records_(records) {}
+
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    EvaluationRecord rec;
+    rec.values = evaluator_.space().Values(unit_);
+    rec.result = evaluator_.Evaluate(rec.values);
+    records_->push_back(std::move(rec));
+    if (!best_ || Better(records_->back().result, *best_)) best_ = &records_->back().result;
+    if (control_.progress) control_.progress(static_cast<long>(records_->size()), best_->cost);
+    if (control_.stop && control_.stop->load()) return ceres::SOLVER_ABORT;
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const Evaluator& evaluator_;
+  const std::vector<double>& unit_;
+  const TuneControl& control_;
+  std::vector<EvaluationRecord>* records_;
+  const CostResult* best_ = nullptr;
+};
+
+void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
+                   TuningResult* result) {
+  const ParameterSpace& space = evaluator.space();
+  const std::size_t n = space.size();
+  std::vector<double> unit = space.Units(space.InitialValues());
+  std::vector<EvaluationRecord> records;
+
+  auto* functor = new TrackingResiduals(evaluator.study(), space, tuning.optimizer);
+  const int num_residuals = functor->NumResiduals();
+  // Ceres takes ownership of the functor and the cost function.
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<TrackingResiduals, 12>(functor);
+  cost->AddParameterBlock(static_cast<int>(n));
+  cost->SetNumResiduals(num_residuals);
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, unit.data());
+  for (std::size_t i = 0; i < n; ++i) {
+    problem.SetParameterLowerBound(unit.data(), static_cast<int>(i), 0.0);
+    problem.SetParameterUpperBound(unit.data(), static_cast<int>(i), 1.0);
+  }
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = static_cast<int>(tuning.optimizer.max_iterations);
+  options.update_state_every_iteration = true;
+  options.logging_type = ceres::SILENT;
+  RecordIterations callback(evaluator, unit, control, &records);
+  options.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+
+  // The point Ceres ends at, if the callback did not record it already.
+  const std::vector<double> final_values = space.Values(unit);
+  if (records.empty() || records.back().values != final_values) {
+    EvaluationRecord rec;
+    rec.values = final_values;
+    rec.result = evaluator.Evaluate(rec.values);
+    records.push_back(std::move(rec));
+  }
+  for (std::size_t i = 0; i < records.size(); ++i) records[i].evaluation = static_cast<long>(i) + 1;
+  result->summary.termination_reason = ceres::TerminationTypeToString(summary.termination_type);
+  if (control.stop && control.stop->load() && summary.termination_type == ceres::USER_FAILURE) {
+    result->summary.termination_reason = "interrupted";
+  }
+  result->summary.message = summary.message;
+  result->summary.details = {{"ceres_brief_report", summary.BriefReport()},
+                             {"initial_least_squares_cost", summary.initial_cost},
+                             {"final_least_squares_cost", summary.final_cost},
+                             {"iterations", summary.iterations.size()},
+                             {"residual_evaluations", summary.num_residual_evaluations},
+                             {"jacobian_evaluations", summary.num_jacobian_evaluations},
+                             {"residuals", num_residuals}};
+  result->history = std::move(records);
+}
+
+}  // namespace
+
+TuningResult Tune(const Study& study, const TuneControl& control) {
+  const auto start = std::chrono::steady_clock::now();
+  const TuningOptions& tuning = *study.tuning;
+  const Evaluator evaluator(study);
+  TuningResult result;
+  result.summary.threads = tuning.threads > 0 ? tuning.threads : omp_get_max_threads();
+  result.baseline.values = evaluator.space().InitialValues();
+  result.baseline.result = evaluator.Evaluate(result.baseline.values);
+  if (tuning.optimizer.library == OptimizerLibrary::kCeres) {
+    result.summary.library = "ceres";
+    result.summary.algorithm = "LEVENBERG_MARQUARDT";
+    TuneWithCeres(evaluator, tuning, control, &result);
+  } else {
+    result.summary.library = "nlopt";
+    result.summary.algorithm = tuning.optimizer.algorithm;
+    TuneWithNlopt(evaluator, tuning, control, &result);
+  }
+  const EvaluationRecord* best = BestOf(result.history);
+  result.best = best && Better(best->result, result.baseline.result) ? *best : result.baseline;
+  result.summary.evaluations = static_cast<long>(result.history.size());
+  result.summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace scaratune

@@ -1,0 +1,588 @@
+// Metric definitions (metrics.h) against analytic values.
+//
+// Device: backstepping with an exact model (plant model = controller model,
+// inertia_scale 1, no friction) gives, per joint, exactly linear error dynamics
+//   de1/dt = −k1 e1 + e2,  de2/dt = −k2 e2   (+ M(q)^{-1} tau_dist in de2/dt)
+// with e1 = q − qd, x2d = −k1 e1 + dqd, e2 = dq − x2d, whose solution is
+//   e2(t) = e2(0) exp(−k2 t)
+//   e1(t) = e1(0) exp(−k1 t) + e2(0) (exp(−k1 t) − exp(−k2 t)) / (k2 − k1).
+// From rest, e2(0) = k1 e1(0), so e1(t) = e1(0) g(t) with
+//   g(t) = (k2 exp(−k1 t) − k1 exp(−k2 t)) / (k2 − k1),  g(0) = 1, g decreasing to 0.
+// Every expected value below is computed from these formulas only.
+#include "scaratune/metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "scaratune/report.h"
+#include "scaratune/simulator.h"
+#include "scaratune/spec.h"
+
+namespace scaratune {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Analytic helpers.
+
+struct Gains {
+  double k1, k2;
+};
+
+// g(t) above.
+double G0(const Gains& k, double t) {
+  return (k.k2 * std::exp(-k.k1 * t) - k.k1 * std::exp(-k.k2 * t)) / (k.k2 - k.k1);
+}
+// dg/dt.
+double G0Rate(const Gains& k, double t) {
+  return k.k1 * k.k2 * (std::exp(-k.k2 * t) - std::exp(-k.k1 * t)) / (k.k2 - k.k1);
+}
+// Closed-form integrals of exponentials.
+double IntExp(double a, double x) { return -std::expm1(-a * x) / a; }  // ∫_0^x exp(−a t) dt
+double IntTExp(double a, double x) {                                   // ∫_0^x t exp(−a t) dt
+  return (-std::expm1(-a * x) - a * x * std::exp(-a * x)) / (a * a);
+}
+// ∫_0^x g.
+double IntG(const Gains& k, double x) { return (k.k2 * IntExp(k.k1, x) - k.k1 * IntExp(k.k2, x)) / (k.k2 - k.k1); }
+// ∫_0^x g².
+double IntG2(const Gains& k, double x) {
+  const double d = k.k2 - k.k1;
+  return (k.k2 * k.k2 * IntExp(2 * k.k1, x) - 2 * k.k1 * k.k2 * IntExp(k.k1 + k.k2, x) +
+          k.k1 * k.k1 * IntExp(2 * k.k2, x)) /
+         (d * d);
+}
+// ∫_0^x t g.
+double IntTG(const Gains& k, double x) { return (k.k2 * IntTExp(k.k1, x) - k.k1 * IntTExp(k.k2, x)) / (k.k2 - k.k1); }
+
+// Root of f on [a, b] by bisection (f(a), f(b) of opposite signs), to the last bit.
+double Bisect(const std::function<double(double)>& f, double a, double b) {
+  double fa = f(a);
+  const double fb = f(b);
+  EXPECT_TRUE((fa <= 0.0 && fb >= 0.0) || (fa >= 0.0 && fb <= 0.0)) << "no bracket on [" << a << ", " << b << "]";
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (a + b);
+    if (m <= a || m >= b) break;
+    const double fm = f(m);
+    if ((fm <= 0.0) == (fa <= 0.0)) {
+      a = m;
+      fa = fm;
+    } else {
+      b = m;
+    }
+  }
+  return 0.5 * (a + b);
+}
+
+// Inertia matrix of paper Eq. (1), transcribed from READING.md (not from model.h).
+void PaperInertia(double q2, double M[2][2]) {
+  M[0][0] = 0.006012 * std::cos(q2) - 0.00507 * std::sin(q2) + 0.065;
+  M[0][1] = M[1][0] = 0.003006 * std::cos(q2) - 0.002535 * std::sin(q2) + 0.02934;
+  M[1][1] = 0.02934;
+}
+
+// ---------------------------------------------------------------------------
+// Simulation helpers.
+
+ControllerParams<double> Backstepping(Gains j1, Gains j2) {
+  ControllerParams<double> c;
+  c.type = ControllerType::kBackstepping;
+  c.backstepping.k1 << j1.k1, j2.k1;
+  c.backstepping.k2 << j1.k2, j2.k2;
+  return c;
+}
+
+SimulationOptions TightOptions(double duration) {
+  SimulationOptions o;
+  o.duration = duration;
+  o.integrator.rtol = 1e-10;
+  o.integrator.atol = 1e-12;
+  return o;
+}
+
+ScenarioOptions StepScenario(std::array<double, 2> target, std::array<double, 4> x0) {
+  ScenarioOptions s;
+  s.name = "step";
+  s.reference.type = ReferenceType::kStep;
+  s.reference.target = target;
+  s.initial_state = x0;
+  return s;  // plant: paper model, inertia_scale 1, no friction (defaults)
+}
+
+struct Outcome {
+  SimulationResult<double> result;
+  RunMetrics metrics;
+};
+
+Outcome RunExact(const ScenarioOptions& scenario, const ControllerParams<double>& controller,
+                 const SimulationOptions& sim, const MetricsOptions& mopt = MetricsOptions()) {
+  Outcome out;
+  // Exact model: the controller believes in the plant's own model.
+  out.result = Simulate<double>(scenario.plant.model, controller, scenario, sim);
+  EXPECT_EQ(out.result.status, SolverStatus::kOk) << out.result.message;
+  const ClosedLoop<double> loop(scenario.plant.model, controller, scenario);
+  out.metrics = ComputeMetrics(loop, out.result, mopt);
+  return out;
+}
+
+// |actual − expected| ≤ rel·|expected|.
+void ExpectRel(double actual, double expected, double rel, const std::string& what) {
+  EXPECT_NEAR(actual, expected, rel * std::abs(expected)) << what;
+}
+
+// ---------------------------------------------------------------------------
+
+// Step from rest, two joints with different gains and a negative step on
+// joint 2 from a non-zero start: every step metric against the formulas.
+TEST(MetricsAnalytic, StepFromRestMatchesLinearErrorDynamics) {
+  const Gains k[2] = {{5.0, 40.0}, {4.0, 30.0}};
+  const double T = 1.5;
+  const std::array<double, 2> q0 = {0.0, 0.3};
+  const std::array<double, 2> target = {1.0, -0.2};
+  const Outcome o = RunExact(StepScenario(target, {q0[0], q0[1], 0.0, 0.0}), Backstepping(k[0], k[1]), TightOptions(T));
+  ASSERT_FALSE(o.metrics.has_disturbance);
+
+  for (int j = 0; j < 2; ++j) {
+    SCOPED_TRACE("joint " + std::to_string(j + 1));
+    const JointMetrics& m = o.metrics.joints[j];
+    const double S = target[j] - q0[j];
+    const double A = std::abs(S);
+    // progress (q − q0)/S = 1 − g(t): 10 % at g = 0.9, 90 % at g = 0.1.
+    const double t10 = Bisect([&](double t) { return G0(k[j], t) - 0.9; }, 0.0, T);
+    const double t90 = Bisect([&](double t) { return G0(k[j], t) - 0.1; }, 0.0, T);
+    // g is monotone, so the last exit from the 2 % band is its only crossing.
+    const double ts = Bisect([&](double t) { return G0(k[j], t) - 0.02; }, 0.0, T);
+
+    // 1e-6 relative: the dense output at rtol 1e-10 is accurate to ~1e-9, far
+    // inside this; the metrics' own root finding and quadrature are tighter still.
+    ASSERT_TRUE(m.rise_time.has_value());
+    ExpectRel(*m.rise_time, t90 - t10, 1e-6, "rise_time");
+    ASSERT_TRUE(m.settling_time.has_value());
+    ExpectRel(*m.settling_time, ts, 1e-6, "settling_time");
+    ASSERT_TRUE(m.overshoot.has_value());
+    // Monotone approach: sign(S)(q − target) = −|S| g < 0 throughout, so exactly 0.
+    EXPECT_EQ(*m.overshoot, 0.0);
+    ExpectRel(m.iae, A * IntG(k[j], T), 1e-6, "iae");
+    ExpectRel(m.ise, S * S * IntG2(k[j], T), 1e-6, "ise");
+    ExpectRel(m.itae, A * IntTG(k[j], T), 1e-6, "itae");
+    // |e(0)| = |S| exactly (the initial state is exact).
+    EXPECT_DOUBLE_EQ(m.max_abs_error, A);
+    // sse = |S| g(T) is ~1e-3 rad; 1e-9 rad absolute covers the global error of
+    // q at rtol 1e-10 / atol 1e-12 with |q| ≤ 1.
+    EXPECT_NEAR(m.steady_state_error, A * G0(k[j], T), 1e-9) << "steady_state_error";
+    EXPECT_FALSE(m.peak_deviation.has_value());
+    EXPECT_FALSE(m.recovery_time.has_value());
+    EXPECT_FALSE(m.iae_after.has_value());
+  }
+  EXPECT_GT(o.metrics.control_energy, 0.0);
+}
+
+// A larger settling band moves the settling time to the analytic crossing of the new band.
+TEST(MetricsAnalytic, SettlingTimeFollowsBand) {
+  const Gains k{5.0, 40.0};
+  const double T = 1.5;
+  MetricsOptions mopt;
+  mopt.settling_band = 0.1;
+  const Outcome o = RunExact(StepScenario({1.0, 0.0}, {0, 0, 0, 0}), Backstepping(k, k), TightOptions(T), mopt);
+  const double ts = Bisect([&](double t) { return G0(k, t) - 0.1; }, 0.0, T);
+  ASSERT_TRUE(o.metrics.joints[0].settling_time.has_value());
+  // 1e-6 relative: as in StepFromRestMatchesLinearErrorDynamics.
+  ExpectRel(*o.metrics.joints[0].settling_time, ts, 1e-6, "settling_time, band 0.1");
+}
+
+// Initial velocity so that e1 changes sign: with k1 = 5, k2 = 40, S = 1 and
+// dq1(0) = 75, e2(0) = dq(0) + k1 e1(0) = 70 and
+//   e1(t) = exp(−5t) − 2 exp(−40t),
+// which peaks where exp(35 t) = 16, at e1 = 0.875·16^(−1/7) (overshoot 58.9 %).
+TEST(MetricsAnalytic, OvershootOfSignChangingError) {
+  const Gains k{5.0, 40.0};
+  const double T = 1.5;
+  const Outcome o = RunExact(StepScenario({1.0, 0.0}, {0.0, 0.0, 75.0, 0.0}), Backstepping(k, k), TightOptions(T));
+  const JointMetrics& m = o.metrics.joints[0];
+  const auto e1 = [](double t) { return std::exp(-5.0 * t) - 2.0 * std::exp(-40.0 * t); };
+  const double t_peak = std::log(16.0) / 35.0;
+  const double e_peak = 0.875 * std::pow(16.0, -1.0 / 7.0);
+  ASSERT_NEAR(e1(t_peak), e_peak, 1e-15);  // the two closed forms agree (rounding only)
+
+  ASSERT_TRUE(m.overshoot.has_value());
+  // 1e-6 relative: dense-output accuracy ~1e-9 at rtol 1e-10; the code's maximum search is to ~1e-12.
+  ExpectRel(*m.overshoot, 100.0 * e_peak, 1e-6, "overshoot");
+  // |e1| is largest at t = 0 (1 > 0.589).
+  EXPECT_DOUBLE_EQ(m.max_abs_error, 1.0);
+  // progress = 1 + e1: 10 % at e1 = −0.9, 90 % at e1 = −0.1, both before the peak (e1 increasing there).
+  const double t10 = Bisect([&](double t) { return e1(t) + 0.9; }, 0.0, t_peak);
+  const double t90 = Bisect([&](double t) { return e1(t) + 0.1; }, 0.0, t_peak);
+  ASSERT_TRUE(m.rise_time.has_value());
+  ExpectRel(*m.rise_time, t90 - t10, 1e-6, "rise_time");  // 1e-6: as above
+  // Last exit from |e1| ≤ 0.02 is on the decaying positive tail (e1 decreasing after the peak).
+  const double ts = Bisect([&](double t) { return e1(t) - 0.02; }, t_peak, T);
+  ASSERT_TRUE(m.settling_time.has_value());
+  ExpectRel(*m.settling_time, ts, 1e-6, "settling_time");  // 1e-6: as above
+  // ∫|e1|: e1 < 0 before its zero at ln(2)/35, > 0 after.
+  const double t0 = std::log(2.0) / 35.0;
+  const auto F = [](double t) { return IntExp(5.0, t) - 2.0 * IntExp(40.0, t); };  // ∫_0^t e1
+  const double iae = -F(t0) + (F(T) - F(t0));
+  // 1e-6 relative: quadrature split at the sign change is exact to ~1e-12; dense output ~1e-9.
+  ExpectRel(m.iae, iae, 1e-6, "iae (with a sign change)");
+
+  // Joint 2 stays at rest at its target (S = 0): step metrics are null, errors vanish.
+  const JointMetrics& m2 = o.metrics.joints[1];
+  EXPECT_FALSE(m2.rise_time.has_value());
+  EXPECT_FALSE(m2.settling_time.has_value());
+  EXPECT_FALSE(m2.overshoot.has_value());
+  // Analytically e ≡ 0 for joint 2 (q2 = 0 makes C dq vanish); only rounding remains.
+  EXPECT_LT(m2.max_abs_error, 1e-12);
+  EXPECT_LT(m2.iae, 1e-12);
+}
+
+// The same shape for a negative step (S = −0.5 from q2(0) = 0.3): e1(0) = 0.5 and
+// dq2(0) = −37.5 give e2(0) = −35, so e1(t) = −0.5 (exp(−5t) − 2 exp(−40t)) and
+// sign(S)(q − target) = −e1 peaks at 0.5 · 0.875·16^(−1/7): the same 58.9 %.
+TEST(MetricsAnalytic, OvershootOfNegativeStep) {
+  const Gains k{5.0, 40.0};
+  const Outcome o = RunExact(StepScenario({0.0, -0.2}, {0.0, 0.3, 0.0, -37.5}), Backstepping(k, k), TightOptions(1.5));
+  const JointMetrics& m = o.metrics.joints[1];
+  ASSERT_TRUE(m.overshoot.has_value());
+  // 1e-6 relative: as in OvershootOfSignChangingError.
+  ExpectRel(*m.overshoot, 100.0 * 0.875 * std::pow(16.0, -1.0 / 7.0), 1e-6, "overshoot, negative step");
+  EXPECT_DOUBLE_EQ(m.max_abs_error, 0.5);
+}
+
+// A horizon too short for the 90 % point and for the band: both metrics are null,
+// while the overshoot (0: monotone approach) is still defined.
+TEST(MetricsAnalytic, RiseAndSettlingNullWhenNotReached) {
+  const Gains k{5.0, 40.0};
+  const double T = 0.3;
+  ASSERT_GT(G0(k, T), 0.1);  // progress 1 − g(T) < 90 % at the horizon
+  const Outcome o = RunExact(StepScenario({1.0, 0.0}, {0, 0, 0, 0}), Backstepping(k, k), TightOptions(T));
+  const JointMetrics& m = o.metrics.joints[0];
+  EXPECT_FALSE(m.rise_time.has_value());
+  EXPECT_FALSE(m.settling_time.has_value());
+  ASSERT_TRUE(m.overshoot.has_value());
+  EXPECT_EQ(*m.overshoot, 0.0);
+  const nlohmann::json j = ToJson(m);
+  EXPECT_TRUE(j.at("rise_time").is_null());
+  EXPECT_TRUE(j.at("settling_time").is_null());
+}
+
+// Peak torque of a step from rest. With q2 ≡ 0 (joint 2 at rest at its target)
+// C(q, dq) dq = 0 for the paper model (every entry carries sin q2), so
+// tau = M(0) [ddq1, 0]ᵀ with ddq1 = d²e1/dt² = −S k1 k2 (k1 e^{−k1 t} − k2 e^{−k2 t})/(k2 − k1).
+// |k1 e^{−k1 t} − k2 e^{−k2 t}| starts at k2 − k1 and its later positive lobe
+// stays below k1, so for k2 − k1 > k1 the peak is at t = 0:
+// |tau_j|max = |M_j1(0)| k1 k2 |S|.
+TEST(MetricsAnalytic, PeakTorqueOfStepIsInitialTorque) {
+  const Gains k{5.0, 40.0};
+  ASSERT_GT(k.k2 - k.k1, k.k1);  // the condition for the t = 0 peak
+  const double S = 0.8;
+  const Outcome o = RunExact(StepScenario({S, 0.0}, {0, 0, 0, 0}), Backstepping(k, k), TightOptions(1.0));
+  double M[2][2];
+  PaperInertia(0.0, M);
+  // 1e-9 relative: the peak is attained at t = 0, where the state is exact; only rounding differs.
+  ExpectRel(o.metrics.joints[0].peak_torque, M[0][0] * k.k1 * k.k2 * S, 1e-9, "peak_torque 1");
+  ExpectRel(o.metrics.joints[1].peak_torque, M[1][0] * k.k1 * k.k2 * S, 1e-9, "peak_torque 2");
+  // S_2 = 0: no step metrics for joint 2.
+  EXPECT_FALSE(o.metrics.joints[1].rise_time.has_value());
+  EXPECT_FALSE(o.metrics.joints[1].settling_time.has_value());
+  EXPECT_FALSE(o.metrics.joints[1].overshoot.has_value());
+}
+
+// Constant torque: with a tiny torque limit both joints saturate for the
+// whole run, so |tau_j| = limit_j and control_energy = (l1² + l2²) T.
+TEST(MetricsAnalytic, ControlEnergyOfSaturatedTorque) {
+  const Gains k{5.0, 40.0};
+  const double T = 1.0;
+  const std::array<double, 2> limit = {1e-3, 2e-3};
+  ScenarioOptions s = StepScenario({1.0, 1.0}, {0, 0, 0, 0});
+  s.actuator.torque_limit = limit;
+  const ControllerParams<double> c = Backstepping(k, k);
+  const Outcome o = RunExact(s, c, TightOptions(T));
+
+  // Check the assumption on the computed trajectory: the unsaturated law stays beyond the limit.
+  const DenseSolution<double, 4>& sol = o.result.solution;
+  for (int i = 0; i <= 2000; ++i) {
+    const double t = T * i / 2000.0;
+    const Eigen::Vector4d x = sol.Evaluate(t);
+    ControllerInput<double> in;
+    in.q = x.head<2>();
+    in.dq = x.tail<2>();
+    in.ref = EvaluateReference(s.reference, t);
+    const Eigen::Vector2d raw = ControllerTorque(s.plant.model, c, t, c.t1, in);
+    ASSERT_GT(std::abs(raw(0)), limit[0]) << "joint 1 leaves saturation at t = " << t;
+    ASSERT_GT(std::abs(raw(1)), limit[1]) << "joint 2 leaves saturation at t = " << t;
+  }
+  // Clamp returns the limit itself.
+  EXPECT_EQ(o.metrics.joints[0].peak_torque, limit[0]);
+  EXPECT_EQ(o.metrics.joints[1].peak_torque, limit[1]);
+  // 1e-12 relative: Gauss quadrature of a constant is exact up to summation rounding over the steps.
+  ExpectRel(o.metrics.control_energy, (limit[0] * limit[0] + limit[1] * limit[1]) * T, 1e-12, "control_energy");
+}
+
+// Cosine reference, exact model, start off the reference: the error obeys the
+// same linear dynamics (e1(0) = q(0) − qd(0), dqd(0) = 0 so e2(0) = k1 e1(0)),
+// so iae = |e1(0)| ∫g; step metrics are null for a non-step reference.
+TEST(MetricsAnalytic, CosineReferenceErrorAndNullStepMetrics) {
+  const Gains k{5.0, 40.0};
+  const double T = 1.5;
+  ScenarioOptions s;
+  s.name = "track";
+  s.reference.type = ReferenceType::kCosine;  // qd = (1, 0.5) − (1, 0.5) cos(π t): qd(0) = 0
+  s.initial_state = {0.1, -0.05, 0.0, 0.0};
+  const Outcome o = RunExact(s, Backstepping(k, k), TightOptions(T));
+  const double e0[2] = {0.1, -0.05};
+  for (int j = 0; j < 2; ++j) {
+    SCOPED_TRACE("joint " + std::to_string(j + 1));
+    const JointMetrics& m = o.metrics.joints[j];
+    EXPECT_FALSE(m.rise_time.has_value());
+    EXPECT_FALSE(m.settling_time.has_value());
+    EXPECT_FALSE(m.overshoot.has_value());
+    // 1e-6 relative: dense output at rtol 1e-10 (|q| ≤ 2 here).
+    ExpectRel(m.iae, std::abs(e0[j]) * IntG(k, T), 1e-6, "iae");
+    ExpectRel(m.ise, e0[j] * e0[j] * IntG2(k, T), 1e-6, "ise");
+    ExpectRel(m.itae, std::abs(e0[j]) * IntTG(k, T), 1e-6, "itae");
+    EXPECT_DOUBLE_EQ(m.max_abs_error, std::abs(e0[j]));
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Disturbances. At rest at the target q = 0 the closed loop stays exactly at
+// rest until a torque d enters joint 1 at t_d. To first order in the (tiny)
+// displacement of q2, M(q)^{-1} ≈ M(0)^{-1}, so de2/dt = −k2 e2 + w_j with
+// w = M(0)^{-1} [d, 0]ᵀ, and for τ = t − t_d:
+//   e_j = w_j/(k1 k2) · (1 − g(τ))               while the torque acts,
+//   e_j = w_j/(k1 k2) · (g(τ − Δ) − g(τ))        after a pulse of length Δ.
+// Accuracy of these formulas: |q2| ≤ 1.6e-5 rad, and w_j(q2) = (M(q2)^{-1} [d, 0]ᵀ)_j
+// changes with q2 by d ln|w_1|/dq2 ≈ −0.015 and d ln|w_2|/dq2 ≈ −0.093 per rad at
+// q2 = 0 (from the coefficients of M), so the first-order model is off by
+// ≤ 0.093 · 1.6e-5 ≈ 1.5e-6 relative.
+
+constexpr double kDist = 1e-4;  // N·m
+constexpr double kTd = 0.5, kTe = 0.7, kHorizon = 2.0;
+constexpr double kLinearRel = 1e-5;  // ~7x the 1.5e-6 first-order modelling error estimated above
+
+std::array<double, 2> DisturbanceGain() {  // w / d
+  double M[2][2];
+  PaperInertia(0.0, M);
+  const double det = M[0][0] * M[1][1] - M[0][1] * M[1][0];
+  return {M[1][1] / det, -M[1][0] / det};
+}
+
+ScenarioOptions RestWithDisturbance(std::optional<double> end) {
+  ScenarioOptions s = StepScenario({0.0, 0.0}, {0, 0, 0, 0});
+  Disturbance d;
+  d.joint = 0;
+  d.start = kTd;
+  d.end = end;
+  d.torque = kDist;
+  s.disturbances.push_back(d);
+  return s;
+}
+
+SimulationOptions DisturbanceOptions() {
+  SimulationOptions o = TightOptions(kHorizon);
+  o.integrator.atol = 1e-16;  // the state is ~1e-5 rad: keep its relative accuracy ~1e-9
+  return o;
+}
+
+TEST(MetricsDisturbance, PulseRecoversWithAnalyticMetrics) {
+  const Gains k{5.0, 40.0};
+  MetricsOptions mopt;
+  mopt.disturbance_band = 1e-6;  // rad
+  const Outcome o = RunExact(RestWithDisturbance(kTe), Backstepping(k, k), DisturbanceOptions(), mopt);
+  ASSERT_TRUE(o.metrics.has_disturbance);
+  const double Delta = kTe - kTd, Tr = kHorizon - kTd;
+  const auto h = [&](double tau) { return tau <= Delta ? 1.0 - G0(k, tau) : G0(k, tau - Delta) - G0(k, tau); };
+  // The peak of h is after the pulse, where h' = g'(τ − Δ) − g'(τ) changes sign.
+  const double tau_peak = Bisect([&](double tau) { return G0Rate(k, tau - Delta) - G0Rate(k, tau); }, Delta, Tr);
+  const double h_peak = h(tau_peak);
+  const double h_integral = Delta - IntG(k, Tr) + IntG(k, Tr - Delta);  // ∫_0^Tr h
+  const std::array<double, 2> wd = DisturbanceGain();
+  // Premise of the first-order model: q2 (equal to its error, target 0) stays within 1.6e-5 rad.
+  ASSERT_LE(o.metrics.joints[1].max_abs_error, 1.6e-5);
+  for (int j = 0; j < 2; ++j) {
+    SCOPED_TRACE("joint " + std::to_string(j + 1));
+    const JointMetrics& m = o.metrics.joints[j];
+    const double scale = std::abs(wd[j] * kDist) / (k.k1 * k.k2);
+    ASSERT_GT(scale * h_peak, 2.0 * mopt.disturbance_band);  // the band is really left
+    ASSERT_TRUE(m.peak_deviation && m.recovery_time && m.iae_after);
+    ExpectRel(*m.peak_deviation, scale * h_peak, kLinearRel, "peak_deviation");
+    ExpectRel(*m.iae_after, scale * h_integral, kLinearRel, "iae_after");
+    // Re-entry into the band on the decaying tail (h decreasing after its peak).
+    const double level = mopt.disturbance_band / scale;
+    ASSERT_LT(h(Tr), level);
+    const double tau_rec = Bisect([&](double tau) { return h(tau) - level; }, tau_peak, Tr);
+    // On the tail e ∝ exp(−k1 τ): a relative error ε of h moves the crossing by ε/k1 s.
+    EXPECT_NEAR(*m.recovery_time, tau_rec, kLinearRel / k.k1) << "recovery_time";
+    // e ≡ 0 exactly before t_d, so the whole-run integral equals the one after t_d.
+    EXPECT_DOUBLE_EQ(m.iae, *m.iae_after);
+    EXPECT_DOUBLE_EQ(m.max_abs_error, *m.peak_deviation);
+    // S = 0: no step metrics.
+    EXPECT_FALSE(m.rise_time.has_value());
+  }
+  // JSON: the disturbance keys appear, with numbers.
+  const nlohmann::json j = ToJson(o.metrics.joints[0]);
+  EXPECT_TRUE(j.at("peak_deviation").is_number());
+  EXPECT_TRUE(j.at("recovery_time").is_number());
+  EXPECT_TRUE(j.at("iae_after").is_number());
+}
+
+TEST(MetricsDisturbance, PersistentDisturbanceNeverRecovers) {
+  const Gains k{5.0, 40.0};
+  MetricsOptions mopt;
+  mopt.disturbance_band = 1e-6;  // rad, below the final offset w/(k1 k2)(1 − g) ≈ 1.4e-5 rad
+  const Outcome o = RunExact(RestWithDisturbance(std::nullopt), Backstepping(k, k), DisturbanceOptions(), mopt);
+  const double Tr = kHorizon - kTd;
+  const std::array<double, 2> wd = DisturbanceGain();
+  // Premise of the first-order model: q2 (equal to its error, target 0) stays within 1.6e-5 rad.
+  ASSERT_LE(o.metrics.joints[1].max_abs_error, 1.6e-5);
+  for (int j = 0; j < 2; ++j) {
+    SCOPED_TRACE("joint " + std::to_string(j + 1));
+    const JointMetrics& m = o.metrics.joints[j];
+    const double scale = std::abs(wd[j] * kDist) / (k.k1 * k.k2);
+    ASSERT_GT(scale * (1.0 - G0(k, Tr)), 5.0 * mopt.disturbance_band);  // ends well outside the band
+    EXPECT_FALSE(m.recovery_time.has_value());
+    ASSERT_TRUE(m.peak_deviation && m.iae_after);
+    // 1 − g increases monotonically: the peak is at the horizon.
+    ExpectRel(*m.peak_deviation, scale * (1.0 - G0(k, Tr)), kLinearRel, "peak_deviation");
+    ExpectRel(*m.iae_after, scale * (Tr - IntG(k, Tr)), kLinearRel, "iae_after");
+    ExpectRel(m.steady_state_error, scale * (1.0 - G0(k, Tr)), kLinearRel, "steady_state_error");
+  }
+  const nlohmann::json j = ToJson(o.metrics.joints[0]);
+  ASSERT_TRUE(j.contains("recovery_time"));
+  EXPECT_TRUE(j.at("recovery_time").is_null());
+  EXPECT_TRUE(j.at("iae_after").is_number());
+}
+
+// If |e| never leaves a (wide) band after t_d, it "holds to the end" from t_d: recovery 0.
+TEST(MetricsDisturbance, NeverLeavingTheBandMeansZeroRecovery) {
+  const Gains k{5.0, 40.0};
+  MetricsOptions mopt;
+  mopt.disturbance_band = 1.0;  // rad, far above any deviation (~1e-5 rad)
+  const Outcome o = RunExact(RestWithDisturbance(kTe), Backstepping(k, k), DisturbanceOptions(), mopt);
+  for (int j = 0; j < 2; ++j) {
+    ASSERT_TRUE(o.metrics.joints[j].recovery_time.has_value());
+    EXPECT_EQ(*o.metrics.joints[j].recovery_time, 0.0);
+  }
+}
+
+TEST(MetricsDisturbance, AbsentWithoutDisturbance) {
+  const Gains k{5.0, 40.0};
+  const Outcome o = RunExact(StepScenario({1.0, 0.5}, {0, 0, 0, 0}), Backstepping(k, k), TightOptions(0.5));
+  EXPECT_FALSE(o.metrics.has_disturbance);
+  for (int j = 0; j < 2; ++j) {
+    const JointMetrics& m = o.metrics.joints[j];
+    EXPECT_FALSE(m.peak_deviation.has_value());
+    EXPECT_FALSE(m.recovery_time.has_value());
+    EXPECT_FALSE(m.iae_after.has_value());
+    const nlohmann::json js = ToJson(m);
+    EXPECT_FALSE(js.contains("peak_deviation"));
+    EXPECT_FALSE(js.contains("recovery_time"));
+    EXPECT_FALSE(js.contains("iae_after"));
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Metrics are computed on the dense solution: the CSV grid (output_step) must
+// not change any of them. Run through the whole study pipeline (spec → runs →
+// metrics) with the paper's hybrid controller, a disturbance and a tracking scenario.
+
+nlohmann::json StudyWithOutputStep(double output_step) {
+  nlohmann::json doc = nlohmann::json::parse(R"({
+    "name": "grid",
+    "simulation": {"duration": 0.8, "rtol": 1e-7, "atol": 1e-10},
+    "scenarios": [
+      {"name": "step", "reference": {"type": "step", "target": [1, 1]},
+       "disturbances": [{"joint": 1, "start": 0.5, "end": 0.6, "torque": 0.2}]},
+      {"name": "track", "reference": {"type": "cosine"}}
+    ],
+    "controllers": [
+      {"type": "hybrid"},
+      {"type": "backstepping", "name": "bs_soft", "k1": [20, 20], "k2": [400, 400]}
+    ]})");
+  doc["simulation"]["output_step"] = output_step;
+  return doc;
+}
+
+TEST(MetricsInvariance, OutputStepDoesNotChangeMetrics) {
+  const Study fine = ParseStudy(StudyWithOutputStep(1e-4), "fine.json");
+  const Study coarse = ParseStudy(StudyWithOutputStep(1e-2), "coarse.json");
+  ASSERT_EQ(fine.simulation.output_step, 1e-4);
+  ASSERT_EQ(coarse.simulation.output_step, 1e-2);
+  const std::vector<RunRecord> a = SimulateStudy(fine, 2);
+  const std::vector<RunRecord> b = SimulateStudy(coarse, 2);
+  ASSERT_EQ(a.size(), 4u);
+  ASSERT_EQ(b.size(), a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    SCOPED_TRACE("run " + std::to_string(i));
+    ASSERT_EQ(a[i].result.status, SolverStatus::kOk) << a[i].result.message;
+    ASSERT_TRUE(a[i].metrics && b[i].metrics);
+    for (int j = 0; j < 2; ++j) {
+      for (const char* name : JointMetricNames()) {
+        const std::optional<double> va = MetricValue(*a[i].metrics, name, j);
+        const std::optional<double> vb = MetricValue(*b[i].metrics, name, j);
+        ASSERT_EQ(va.has_value(), vb.has_value()) << name;
+        // Bitwise: the same dense solution, the same quadrature; nothing depends on the grid.
+        if (va) EXPECT_EQ(*va, *vb) << name << " joint " << j + 1;
+      }
+    }
+    EXPECT_EQ(a[i].metrics->control_energy, b[i].metrics->control_energy);
+    EXPECT_GT(a[i].metrics->control_energy, 0.0);
+  }
+  // The disturbed step scenario has its disturbance metrics.
+  EXPECT_TRUE(a[0].metrics->joints[0].iae_after.has_value());
+}
+
+// ---------------------------------------------------------------------------
+// Small API contracts.
+
+TEST(MetricsApi, MetricValueNamesEveryField) {
+  RunMetrics m;
+  for (int j = 0; j < 2; ++j) {
+    JointMetrics& jm = m.joints[j];
+    const double b = 100.0 * (j + 1);
+    jm.rise_time = b + 1;
+    jm.settling_time = b + 2;
+    jm.overshoot = b + 3;
+    jm.steady_state_error = b + 4;
+    jm.max_abs_error = b + 5;
+    jm.iae = b + 6;
+    jm.ise = b + 7;
+    jm.itae = b + 8;
+    jm.peak_torque = b + 9;
+    jm.peak_deviation = b + 10;
+    jm.recovery_time = b + 11;
+    jm.iae_after = b + 12;
+  }
+  m.control_energy = 7.5;
+  const auto& names = JointMetricNames();
+  for (int j = 0; j < 2; ++j) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      const std::optional<double> v = MetricValue(m, names[i], j);
+      ASSERT_TRUE(v.has_value()) << names[i];
+      EXPECT_EQ(*v, 100.0 * (j + 1) + static_cast<double>(i + 1)) << names[i];
+    }
+  }
+  EXPECT_EQ(MetricValue(m, "control_energy", 0), 7.5);
+  EXPECT_FALSE(MetricValue(m, "no_such_metric", 0).has_value());
+}
+
+TEST(MetricsApi, OptionsValidation) {
+  std::string error;
+  EXPECT_TRUE(MetricsOptions().IsValid(&error));
+  MetricsOptions m;
+  m.settling_band = 0.0;
+  EXPECT_FALSE(m.IsValid(&error));
+  m.settling_band = 1.0;
+  EXPECT_FALSE(m.IsValid(&error));
+  m = MetricsOptions();
+  m.disturbance_band = 0.0;
+  EXPECT_FALSE(m.IsValid(&error));
+  m.disturbance_band = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(m.IsValid(&error));
+}
+
+}  // namespace
+}  // namespace scaratune

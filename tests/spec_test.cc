@@ -1,0 +1,590 @@
+// Study files (spec.h): defaults, strict validation with located errors, round trips.
+// Expected defaults are the paper's values as recorded in ../shared/paper/READING.md.
+#include "scaratune/spec.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace scaratune {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kFile = "studies/under_test.json";
+
+// The smallest valid study: one step scenario, one hybrid controller.
+json Minimal() {
+  return json::parse(R"({
+    "scenarios": [{"name": "s", "reference": {"type": "step"}}],
+    "controllers": [{"type": "hybrid"}]
+  })");
+}
+
+// Parses `doc` expecting a SpecError at `pointer` whose message names the
+// file, the pointer and `shown` (the offending value or key as written).
+::testing::AssertionResult FailsAt(const json& doc, const std::string& pointer, const std::string& shown) {
+  try {
+    ParseStudy(doc, kFile);
+  } catch (const SpecError& e) {
+    const std::string what = e.what();
+    if (e.pointer() != pointer) {
+      return ::testing::AssertionFailure()
+             << "pointer() is \"" << e.pointer() << "\", expected \"" << pointer << "\"; what(): " << what;
+    }
+    if (e.file() != kFile) return ::testing::AssertionFailure() << "file() is \"" << e.file() << "\"";
+    for (const std::string& part : {std::string(kFile), pointer, shown}) {
+      if (what.find(part) == std::string::npos) {
+        return ::testing::AssertionFailure() << "what() lacks \"" << part << "\": " << what;
+      }
+    }
+    return ::testing::AssertionSuccess() << what;
+  } catch (const std::exception& e) {
+    return ::testing::AssertionFailure() << "threw a non-SpecError: " << e.what();
+  }
+  return ::testing::AssertionFailure() << "no error for " << doc.dump();
+}
+
+// A modification of the minimal study.
+json With(const std::function<void(json&)>& edit) {
+  json doc = Minimal();
+  edit(doc);
+  return doc;
+}
+
+json& Scenario(json& doc) { return doc["scenarios"][0]; }
+json& Controller(json& doc) { return doc["controllers"][0]; }
+
+json OneDisturbance(json d) { return json::array({d}); }
+
+// ---------------------------------------------------------------------------
+// Defaults.
+
+TEST(SpecDefaults, HybridControllerHasPaperGains) {
+  const Study s = ParseStudy(Minimal(), kFile);
+  ASSERT_EQ(s.controllers.size(), 1u);
+  const ControllerSpec& c = s.controllers[0];
+  EXPECT_EQ(c.name, "hybrid");  // a controller without a name is named after its type
+  const ControllerParams<double>& p = c.params;
+  EXPECT_EQ(p.type, ControllerType::kHybrid);
+  // READING.md, "PCH controller": K_P = (200000, 20000), K_D = (10000, 1), a = (0.05, 1e-4, 1e-4).
+  EXPECT_EQ(p.pch.KP(0), 200000.0);
+  EXPECT_EQ(p.pch.KP(1), 20000.0);
+  EXPECT_EQ(p.pch.KD(0), 10000.0);
+  EXPECT_EQ(p.pch.KD(1), 1.0);
+  EXPECT_EQ(p.pch.a(0), 0.05);
+  EXPECT_EQ(p.pch.a(1), 1e-4);
+  EXPECT_EQ(p.pch.a(2), 1e-4);
+  // "Backstepping controller": k1 = 1000, k2 = 200000 for both joints.
+  EXPECT_EQ(p.backstepping.k1(0), 1000.0);
+  EXPECT_EQ(p.backstepping.k1(1), 1000.0);
+  EXPECT_EQ(p.backstepping.k2(0), 200000.0);
+  EXPECT_EQ(p.backstepping.k2(1), 200000.0);
+  // "Hybrid law": T_C = 0.3 s, t1 = 1e-4 s, no β.
+  EXPECT_EQ(p.T_C, 0.3);
+  EXPECT_EQ(p.t1, 1e-4);
+  EXPECT_FALSE(p.beta.has_value());
+}
+
+TEST(SpecDefaults, BacksteppingAndPchControllersHavePaperGains) {
+  const Study s = ParseStudy(With([](json& d) {
+                               d["controllers"] = json::array({{{"type", "backstepping"}}, {{"type", "pch"}}});
+                             }),
+                             kFile);
+  ASSERT_EQ(s.controllers.size(), 2u);
+  EXPECT_EQ(s.controllers[0].name, "backstepping");
+  EXPECT_EQ(s.controllers[0].params.type, ControllerType::kBackstepping);
+  EXPECT_EQ(s.controllers[0].params.backstepping.k1(1), 1000.0);
+  EXPECT_EQ(s.controllers[0].params.backstepping.k2(0), 200000.0);
+  EXPECT_EQ(s.controllers[1].name, "pch");
+  EXPECT_EQ(s.controllers[1].params.type, ControllerType::kPch);
+  EXPECT_EQ(s.controllers[1].params.pch.KP(1), 20000.0);
+  EXPECT_EQ(s.controllers[1].params.pch.KD(0), 10000.0);
+  EXPECT_EQ(s.controllers[1].params.pch.a(0), 0.05);
+}
+
+TEST(SpecDefaults, PlantScenarioAndHorizonAreThePapers) {
+  const Study s = ParseStudy(Minimal(), kFile);
+  // The printed model, no mismatch, no friction.
+  EXPECT_EQ(s.plant.model, ModelType::kPaper);
+  EXPECT_EQ(s.controller_model, ModelType::kPaper);
+  EXPECT_EQ(s.plant.inertia_scale, 1.0);
+  EXPECT_EQ(s.plant.viscous_friction, (std::array<double, 2>{0.0, 0.0}));
+  EXPECT_EQ(s.plant.coulomb_friction, (std::array<double, 2>{0.0, 0.0}));
+  // Section V: step to qd = (1, 1) rad from rest at q = 0, horizon 2 s.
+  EXPECT_EQ(s.simulation.duration, 2.0);
+  ASSERT_EQ(s.scenarios.size(), 1u);
+  const ScenarioOptions& sc = s.scenarios[0];
+  EXPECT_EQ(sc.reference.type, ReferenceType::kStep);
+  EXPECT_EQ(sc.reference.target, (std::array<double, 2>{1.0, 1.0}));
+  EXPECT_EQ(sc.initial_state, (std::array<double, 4>{0.0, 0.0, 0.0, 0.0}));
+  EXPECT_TRUE(sc.disturbances.empty());
+  EXPECT_FALSE(sc.actuator.torque_limit.has_value());
+  EXPECT_FALSE(sc.actuator.sample_time.has_value());
+  EXPECT_EQ(sc.plant.model, ModelType::kPaper);
+}
+
+TEST(SpecDefaults, CosineReferenceIsThePapersTracking) {
+  const Study s = ParseStudy(With([](json& d) { Scenario(d)["reference"] = {{"type", "cosine"}}; }), kFile);
+  const ReferenceOptions& r = s.scenarios[0].reference;
+  // q1d = 1 − cos(πt), q2d = 0.5 − 0.5 cos(πt).
+  EXPECT_EQ(r.type, ReferenceType::kCosine);
+  EXPECT_EQ(r.offset, (std::array<double, 2>{1.0, 0.5}));
+  EXPECT_EQ(r.amplitude, (std::array<double, 2>{1.0, 0.5}));
+  EXPECT_EQ(r.omega, M_PI);
+}
+
+TEST(SpecDefaults, ControllerModelFollowsPlantUnlessGiven) {
+  const Study consistent = ParseStudy(With([](json& d) { d["plant"] = {{"model", "consistent"}}; }), kFile);
+  EXPECT_EQ(consistent.plant.model, ModelType::kConsistent);
+  EXPECT_EQ(consistent.controller_model, ModelType::kConsistent);
+  EXPECT_EQ(consistent.scenarios[0].plant.model, ModelType::kConsistent);
+
+  const Study mismatch = ParseStudy(With([](json& d) {
+                                      d["plant"] = {{"model", "consistent"}};
+                                      d["controller_model"] = "paper";
+                                    }),
+                                    kFile);
+  EXPECT_EQ(mismatch.plant.model, ModelType::kConsistent);
+  EXPECT_EQ(mismatch.controller_model, ModelType::kPaper);
+}
+
+TEST(SpecDefaults, ScenarioPlantOverridesOnlyWhatItNames) {
+  const Study s =
+      ParseStudy(With([](json& d) {
+                   d["plant"] = {{"inertia_scale", 1.2}, {"coulomb_friction", {0.01, 0.02}}};
+                   d["scenarios"].push_back({{"name", "rough"},
+                                             {"reference", {{"type", "step"}}},
+                                             {"plant", {{"viscous_friction", {0.1, 0.2}}, {"model", "consistent"}}}});
+                 }),
+                 kFile);
+  ASSERT_EQ(s.scenarios.size(), 2u);
+  const PlantOptions& plain = s.scenarios[0].plant;
+  const PlantOptions& rough = s.scenarios[1].plant;
+  EXPECT_EQ(plain.inertia_scale, 1.2);
+  EXPECT_EQ(plain.viscous_friction, (std::array<double, 2>{0.0, 0.0}));
+  EXPECT_EQ(plain.model, ModelType::kPaper);
+  EXPECT_EQ(rough.inertia_scale, 1.2);                                     // inherited
+  EXPECT_EQ(rough.coulomb_friction, (std::array<double, 2>{0.01, 0.02}));  // inherited
+  EXPECT_EQ(rough.viscous_friction, (std::array<double, 2>{0.1, 0.2}));    // overridden
+  EXPECT_EQ(rough.model, ModelType::kConsistent);                          // overridden
+  EXPECT_EQ(s.controller_model, ModelType::kPaper);  // follows the study's plant, not a scenario's
+}
+
+TEST(SpecDefaults, NullMeansAbsent) {
+  const Study s = ParseStudy(With([](json& d) {
+                               d["simulation"] = {{"duration", nullptr}};
+                               Scenario(d)["torque_limit"] = nullptr;
+                               Controller(d)["beta"] = nullptr;
+                             }),
+                             kFile);
+  EXPECT_EQ(s.simulation.duration, 2.0);
+  EXPECT_FALSE(s.scenarios[0].actuator.torque_limit.has_value());
+  EXPECT_FALSE(s.controllers[0].params.beta.has_value());
+}
+
+TEST(SpecDefaults, NameFromFileStemAndSourceKept) {
+  const json doc = Minimal();
+  const Study s = ParseStudy(doc, "some/dir/my_study.json");
+  EXPECT_EQ(s.name, "my_study");
+  EXPECT_EQ(s.file, "some/dir/my_study.json");
+  EXPECT_EQ(s.source, doc);
+  EXPECT_EQ(ParseStudy(With([](json& d) { d["name"] = "named"; }), kFile).name, "named");
+}
+
+TEST(SpecDefaults, ExplicitValuesAreRead) {
+  const Study s = ParseStudy(
+      With([](json& d) {
+        d["simulation"] = {
+            {"duration", 0.5}, {"output_step", 0.001}, {"rtol", 1e-8}, {"atol", 1e-11}, {"max_steps", 1234}};
+        d["metrics"] = {{"settling_band", 0.05}, {"disturbance_band", 0.002}};
+        Scenario(d)["reference"] = {{"type", "step"}, {"target", {0.3, -0.4}}};
+        Scenario(d)["initial_state"] = {0.1, 0.2, 0.3, 0.4};
+        Scenario(d)["disturbances"] = OneDisturbance({{"joint", 2}, {"start", 0.1}, {"end", 0.2}, {"torque", -0.5}});
+        Scenario(d)["torque_limit"] = {3.0, 4.0};
+        Scenario(d)["sample_time"] = 0.001;
+        Controller(d) = {{"type", "hybrid"},
+                         {"name", "h1"},
+                         {"T_C", 0.05},
+                         {"t1", 0.01},
+                         {"beta", 0.02},
+                         {"pch", {{"KP", {1, 2}}, {"KD", {3, 4}}, {"a", {0.5, 0.01, 0.2}}}},
+                         {"backstepping", {{"k1", {5, 6}}, {"k2", {7, 8}}}}};
+      }),
+      kFile);
+  EXPECT_EQ(s.simulation.duration, 0.5);
+  EXPECT_EQ(s.simulation.output_step, 0.001);
+  EXPECT_EQ(s.simulation.integrator.rtol, 1e-8);
+  EXPECT_EQ(s.simulation.integrator.atol, 1e-11);
+  EXPECT_EQ(s.simulation.integrator.max_steps, 1234);
+  EXPECT_EQ(s.metrics.settling_band, 0.05);
+  EXPECT_EQ(s.metrics.disturbance_band, 0.002);
+  const ScenarioOptions& sc = s.scenarios[0];
+  EXPECT_EQ(sc.reference.target, (std::array<double, 2>{0.3, -0.4}));
+  EXPECT_EQ(sc.initial_state, (std::array<double, 4>{0.1, 0.2, 0.3, 0.4}));
+  ASSERT_EQ(sc.disturbances.size(), 1u);
+  EXPECT_EQ(sc.disturbances[0].joint, 1);  // 1-based in the file, 0-based in the struct
+  EXPECT_EQ(sc.disturbances[0].start, 0.1);
+  EXPECT_EQ(sc.disturbances[0].end, 0.2);
+  EXPECT_EQ(sc.disturbances[0].torque, -0.5);
+  EXPECT_EQ(sc.actuator.torque_limit, (std::array<double, 2>{3.0, 4.0}));
+  EXPECT_EQ(sc.actuator.sample_time, 0.001);
+  const ControllerParams<double>& p = s.controllers[0].params;
+  EXPECT_EQ(s.controllers[0].name, "h1");
+  EXPECT_EQ(p.T_C, 0.05);
+  EXPECT_EQ(p.t1, 0.01);
+  EXPECT_EQ(p.beta, 0.02);
+  EXPECT_EQ(p.pch.KP(1), 2.0);
+  EXPECT_EQ(p.pch.KD(0), 3.0);
+  EXPECT_EQ(p.pch.a(2), 0.2);
+  EXPECT_EQ(p.backstepping.k1(1), 6.0);
+  EXPECT_EQ(p.backstepping.k2(0), 7.0);
+  // A scalar torque limit applies to both joints.
+  const Study scalar = ParseStudy(With([](json& d) { Scenario(d)["torque_limit"] = 2.5; }), kFile);
+  EXPECT_EQ(scalar.scenarios[0].actuator.torque_limit, (std::array<double, 2>{2.5, 2.5}));
+}
+
+// ---------------------------------------------------------------------------
+// Errors: a SpecError at the right JSON pointer, naming file, pointer and value.
+
+TEST(SpecErrors, UnknownKeysAtEveryLevel) {
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["durashun"] = 2; }), "/durashun", "durashun"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["plant"] = {{"mass", 1}}; }), "/plant/mass", "mass"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["simulation"] = {{"dt", 1e-3}}; }), "/simulation/dt", "dt"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["metrics"] = {{"band", 0.1}}; }), "/metrics/band", "band"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d)["speed"] = 1; }), "/scenarios/0/speed", "speed"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d)["reference"]["omega"] = 1; }), "/scenarios/0/reference/omega",
+                      "omega"));  // omega belongs to the cosine reference only
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Scenario(d)["reference"] = {{"type", "cosine"}, {"target", {1, 1}}};
+                      }),
+                      "/scenarios/0/reference/target", "target"));
+  EXPECT_TRUE(FailsAt(
+      With([](json& d) {
+        Scenario(d)["disturbances"] = OneDisturbance({{"joint", 1}, {"start", 0.1}, {"torque", 1}, {"shape", "step"}});
+      }),
+      "/scenarios/0/disturbances/0/shape", "shape"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d)["plant"] = {{"mass", 1}}; }), "/scenarios/0/plant/mass", "mass"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Controller(d)["k1"] = {1, 1}; }), "/controllers/0/k1", "k1"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d) = {{"type", "backstepping"}, {"KP", {1, 1}}};
+                      }),
+                      "/controllers/0/KP", "KP"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d) = {{"type", "pch"}, {"k2", {1, 1}}};
+                      }),
+                      "/controllers/0/k2", "k2"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Controller(d)["pch"] = {{"Kp", {1, 1}}}; }), "/controllers/0/pch/Kp", "Kp"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d)["backstepping"] = {{"k3", {1, 1}}};
+                      }),
+                      "/controllers/0/backstepping/k3", "k3"));
+}
+
+// RFC 6901: in a JSON pointer "~" is written "~0" and "/" is written "~1",
+// so that the pointer addresses the key and nothing else.
+TEST(SpecErrors, PointerEscapesKeysPerRfc6901) {
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["a/b"] = 1; }), "/a~1b", "a/b"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["m~n"] = 1; }), "/m~0n", "m~n"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["plant"] = {{"x/y", 1}}; }), "/plant/x~1y", "x/y"));
+  // The pointer must resolve, in the document, to the offending member.
+  const json doc = With([](json& d) { Scenario(d)["k/2"] = 7; });
+  try {
+    ParseStudy(doc, kFile);
+    FAIL() << "no error";
+  } catch (const SpecError& e) {
+    EXPECT_EQ(e.pointer(), "/scenarios/0/k~12");
+    const json::json_pointer ptr(e.pointer());
+    EXPECT_TRUE(doc.contains(ptr)) << e.pointer();
+  }
+}
+
+TEST(SpecErrors, WrongTypesAndRanges) {
+  const auto sim = [](json value, const char* key) { return With([&](json& d) { d["simulation"] = {{key, value}}; }); };
+  EXPECT_TRUE(FailsAt(sim("100", "max_steps"), "/simulation/max_steps", "\"100\""));
+  EXPECT_TRUE(FailsAt(sim(10.5, "max_steps"), "/simulation/max_steps", "10.5"));
+  EXPECT_TRUE(FailsAt(sim(-1, "max_steps"), "/simulation/max_steps", "-1"));
+  EXPECT_TRUE(FailsAt(sim(0, "max_steps"), "/simulation/max_steps", "0"));
+  EXPECT_TRUE(FailsAt(sim("2", "duration"), "/simulation/duration", "\"2\""));
+  EXPECT_TRUE(FailsAt(sim(true, "duration"), "/simulation/duration", "true"));
+  EXPECT_TRUE(FailsAt(sim(-1.5, "duration"), "/simulation/duration", "-1.5"));
+  EXPECT_TRUE(FailsAt(sim(0, "duration"), "/simulation/duration", "0"));
+  EXPECT_TRUE(FailsAt(sim(0, "rtol"), "/simulation/rtol", "0"));
+  EXPECT_TRUE(FailsAt(sim(-0.5, "rtol"), "/simulation/rtol", "-0.5"));
+  EXPECT_TRUE(FailsAt(sim(0, "atol"), "/simulation/atol", "0"));
+  EXPECT_TRUE(FailsAt(sim("rk45", "integrator"), "/simulation/integrator", "\"rk45\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        d["simulation"] = {{"duration", 1}, {"output_step", 2}};
+                      }),
+                      "/simulation/output_step", "2"));
+  // A non-finite number can only come from a document built in memory.
+  EXPECT_TRUE(FailsAt(sim(std::numeric_limits<double>::infinity(), "duration"), "/simulation/duration", ""));
+  EXPECT_TRUE(FailsAt(sim(std::nan(""), "rtol"), "/simulation/rtol", ""));
+
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["version"] = 2; }), "/version", "2"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["description"] = 5; }), "/description", "5"));
+  EXPECT_TRUE(FailsAt(json::array({1, 2}), "", "[1,2]"));  // the document itself must be an object
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["name"] = "a b"; }), "/name", "\"a b\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["plant"] = {{"model", "exact"}}; }), "/plant/model", "\"exact\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["plant"] = {{"inertia_scale", 0}}; }), "/plant/inertia_scale", "0"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        d["plant"] = {{"viscous_friction", {0.1, -0.2}}};
+                      }),
+                      "/plant/viscous_friction/1", "-0.2"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["controller_model"] = "ideal"; }), "/controller_model", "\"ideal\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["metrics"] = {{"settling_band", 1.5}}; }), "/metrics/settling_band", "1.5"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Scenario(d)["initial_state"] = {0, 0};
+                      }),
+                      "/scenarios/0/initial_state", "[0,0]"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Scenario(d)["reference"] = {{"target", {1, 1}}};
+                      }),
+                      "/scenarios/0/reference/type", ""));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Scenario(d)["reference"]["target"] = {1, "1"};
+                      }),
+                      "/scenarios/0/reference/target/1", "\"1\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d).erase("name"); }), "/scenarios/0/name", ""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d)["name"] = ".hidden"; }), "/scenarios/0/name", "\".hidden\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Controller(d)["type"] = "pid"; }), "/controllers/0/type", "\"pid\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Controller(d)["T_C"] = 0; }), "/controllers/0/T_C", "0"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Controller(d)["t1"] = -0.1; }), "/controllers/0/t1", "-0.1"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Controller(d)["beta"] = 0; }), "/controllers/0/beta", "0"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d) = {{"type", "backstepping"}, {"k1", {-1, 1}}};
+                      }),
+                      "/controllers/0/k1/0", "-1"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d)["backstepping"] = {{"k2", {1, 2, 3}}};
+                      }),
+                      "/controllers/0/backstepping/k2", "[1,2,3]"));
+}
+
+TEST(SpecErrors, MdMustBePositiveDefinite) {
+  // a1 a3 − a2² = 1 − 4 < 0.
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d)["pch"] = {{"a", {1, 2, 1}}};
+                      }),
+                      "/controllers/0/pch/a", "not positive definite"));
+  // a1 < 0.
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d) = {{"type", "pch"}, {"a", {-0.05, 0, 0.1}}};
+                      }),
+                      "/controllers/0/a", "-0.05"));
+  // Semi-definite (a1 a3 = a2²) is not enough.
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Controller(d)["pch"] = {{"a", {1, 1, 1}}};
+                      }),
+                      "/controllers/0/pch/a", "not positive definite"));
+  // The paper's Md is positive definite: 0.05·1e-4 − 1e-8 > 0.
+  EXPECT_NO_THROW(ParseStudy(With([](json& d) { Controller(d)["pch"] = {{"a", {0.05, 1e-4, 1e-4}}}; }), kFile));
+}
+
+TEST(SpecErrors, ScenariosAndControllersLists) {
+  EXPECT_TRUE(FailsAt(With([](json& d) { d.erase("scenarios"); }), "/scenarios", ""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["scenarios"] = json::array(); }), "/scenarios", "[]"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d.erase("controllers"); }), "/controllers", ""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["controllers"] = "hybrid"; }), "/controllers", "\"hybrid\""));
+  EXPECT_TRUE(
+      FailsAt(With([](json& d) { d["scenarios"].push_back(d["scenarios"][0]); }), "/scenarios/1/name", "\"s\""));
+  // Two unnamed controllers of one type share the default name.
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        d["controllers"].push_back({{"type", "hybrid"}});
+                      }),
+                      "/controllers/1/name", "\"hybrid\""));
+  EXPECT_TRUE(FailsAt(
+      With([](json& d) {
+        d["controllers"] = json::array({{{"type", "pch"}, {"name", "x"}}, {{"type", "backstepping"}, {"name", "x"}}});
+      }),
+      "/controllers/1/name", "\"x\""));
+}
+
+TEST(SpecErrors, Disturbances) {
+  const auto dist = [](json d) { return With([&](json& doc) { Scenario(doc)["disturbances"] = OneDisturbance(d); }); };
+  const std::string p = "/scenarios/0/disturbances/0";
+  EXPECT_TRUE(FailsAt(dist({{"joint", 0}, {"start", 0.1}, {"torque", 1}}), p + "/joint", "0"));
+  EXPECT_TRUE(FailsAt(dist({{"joint", 3}, {"start", 0.1}, {"torque", 1}}), p + "/joint", "3"));
+  EXPECT_TRUE(FailsAt(dist({{"joint", 1.5}, {"start", 0.1}, {"torque", 1}}), p + "/joint", "1.5"));
+  EXPECT_TRUE(FailsAt(dist({{"joint", "1"}, {"start", 0.1}, {"torque", 1}}), p + "/joint", "\"1\""));
+  EXPECT_TRUE(FailsAt(dist({{"start", 0.1}, {"torque", 1}}), p + "/joint", ""));
+  EXPECT_TRUE(FailsAt(dist({{"joint", 1}, {"start", 0.5}, {"end", 0.5}, {"torque", 1}}), p + "/end", "0.5"));
+  EXPECT_TRUE(FailsAt(dist({{"joint", 1}, {"start", 0.5}, {"end", 0.25}, {"torque", 1}}), p + "/end", "0.25"));
+  EXPECT_TRUE(FailsAt(dist({{"joint", 1}, {"start", -0.5}, {"torque", 1}}), p + "/start", "-0.5"));
+  // The default horizon is 2 s: a disturbance starting at 5 s never acts.
+  EXPECT_TRUE(FailsAt(dist({{"joint", 1}, {"start", 5}, {"torque", 1}}), p + "/start", "5"));
+  EXPECT_TRUE(FailsAt(dist({{"joint", 1}, {"start", 0.1}}), p + "/torque", ""));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        Scenario(d)["disturbances"] = {{"joint", 1}};
+                      }),
+                      "/scenarios/0/disturbances", "joint"));
+}
+
+TEST(SpecErrors, Actuator) {
+  const auto limit = [](json v) { return With([&](json& d) { Scenario(d)["torque_limit"] = v; }); };
+  EXPECT_TRUE(FailsAt(limit(0), "/scenarios/0/torque_limit", "0"));
+  EXPECT_TRUE(FailsAt(limit(-2), "/scenarios/0/torque_limit", "-2"));
+  EXPECT_TRUE(FailsAt(limit({1, 0}), "/scenarios/0/torque_limit/1", "0"));
+  EXPECT_TRUE(FailsAt(limit(json::array({1})), "/scenarios/0/torque_limit", "[1]"));
+  EXPECT_TRUE(FailsAt(limit("big"), "/scenarios/0/torque_limit", "\"big\""));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d)["sample_time"] = 0; }), "/scenarios/0/sample_time", "0"));
+}
+
+TEST(SpecErrors, Rk4NeedsAStepAndOnlyRk4TakesOne) {
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["simulation"] = {{"integrator", "rk4"}}; }), "/simulation/step", "step"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["simulation"] = {{"step", 1e-4}}; }), "/simulation/step", "rk4"));
+  EXPECT_TRUE(FailsAt(With([](json& d) {
+                        d["simulation"] = {{"integrator", "rk4"}, {"step", 0}};
+                      }),
+                      "/simulation/step", "0"));
+  const Study s = ParseStudy(With([](json& d) { d["simulation"] = {{"integrator", "rk4"}, {"step", 1e-4}}; }), kFile);
+  EXPECT_EQ(s.simulation.integrator.type, IntegratorType::kRk4);
+  EXPECT_EQ(s.simulation.integrator.rk4_step, 1e-4);
+  // The step budget must cover the fixed steps of the horizon (2 s / 1e-4 s).
+  EXPECT_GE(s.simulation.integrator.max_steps, 20000);
+}
+
+// ---------------------------------------------------------------------------
+// Files.
+
+class SpecFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = ::testing::TempDir() + "scaratune_spec_XXXXXX";
+    std::vector<char> buf(tmpl.begin(), tmpl.end());
+    buf.push_back('\0');
+    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
+    dir_ = buf.data();
+  }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  std::string Write(const std::string& name, const std::string& text) {
+    const std::string path = dir_ + "/" + name;
+    std::ofstream(path) << text;
+    return path;
+  }
+  std::string dir_;
+};
+
+TEST_F(SpecFiles, LoadsAFile) {
+  const std::string path = Write("file_study.json", Minimal().dump(2));
+  const Study s = LoadStudy(path);
+  EXPECT_EQ(s.file, path);
+  EXPECT_EQ(s.name, "file_study");
+  EXPECT_EQ(s.source, Minimal());
+}
+
+TEST_F(SpecFiles, MalformedJsonNamesLineAndColumn) {
+  const std::string path = Write("broken.json", "{\n  \"scenarios\": [\n    {\"name\": \"s\",, }\n  ]\n}\n");
+  try {
+    LoadStudy(path);
+    FAIL() << "no error";
+  } catch (const SpecError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("line 3"), std::string::npos) << what;  // the doubled comma is on line 3
+    EXPECT_NE(what.find("column"), std::string::npos) << what;
+    EXPECT_EQ(e.file(), path);
+  }
+}
+
+TEST_F(SpecFiles, OverflowingNumberIsAnError) {
+  json doc = Minimal();
+  const std::string text = "{\"simulation\": {\"duration\": 1e999}, " + doc.dump().substr(1);
+  const std::string path = Write("huge.json", text);
+  try {
+    LoadStudy(path);
+    FAIL() << "no error for 1e999";
+  } catch (const SpecError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("1e999"), std::string::npos) << what;
+  }
+}
+
+TEST_F(SpecFiles, MissingFileIsASpecError) {
+  const std::string path = dir_ + "/does_not_exist.json";
+  try {
+    LoadStudy(path);
+    FAIL() << "no error";
+  } catch (const SpecError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(SpecFiles, ErrorsNameTheFile) {
+  const std::string path = Write("bad.json", With([](json& d) { d["simulation"] = {{"rtol", 2.5}}; }).dump());
+  try {
+    LoadStudy(path);
+    FAIL() << "no error";
+  } catch (const SpecError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.pointer(), "/simulation/rtol");
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("/simulation/rtol"), std::string::npos) << what;
+    EXPECT_NE(what.find("2.5"), std::string::npos) << what;  // the value found
+  }
+}
+
+// ---------------------------------------------------------------------------
+// ToJson(ControllerSpec) reads back as the same controller.
+
+void ExpectSameController(const ControllerSpec& a, const ControllerSpec& b) {
+  EXPECT_EQ(a.name, b.name);
+  const ControllerParams<double>& p = a.params;
+  const ControllerParams<double>& q = b.params;
+  EXPECT_EQ(p.type, q.type);
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_EQ(p.backstepping.k1(j), q.backstepping.k1(j));
+    EXPECT_EQ(p.backstepping.k2(j), q.backstepping.k2(j));
+    EXPECT_EQ(p.pch.KP(j), q.pch.KP(j));
+    EXPECT_EQ(p.pch.KD(j), q.pch.KD(j));
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(p.pch.a(i), q.pch.a(i));
+  EXPECT_EQ(p.T_C, q.T_C);
+  EXPECT_EQ(p.t1, q.t1);
+  EXPECT_EQ(p.beta, q.beta);
+}
+
+TEST(SpecRoundTrip, ControllerToJsonParsesBack) {
+  const json controllers = json::parse(R"([
+    {"type": "hybrid", "name": "h_beta", "T_C": 0.123456789012345, "t1": 0.001, "beta": 0.07,
+     "pch": {"KP": [1.5e5, 2.5e4], "KD": [9000, 0], "a": [0.3, -0.01, 0.2]},
+     "backstepping": {"k1": [900, 1100], "k2": [1.9e5, 2.1e5]}},
+    {"type": "hybrid", "name": "h_plain"},
+    {"type": "backstepping", "name": "bs", "k1": [0.1, 3.3], "k2": [44, 5.55e5]},
+    {"type": "pch", "KP": [7, 8], "KD": [0.5, 0.25], "a": [2, 0.5, 1]}
+  ])");
+  json doc = Minimal();
+  doc["controllers"] = controllers;
+  const Study first = ParseStudy(doc, kFile);
+  ASSERT_EQ(first.controllers.size(), 4u);
+  ASSERT_TRUE(first.controllers[0].params.beta.has_value());
+  json again = Minimal();
+  again["controllers"] = json::array();
+  for (const ControllerSpec& c : first.controllers) again["controllers"].push_back(ToJson(c));
+  // Through text as well, as a study file would be written and read.
+  const Study second = ParseStudy(json::parse(again.dump()), kFile);
+  ASSERT_EQ(second.controllers.size(), first.controllers.size());
+  for (std::size_t i = 0; i < first.controllers.size(); ++i) {
+    SCOPED_TRACE(first.controllers[i].name);
+    ExpectSameController(first.controllers[i], second.controllers[i]);
+  }
+  EXPECT_EQ(second.controllers[3].name, "pch");
+  EXPECT_FALSE(second.controllers[1].params.beta.has_value());
+}
+
+}  // namespace
+}  // namespace scaratune
