@@ -1,5 +1,7 @@
 #include "scaratune/tuner.h"
 
+#include "scaratune/residuals.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -276,60 +278,6 @@ void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, cons
   result->history = std::move(records);
 }
 
-// Sampled tracking errors (and torques) of the residual scenarios.
-class TrackingResiduals {
- public:
-  TrackingResiduals(const Study& study, const ParameterSpace& space, const OptimizerOptions& options)
-      : study_(study), space_(space), options_(options) {
-    const std::string prefix = "/controllers/" + std::to_string(options.residual_controller);
-    for (std::size_t i = 0; i < space.size(); ++i) relative_.push_back(space[i].path.substr(prefix.size()));
-    samples_ = static_cast<int>(std::floor(study.simulation.duration / options.sample_step + 1e-9));
-    per_sample_ = options.torque_weight > 0.0 ? 4 : 2;
-  }
-
-  int NumResiduals() const { return static_cast<int>(options_.residual_scenarios.size()) * samples_ * per_sample_; }
-
-  template <typename T>
-  bool operator()(T const* const* u, T* residuals) const {
-    ControllerParams<T> c = CastGains<T>(study_.controllers[options_.residual_controller].params);
-    for (std::size_t i = 0; i < space_.size(); ++i) {
-      if (!SetControllerGain(relative_[i], space_.ToValue(i, u[0][i]), &c)) return false;
-    }
-    if (!IsMdPositiveDefinite(c.pch)) return false;
-    const double w_e = std::sqrt(options_.sample_step);
-    const double w_tau = std::sqrt(options_.torque_weight * options_.sample_step);
-    int k = 0;
-    for (std::size_t s : options_.residual_scenarios) {
-      const ScenarioOptions& scenario = study_.scenarios[s];
-      const SimulationResult<T> run = Simulate<T>(study_.controller_model, c, scenario, study_.simulation);
-      if (run.status != SolverStatus::kOk) return false;
-      const ClosedLoop<T> loop(study_.controller_model, c, scenario);
-      for (int i = 1; i <= samples_; ++i) {
-        const double t = std::min(i * options_.sample_step, study_.simulation.duration);
-        const std::size_t seg = run.solution.Find(t);
-        const Vec4<T> x = run.solution.segments[seg].Evaluate(t);
-        const ReferenceSample ref = EvaluateReference(scenario.reference, t);
-        residuals[k++] = w_e * (x(0) - ref.qd(0));
-        residuals[k++] = w_e * (x(1) - ref.qd(1));
-        if (per_sample_ == 4) {
-          const Vec2<T> tau = loop.AppliedTorque(t, x, run.modes[run.solution.segments[seg].mode]);
-          residuals[k++] = w_tau * tau(0);
-          residuals[k++] = w_tau * tau(1);
-        }
-      }
-    }
-    return true;
-  }
-
- private:
-  const Study& study_;
-  const ParameterSpace& space_;
-  OptimizerOptions options_;
-  std::vector<std::string> relative_;
-  int samples_ = 0;
-  int per_sample_ = 2;
-};
-
 class RecordIterations : public ceres::IterationCallback {
  public:
   RecordIterations(const Evaluator& evaluator, const std::vector<double>& unit, const TuneControl& control,
@@ -378,6 +326,9 @@ void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, cons
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = static_cast<int>(tuning.optimizer.max_iterations);
   options.update_state_every_iteration = true;
+  // The least-squares cost of tracking errors is tiny in absolute terms
+  // (rad²·s); Ceres' absolute gradient test would stop at the start.
+  options.gradient_tolerance = 0.0;
   options.logging_type = ceres::SILENT;
   RecordIterations callback(evaluator, unit, control, &records);
   options.callbacks.push_back(&callback);

@@ -6,8 +6,10 @@
 //    independent starts run in parallel (deterministic algorithms) or one
 //    after another (randomised ones: NLopt's generator is global).
 //  - Ceres (Levenberg–Marquardt with bounds on the unit cube) on sampled
-//    tracking-error residuals r = √Δt · e_j(t_k) (and √(w Δt) · tau_j(t_k)),
-//    derivatives from ceres::Jet through the templated simulator.
+//    tracking-error residuals r = √w_k · e_j(t_k) (and √(w w_k) · tau_j(t_k)),
+//    t_k uniform at sample_step plus 20 per decade from 0.1 µs, w_k trapezoid
+//    weights, so ½Σr² ≈ ½(ISE + w·control energy); derivatives from
+//    ceres::Jet through the templated simulator.
 // Every evaluation is recorded; `best` is the feasible evaluation of least
 // cost (the least cost overall if none is feasible).
 #pragma once
