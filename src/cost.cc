@@ -134,7 +134,7 @@ CostResult Evaluator::Evaluate(const std::vector<double>& values, bool parallel_
   }
   std::vector<RunRecord> runs(needed_runs_.size());
   const int n = static_cast<int>(runs.size());
-  const int threads = parallel_runs && omp_get_level() == 0
+  const int threads = parallel_runs && omp_get_active_level() == 0
                           ? (tuning_.threads > 0 ? tuning_.threads : omp_get_max_threads())
                           : 1;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && n > 1)

@@ -97,7 +97,7 @@ struct PhaseContext {
     last_unit.assign(u, u + n);
     EvaluationRecord rec;
     rec.values = evaluator->space().Values(last_unit);
-    rec.result = evaluator->Evaluate(rec.values, /*parallel_runs=*/omp_get_level() == 0);
+    rec.result = evaluator->Evaluate(rec.values, /*parallel_runs=*/omp_get_active_level() == 0);
     records->push_back(std::move(rec));
     ++used;
     if (!best || Better(records->back().result, *best)) best = &records->back().result;

@@ -133,7 +133,9 @@ template <typename G>
 double LocateRoot(const G& g, double a, double ga, double b, double gb) {
   int side = 0;
   for (int it = 0; it < 100 && b - a > 4 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(b)); ++it) {
-    const double c = (a * gb - b * ga) / (gb - ga);
+    double c = (a * gb - b * ga) / (gb - ga);
+    // A secant point on the bracket's end (g(a) == 0 exactly) would stall it.
+    if (!(c > a && c < b)) c = 0.5 * (a + b);
     const double gc = g(c);
     if (gc > 0.0) {
       b = c;
