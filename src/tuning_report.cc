@@ -245,6 +245,7 @@ std::string CompareTable(const json& c) {
         continue;
       }
       for (const auto& jn : m.value().items()) {
+        if (jn.value()["a"].is_null() && jn.value()["b"].is_null()) continue;
         std::snprintf(line, sizeof(line), "  %-20s %-6s %14s %14s %14s\n", m.key().c_str(), jn.key().substr(6).c_str(),
                       show(jn.value()["a"]).c_str(), show(jn.value()["b"]).c_str(), show(jn.value()["diff"]).c_str());
         out << line;
