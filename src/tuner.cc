@@ -76,10 +76,25 @@ bool IsRandomised(const std::string& algorithm) {
   return false;
 }
 
+// Feasible for the problem: not failed and every g_i ≤ 0.
+bool ProblemFeasible(const ScalarProblem& problem, const CostResult& r) {
+  if (r.failed) return false;
+  for (const auto& g : problem.constraints) {
+    if (!(g(r) <= 0.0)) return false;
+  }
+  return true;
+}
+
+bool ProblemBetter(const ScalarProblem& problem, const CostResult& a, const CostResult& b) {
+  const bool fa = ProblemFeasible(problem, a), fb = ProblemFeasible(problem, b);
+  if (fa != fb) return fa;
+  return problem.objective(a) < problem.objective(b);
+}
+
 // Shared by the NLopt callbacks of one phase.
 struct PhaseContext {
   const Evaluator* evaluator = nullptr;
-  const TuningOptions* tuning = nullptr;
+  const ScalarProblem* problem = nullptr;
   std::vector<EvaluationRecord>* records = nullptr;
   long budget = 0;  // evaluations this phase may add
   long used = 0;
@@ -87,7 +102,7 @@ struct PhaseContext {
   nlopt_opt opt = nullptr;
   const TuneControl* control = nullptr;
   bool report_progress = false;
-  const CostResult* best = nullptr;
+  long best = -1;  // index into *records (records grow: no pointers)
   std::vector<double> last_unit;
 
   const CostResult& Evaluate(unsigned n, const double* u) {
@@ -100,8 +115,11 @@ struct PhaseContext {
     rec.result = evaluator->Evaluate(rec.values, /*parallel_runs=*/omp_get_active_level() == 0);
     records->push_back(std::move(rec));
     ++used;
-    if (!best || Better(records->back().result, *best)) best = &records->back().result;
-    if (report_progress && control->progress) control->progress(static_cast<long>(records->size()), best->cost);
+    const long last = static_cast<long>(records->size()) - 1;
+    if (best < 0 || ProblemBetter(*problem, (*records)[last].result, (*records)[best].result)) best = last;
+    if (report_progress && control->progress) {
+      control->progress(static_cast<long>(records->size()), problem->objective((*records)[best].result));
+    }
     if (used >= budget) {
       budget_spent = true;
       nlopt_force_stop(opt);
@@ -113,7 +131,7 @@ struct PhaseContext {
 
 double NloptObjective(unsigned n, const double* u, double*, void* data) {
   auto* ctx = static_cast<PhaseContext*>(data);
-  return ctx->Evaluate(n, u).cost;
+  return ctx->problem->objective(ctx->Evaluate(n, u));
 }
 
 struct ConstraintData {
@@ -123,7 +141,7 @@ struct ConstraintData {
 
 double NloptConstraint(unsigned n, const double* u, double*, void* data) {
   auto* c = static_cast<ConstraintData*>(data);
-  return c->ctx->Evaluate(n, u).constraint_values[c->index];
+  return c->ctx->problem->constraints[c->index](c->ctx->Evaluate(n, u));
 }
 
 struct PhaseOutcome {
@@ -132,12 +150,12 @@ struct PhaseOutcome {
 };
 
 // One NLopt run of `algorithm` from `start` (unit cube), appending to `records`.
-PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuning, const std::string& algorithm,
-                           const std::string& subsidiary, long budget, const std::vector<double>& start,
-                           std::uint64_t seed, const TuneControl& control, bool report_progress,
-                           std::vector<EvaluationRecord>* records) {
+PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
+                           const std::string& algorithm, const std::string& subsidiary, long budget,
+                           const std::vector<double>& start, std::uint64_t seed, const TuneControl& control,
+                           bool report_progress, std::vector<EvaluationRecord>* records) {
   const unsigned n = static_cast<unsigned>(start.size());
-  const bool constrained = !tuning.constraints.empty();
+  const bool constrained = !problem.constraints.empty();
   const std::string main_algorithm = (constrained && !TakesConstraints(algorithm)) ? "AUGLAG" : algorithm;
   const std::string inner = main_algorithm == "AUGLAG" ? (algorithm == "AUGLAG" ? subsidiary : algorithm) : "";
 
@@ -154,19 +172,19 @@ PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuni
   nlopt_set_upper_bounds(opt, upper.data());
   PhaseContext ctx;
   ctx.evaluator = &evaluator;
-  ctx.tuning = &tuning;
+  ctx.problem = &problem;
   ctx.records = records;
   ctx.budget = budget;
   ctx.opt = opt;
   ctx.control = &control;
   ctx.report_progress = report_progress;
-  for (const EvaluationRecord& r : *records) {
-    if (!ctx.best || Better(r.result, *ctx.best)) ctx.best = &r.result;
+  for (long i = 0; i < static_cast<long>(records->size()); ++i) {
+    if (ctx.best < 0 || ProblemBetter(problem, (*records)[i].result, (*records)[ctx.best].result)) ctx.best = i;
   }
   nlopt_set_min_objective(opt, NloptObjective, &ctx);
   std::vector<ConstraintData> cdata;
-  cdata.reserve(tuning.constraints.size());
-  for (std::size_t i = 0; i < tuning.constraints.size(); ++i) {
+  cdata.reserve(problem.constraints.size());
+  for (std::size_t i = 0; i < problem.constraints.size(); ++i) {
     cdata.push_back({&ctx, i});
     nlopt_add_inequality_constraint(opt, NloptConstraint, &cdata.back(), 0.0);
   }
@@ -207,19 +225,31 @@ PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuni
   return outcome;
 }
 
-const EvaluationRecord* BestOf(const std::vector<EvaluationRecord>& records) {
+const EvaluationRecord* BestOf(const ScalarProblem& problem, const std::vector<EvaluationRecord>& records) {
   const EvaluationRecord* best = nullptr;
   for (const EvaluationRecord& r : records) {
-    if (!best || Better(r.result, best->result)) best = &r;
+    if (!best || ProblemBetter(problem, r.result, best->result)) best = &r;
   }
   return best;
 }
 
-void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
-                   TuningResult* result) {
+}  // namespace
+
+ScalarProblem TuningProblem(const TuningOptions& tuning) {
+  ScalarProblem problem;
+  problem.objective = [](const CostResult& r) { return r.cost; };
+  for (std::size_t i = 0; i < tuning.constraints.size(); ++i) {
+    problem.constraints.push_back([i](const CostResult& r) { return r.constraint_values[i]; });
+  }
+  return problem;
+}
+
+NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
+                           const std::vector<double>& start_values, const TuneControl& control,
+                           std::vector<EvaluationRecord>* out) {
   const OptimizerOptions& o = tuning.optimizer;
   const std::size_t n = evaluator.space().size();
-  const std::vector<double> initial_unit = evaluator.space().Units(evaluator.space().InitialValues());
+  const std::vector<double> initial_unit = evaluator.space().Units(start_values);
 
   std::vector<std::vector<double>> starts{initial_unit};
   std::mt19937_64 rng(o.seed);
@@ -238,44 +268,57 @@ void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, cons
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (parallel)
   for (int r = 0; r < static_cast<int>(starts.size()); ++r) {
     try {
-      outcomes[r] = RunNloptPhase(evaluator, tuning, o.algorithm, subsidiary, per_start, starts[r], o.seed + r, control,
-                                  /*report_progress=*/!parallel, &per_restart[r]);
+      outcomes[r] = RunNloptPhase(evaluator, tuning, problem, o.algorithm, subsidiary, per_start, starts[r],
+                                  o.seed + r, control, /*report_progress=*/!parallel, &per_restart[r]);
     } catch (const std::exception& e) {
       outcomes[r].reason = std::string("failure: ") + e.what();
     }
   }
   std::vector<EvaluationRecord> records;
-  json phases = json::array();
+  NloptRun run;
+  run.phases = json::array();
   for (std::size_t r = 0; r < starts.size(); ++r) {
-    phases.push_back({{"phase", starts.size() > 1 ? "restart " + std::to_string(r) : std::string("main")},
-                      {"algorithm", o.algorithm},
-                      {"evaluations", per_restart[r].size()},
-                      {"reason", outcomes[r].reason}});
+    run.phases.push_back({{"phase", starts.size() > 1 ? "restart " + std::to_string(r) : std::string("main")},
+                          {"algorithm", o.algorithm},
+                          {"evaluations", per_restart[r].size()},
+                          {"reason", outcomes[r].reason}});
     for (EvaluationRecord& rec : per_restart[r]) records.push_back(std::move(rec));
   }
-  std::string reason = outcomes.back().reason;
-  std::string message = o.algorithm + ": " + outcomes.front().reason;
+  run.reason = outcomes.back().reason;
+  run.message = o.algorithm + ": " + outcomes.front().reason;
   const bool interrupted = control.stop && control.stop->load();
   if (o.local && !interrupted && !records.empty()) {
-    const EvaluationRecord* best = BestOf(records);
+    const EvaluationRecord* best = BestOf(problem, records);
     const std::vector<double> start = evaluator.space().Units(best->values);
     std::vector<EvaluationRecord> local_records;
-    const PhaseOutcome local = RunNloptPhase(evaluator, tuning, o.local->algorithm, "LN_BOBYQA", o.local->max_evaluations,
-                                             start, o.seed, control, true, &local_records);
-    phases.push_back({{"phase", "local"},
-                      {"algorithm", o.local->algorithm},
-                      {"evaluations", local_records.size()},
-                      {"reason", local.reason}});
+    const PhaseOutcome local = RunNloptPhase(evaluator, tuning, problem, o.local->algorithm, "LN_BOBYQA",
+                                             o.local->max_evaluations, start, o.seed, control, true, &local_records);
+    run.phases.push_back({{"phase", "local"},
+                          {"algorithm", o.local->algorithm},
+                          {"evaluations", local_records.size()},
+                          {"reason", local.reason}});
     for (EvaluationRecord& rec : local_records) records.push_back(std::move(rec));
-    reason = local.reason;
-    message += "; local " + o.local->algorithm + ": " + local.reason;
+    run.reason = local.reason;
+    run.message += "; local " + o.local->algorithm + ": " + local.reason;
   }
-  if (interrupted) reason = "interrupted";
-  for (std::size_t i = 0; i < records.size(); ++i) records[i].evaluation = static_cast<long>(i) + 1;
-  result->summary.termination_reason = reason;
-  result->summary.message = message;
-  result->summary.details["phases"] = phases;
-  result->history = std::move(records);
+  if (interrupted) run.reason = "interrupted";
+  const long offset = static_cast<long>(out->size());
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    records[i].evaluation = offset + static_cast<long>(i) + 1;
+    out->push_back(std::move(records[i]));
+  }
+  return run;
+}
+
+namespace {
+
+void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
+                   TuningResult* result) {
+  const NloptRun run = MinimizeWithNlopt(evaluator, tuning, TuningProblem(tuning), evaluator.space().InitialValues(),
+                                         control, &result->history);
+  result->summary.termination_reason = run.reason;
+  result->summary.message = run.message;
+  result->summary.details["phases"] = run.phases;
 }
 
 class RecordIterations : public ceres::IterationCallback {
@@ -289,8 +332,9 @@ class RecordIterations : public ceres::IterationCallback {
     rec.values = evaluator_.space().Values(unit_);
     rec.result = evaluator_.Evaluate(rec.values);
     records_->push_back(std::move(rec));
-    if (!best_ || Better(records_->back().result, *best_)) best_ = &records_->back().result;
-    if (control_.progress) control_.progress(static_cast<long>(records_->size()), best_->cost);
+    const long last = static_cast<long>(records_->size()) - 1;
+    if (best_ < 0 || Better((*records_)[last].result, (*records_)[best_].result)) best_ = last;
+    if (control_.progress) control_.progress(static_cast<long>(records_->size()), (*records_)[best_].result.cost);
     if (control_.stop && control_.stop->load()) return ceres::SOLVER_ABORT;
     return ceres::SOLVER_CONTINUE;
   }
@@ -300,7 +344,7 @@ class RecordIterations : public ceres::IterationCallback {
   const std::vector<double>& unit_;
   const TuneControl& control_;
   std::vector<EvaluationRecord>* records_;
-  const CostResult* best_ = nullptr;
+  long best_ = -1;
 };
 
 void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
@@ -378,7 +422,7 @@ TuningResult Tune(const Study& study, const TuneControl& control) {
     result.summary.algorithm = tuning.optimizer.algorithm;
     TuneWithNlopt(evaluator, tuning, control, &result);
   }
-  const EvaluationRecord* best = BestOf(result.history);
+  const EvaluationRecord* best = BestOf(TuningProblem(tuning), result.history);
   result.best = best && Better(best->result, result.baseline.result) ? *best : result.baseline;
   result.summary.evaluations = static_cast<long>(result.history.size());
   result.summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

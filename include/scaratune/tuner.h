@@ -59,6 +59,28 @@ struct TuneControl {
 
 TuningResult Tune(const Study& study, const TuneControl& control = TuneControl());
 
+// A scalarised problem over the evaluations of an Evaluator: minimise
+// objective(r) subject to g_i(r) ≤ 0. Tuning: the cost and the tuning
+// constraints; Pareto: one objective with ε bounds on the others.
+struct ScalarProblem {
+  std::function<double(const CostResult&)> objective;
+  std::vector<std::function<double(const CostResult&)>> constraints;
+};
+ScalarProblem TuningProblem(const TuningOptions& tuning);
+
+struct NloptRun {
+  std::string reason;   // of the last phase
+  std::string message;  // every phase
+  nlohmann::json phases;
+};
+
+// The NLopt strategy of the tuning block (restarts, AUGLAG where needed, the
+// local polish) on `problem`, from `start_values`; appends every evaluation
+// to `records` (numbered on from its size).
+NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
+                           const std::vector<double>& start_values, const TuneControl& control,
+                           std::vector<EvaluationRecord>* records);
+
 // Name of an NLopt result code ("xtol_reached", "roundoff_limited", ...).
 const char* NloptResultName(int code);
 
