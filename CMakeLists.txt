@@ -35,6 +35,9 @@ add_library(scaratune
   src/parameters.cc
   src/cost.cc
   src/tuner.cc
+  src/pareto.cc
+  src/pareto_report.cc
+  src/regress.cc
   src/tuning_report.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
 target_include_directories(scaratune PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

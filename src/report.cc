@@ -56,7 +56,8 @@ std::string CsvName(const Study& study, const RunRecord& run) {
   return study.scenarios[run.scenario].name + "__" + study.controllers[run.controller].name + ".csv";
 }
 
-bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings) {
+bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings, int width,
+               int height) {
   static const bool have_gnuplot = HaveGnuplot();
   if (!have_gnuplot) {
     *warnings += "gnuplot not found: " + Basename(png_path) + " skipped\n";
@@ -64,7 +65,8 @@ bool RenderPng(const std::string& plot_commands, const std::string& png_path, st
   }
   const std::string dir = Dirname(png_path);
   const std::string tmp_png = dir + "/." + Basename(png_path) + ".tmp";
-  const std::string script = "set terminal pngcairo size 900,540 font 'sans,10'\nset output '" + tmp_png + "'\n" +
+  const std::string script = "set terminal pngcairo size " + std::to_string(width) + "," + std::to_string(height) +
+                             " font 'sans,10'\nset output '" + tmp_png + "'\n" +
                              plot_commands + "\nset output\n";
   const std::string script_path = dir + "/." + Basename(png_path) + ".gp";
   WriteFileAtomic(script_path, script);

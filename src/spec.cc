@@ -538,7 +538,37 @@ void ReadOptimizer(const Reader& r, const json& j, const std::string& p, const S
   }
 }
 
-void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* study) {
+void ReadPareto(const Reader& r, const json& j, const std::string& p, Study* study) {
+  r.CheckObject(j, p, {"objectives", "method", "points", "reference_point"});
+  ParetoOptions o;
+  if (!Reader::Has(j, "objectives") || !j["objectives"].is_array() || j["objectives"].size() < 2 ||
+      j["objectives"].size() > 3) {
+    r.Expected(p + "/objectives", j.value("objectives", json()), "an array of 2 or 3 objective terms");
+  }
+  for (std::size_t i = 0; i < j["objectives"].size(); ++i) {
+    o.objectives.push_back(ReadTerm(r, j["objectives"][i], p + "/objectives/" + std::to_string(i), *study, false));
+  }
+  if (Reader::Has(j, "method")) {
+    o.method = r.Choice<ParetoMethod>(j["method"], p + "/method", "\"epsilon_constraint\", \"weighted_sum\"");
+  }
+  if (Reader::Has(j, "points")) o.points = static_cast<int>(r.Integer(j["points"], p + "/points", 2, 1000));
+  if (Reader::Has(j, "reference_point")) {
+    const json& rp = j["reference_point"];
+    if (!rp.is_array() || rp.size() != o.objectives.size()) {
+      r.Expected(p + "/reference_point", rp, "an array of " + std::to_string(o.objectives.size()) + " numbers");
+    }
+    std::vector<double> ref;
+    for (std::size_t i = 0; i < rp.size(); ++i) ref.push_back(r.Number(rp[i], p + "/reference_point/" + std::to_string(i)));
+    o.reference_point = ref;
+  }
+  if (!study->tuning) r.Fail("/tuning", "missing; a pareto study takes its parameters and optimizer from \"tuning\"");
+  if (study->tuning->optimizer.library != OptimizerLibrary::kNlopt) {
+    r.Fail("/tuning/optimizer/library", "pareto studies use the NLopt backend");
+  }
+  study->pareto = o;
+}
+
+void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* study, bool objective_optional) {
   r.CheckObject(j, p, {"parameters", "objective", "constraints", "optimizer", "threads", "failure_cost"});
   TuningOptions t;
   const json resolved = ResolvedJson(*study);
@@ -581,10 +611,11 @@ void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* stu
     }
     t.parameters.push_back(par);
   }
-  if (!Reader::Has(j, "objective") || !j["objective"].is_array() || j["objective"].empty()) {
+  if (!(objective_optional && !Reader::Has(j, "objective")) &&
+      (!Reader::Has(j, "objective") || !j["objective"].is_array() || j["objective"].empty())) {
     r.Expected(p + "/objective", j.value("objective", json()), "a non-empty array of objective terms");
   }
-  for (std::size_t i = 0; i < j["objective"].size(); ++i) {
+  for (std::size_t i = 0; Reader::Has(j, "objective") && i < j["objective"].size(); ++i) {
     t.objective.push_back(ReadTerm(r, j["objective"][i], p + "/objective/" + std::to_string(i), *study, false));
   }
   if (Reader::Has(j, "constraints")) {
@@ -617,7 +648,7 @@ void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* stu
 Study ParseStudy(const json& doc, const std::string& file) {
   const Reader r(file);
   r.CheckObject(doc, "", {"version", "name", "description", "plant", "controller_model", "simulation", "metrics",
-                          "scenarios", "controllers", "tuning"});
+                          "scenarios", "controllers", "tuning", "pareto"});
   Study study;
   study.file = file;
   study.source = doc;
@@ -666,7 +697,8 @@ Study ParseStudy(const json& doc, const std::string& file) {
     }
     study.controllers.push_back(c);
   }
-  if (Reader::Has(doc, "tuning")) ReadTuning(r, doc["tuning"], "/tuning", &study);
+  if (Reader::Has(doc, "tuning")) ReadTuning(r, doc["tuning"], "/tuning", &study, Reader::Has(doc, "pareto"));
+  if (Reader::Has(doc, "pareto")) ReadPareto(r, doc["pareto"], "/pareto", &study);
   return study;
 }
 
@@ -764,6 +796,20 @@ bool FromString(const std::string& name, ParameterScale* scale) {
     *scale = ParameterScale::kLinear;
   } else if (name == "log") {
     *scale = ParameterScale::kLog;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* ToString(ParetoMethod method) {
+  return method == ParetoMethod::kWeightedSum ? "weighted_sum" : "epsilon_constraint";
+}
+bool FromString(const std::string& name, ParetoMethod* method) {
+  if (name == "epsilon_constraint") {
+    *method = ParetoMethod::kEpsilonConstraint;
+  } else if (name == "weighted_sum") {
+    *method = ParetoMethod::kWeightedSum;
   } else {
     return false;
   }

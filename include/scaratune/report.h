@@ -39,7 +39,8 @@ std::string CsvName(const Study& study, const RunRecord& run);
 // Renders `plot_commands` (gnuplot, after terminal and output are set) into
 // `png_path` atomically. Returns false (with a warning) if gnuplot is
 // missing or fails.
-bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings);
+bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings, int width = 900,
+               int height = 540);
 
 // A plain-text table of the main metrics, for the console.
 std::string MetricsTable(const Study& study, const std::vector<RunRecord>& runs);

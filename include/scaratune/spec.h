@@ -43,6 +43,7 @@ struct Study {
   std::vector<ScenarioOptions> scenarios;
   std::vector<ControllerSpec> controllers;
   std::optional<TuningOptions> tuning;
+  std::optional<ParetoOptions> pareto;  // needs `tuning` for parameters and optimizer
   nlohmann::json source;  // the document as read
 };
 

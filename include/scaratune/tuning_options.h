@@ -70,6 +70,19 @@ struct OptimizerOptions {
   std::size_t residual_controller = 0;
 };
 
+enum class ParetoMethod { kEpsilonConstraint, kWeightedSum };
+const char* ToString(ParetoMethod method);
+bool FromString(const std::string& name, ParetoMethod* method);
+
+// The "pareto" block: 2 or 3 objectives (same form as tuning objectives);
+// parameters, constraints and optimizer come from the tuning block.
+struct ParetoOptions {
+  std::vector<MetricTerm> objectives;
+  ParetoMethod method = ParetoMethod::kEpsilonConstraint;
+  int points = 8;  // ε levels per secondary objective, or weight vectors
+  std::optional<std::vector<double>> reference_point;
+};
+
 struct TuningOptions {
   std::vector<ParameterOptions> parameters;
   std::vector<MetricTerm> objective;

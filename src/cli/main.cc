@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <climits>
+#include <cstdlib>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -11,6 +13,8 @@
 #include <vector>
 
 #include "scaratune/report.h"
+#include "scaratune/pareto_report.h"
+#include "scaratune/regress.h"
 #include "scaratune/spec.h"
 #include "scaratune/tuner.h"
 #include "scaratune/tuning_report.h"
@@ -28,6 +32,10 @@ const char* kUsage =
     "  scaratune tune SPEC.json --out DIR       run the study's tuning block\n"
     "  scaratune compare SPEC_A.json SPEC_B.json [--out DIR]\n"
     "                                           simulate both, metrics side by side\n"
+    "  scaratune pareto SPEC.json --out DIR     trade-off front of the study's \"pareto\" block\n"
+    "  scaratune regress FILE.json              re-simulate and check stored metric values (exit 1 on a miss)\n"
+    "  scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A]\n"
+    "                                           write such a file from a spec\n"
     "  scaratune --help\n";
 
 int Usage(const std::string& message) {
@@ -114,6 +122,9 @@ int Tune(const std::vector<std::string>& args) {
   if (!study.tuning) {
     throw scaratune::SpecError(positional[0], "/tuning", "missing; tune needs a \"tuning\" block");
   }
+  if (study.tuning->objective.empty()) {
+    throw scaratune::SpecError(positional[0], "/tuning/objective", "missing; tune needs objective terms");
+  }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   scaratune::TuneControl control;
@@ -145,6 +156,84 @@ int Tune(const std::vector<std::string>& args) {
     return g_signal.load() == SIGTERM ? 143 : 130;
   }
   return kExitOk;
+}
+
+int Pareto(const std::vector<std::string>& args) {
+  std::vector<std::string> positional;
+  std::string out, error;
+  if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
+  if (positional.size() != 1) return Usage("pareto takes one SPEC.json");
+  if (out.empty()) return Usage("pareto needs --out DIR");
+  const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  if (!study.pareto) throw scaratune::SpecError(positional[0], "/pareto", "missing; pareto needs a \"pareto\" block");
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  scaratune::TuneControl control;
+  control.stop = &g_stop;
+  const scaratune::ParetoResult result = scaratune::RunPareto(study, control);
+  std::string warnings;
+  scaratune::WriteParetoOutputs(study, result, out, &warnings);
+  std::cerr << warnings;
+  std::cout << study.name << "\n" << scaratune::ParetoTable(study, result) << "results: " << out << "/pareto.json\n";
+  if (g_stop.load()) return g_signal.load() == SIGTERM ? 143 : 130;
+  return kExitOk;
+}
+
+int Regress(const std::vector<std::string>& args) {
+  std::vector<std::string> rest;
+  bool record = false;
+  double rtol = 1e-6, atol = 1e-9;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--record") {
+      record = true;
+    } else if ((args[i] == "--rtol" || args[i] == "--atol") && i + 1 < args.size()) {
+      char* end = nullptr;
+      const double v = std::strtod(args[i + 1].c_str(), &end);
+      if (*end != '\0' || !(v >= 0.0)) return Usage(args[i] + " needs a non-negative number");
+      (args[i] == "--rtol" ? rtol : atol) = v;
+      ++i;
+    } else {
+      rest.push_back(args[i]);
+    }
+  }
+  std::vector<std::string> positional;
+  std::string out, error;
+  if (!SplitArgs(rest, &positional, &out, &error)) return Usage(error);
+  if (positional.size() != 1) return Usage(record ? "regress --record takes one SPEC.json" : "regress takes one FILE.json");
+  if (record) {
+    if (out.empty()) return Usage("regress --record needs --out FILE.json");
+    const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+    const std::vector<scaratune::RunRecord> runs = scaratune::SimulateStudy(study);
+    // The spec path as seen from the regression file's folder.
+    std::string spec = positional[0];
+    const std::size_t slash = out.find_last_of('/');
+    const std::string out_dir = slash == std::string::npos ? "." : out.substr(0, slash);
+    char* real_spec = ::realpath(spec.c_str(), nullptr);
+    char* real_dir = ::realpath(out_dir.c_str(), nullptr);
+    if (real_spec && real_dir) {
+      std::string a = real_spec, d = std::string(real_dir) + "/";
+      std::string up;
+      while (a.compare(0, d.size(), d) != 0) {
+        d = d.substr(0, d.find_last_of('/', d.size() - 2) + 1);
+        up += "../";
+      }
+      spec = up + a.substr(d.size());
+    }
+    std::free(real_spec);
+    std::free(real_dir);
+    const std::string command = "scaratune regress --record " + positional[0] + " --out " + out + " --rtol " +
+                                std::to_string(rtol) + " --atol " + std::to_string(atol);
+    scaratune::WriteFileAtomic(out, scaratune::RecordRegression(study, runs, spec, rtol, atol, command).dump(2) + "\n");
+    std::cout << "recorded " << runs.size() << " runs of " << positional[0] << " into " << out << "\n";
+    return kExitOk;
+  }
+  const scaratune::RegressionFile file = scaratune::LoadRegressionFile(positional[0]);
+  const std::vector<scaratune::RegressionRow> rows = scaratune::RunRegression(file);
+  std::cout << scaratune::RegressionTable(rows);
+  long misses = 0;
+  for (const auto& r : rows) misses += r.pass ? 0 : 1;
+  std::cout << positional[0] << ": " << rows.size() - misses << " passed, " << misses << " failed\n";
+  return misses == 0 ? kExitOk : kExitFailure;
 }
 
 int Compare(const std::vector<std::string>& args) {
@@ -182,6 +271,8 @@ int main(int argc, char** argv) {
     if (command == "validate") return Validate(args);
     if (command == "tune") return Tune(args);
     if (command == "compare") return Compare(args);
+    if (command == "pareto") return Pareto(args);
+    if (command == "regress") return Regress(args);
     return Usage("unknown command \"" + command + "\"");
   } catch (const scaratune::SpecError& e) {
     std::cerr << "error: " << e.what() << "\n";

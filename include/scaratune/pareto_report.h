@@ -1,0 +1,16 @@
+// Files of a Pareto study: pareto.json, front.csv, front.png, front/<i>.json.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "scaratune/pareto.h"
+#include "scaratune/tuning_report.h"
+
+namespace scaratune {
+
+std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResult& result, const std::string& dir,
+                                            std::string* warnings);
+std::string ParetoTable(const Study& study, const ParetoResult& result);
+
+}  // namespace scaratune

@@ -1,0 +1,300 @@
+#include "scaratune/pareto.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace scaratune {
+
+using nlohmann::json;
+
+bool Dominates(const std::vector<double>& a, const std::vector<double>& b) {
+  bool better = false;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    if (a[k] > b[k]) return false;
+    if (a[k] < b[k]) better = true;
+  }
+  return better;
+}
+
+std::vector<std::size_t> NonDominated(const std::vector<std::vector<double>>& points) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    bool keep = true;
+    for (std::size_t j = 0; j < points.size() && keep; ++j) {
+      if (j == i) continue;
+      if (Dominates(points[j], points[i]) || (j < i && points[j] == points[i])) keep = false;
+    }
+    if (keep) out.push_back(i);
+  }
+  return out;
+}
+
+namespace {
+
+// 2-D hypervolume of points already strictly inside the reference box.
+double Hypervolume2(std::vector<std::array<double, 2>> p, double r0, double r1) {
+  std::sort(p.begin(), p.end());
+  double hv = 0.0;
+  double best1 = r1;  // least second objective seen so far (sweeping the first upwards)
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p[i][1] < best1) {
+      // The strip from this point's first objective to the next improving point's.
+      double next0 = r0;
+      for (std::size_t j = i + 1; j < p.size(); ++j) {
+        if (p[j][1] < p[i][1]) {
+          next0 = p[j][0];
+          break;
+        }
+      }
+      hv += (next0 - p[i][0]) * (r1 - p[i][1]);
+      best1 = p[i][1];
+    }
+  }
+  return hv;
+}
+
+}  // namespace
+
+double Hypervolume(const std::vector<std::vector<double>>& points, const std::vector<double>& reference) {
+  const std::size_t m = reference.size();
+  std::vector<std::vector<double>> inside;
+  for (const auto& p : points) {
+    bool ok = p.size() == m;
+    for (std::size_t k = 0; ok && k < m; ++k) ok = p[k] < reference[k];
+    if (ok) inside.push_back(p);
+  }
+  if (inside.empty()) return 0.0;
+  if (m == 2) {
+    std::vector<std::array<double, 2>> p;
+    for (const auto& x : inside) p.push_back({x[0], x[1]});
+    return Hypervolume2(p, reference[0], reference[1]);
+  }
+  // m == 3: slices between consecutive third-objective values.
+  std::sort(inside.begin(), inside.end(), [](const auto& a, const auto& b) { return a[2] < b[2]; });
+  double hv = 0.0;
+  std::vector<std::array<double, 2>> slice;
+  for (std::size_t i = 0; i < inside.size(); ++i) {
+    slice.push_back({inside[i][0], inside[i][1]});
+    const double z_next = i + 1 < inside.size() ? inside[i + 1][2] : reference[2];
+    if (z_next > inside[i][2]) hv += Hypervolume2(slice, reference[0], reference[1]) * (z_next - inside[i][2]);
+  }
+  return hv;
+}
+
+std::size_t KneeIndex(const std::vector<std::vector<double>>& front) {
+  if (front.empty()) return 0;
+  const std::size_t m = front[0].size();
+  std::vector<double> lo(m, std::numeric_limits<double>::infinity()), hi(m, -std::numeric_limits<double>::infinity());
+  for (const auto& p : front) {
+    for (std::size_t k = 0; k < m; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  }
+  std::size_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < front.size(); ++i) {
+    double d = 0.0;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double range = hi[k] - lo[k];
+      const double v = range > 0.0 ? (front[i][k] - lo[k]) / range : 0.0;
+      d += v * v;
+    }
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+bool ParetoArchive::Insert(const EvaluationRecord& record) {
+  if (!record.result.feasible || record.result.failed) return false;
+  const std::vector<double>& f = record.result.objective_terms;
+  for (double v : f) {
+    if (!std::isfinite(v)) return false;
+  }
+  for (const EvaluationRecord& p : front_) {
+    if (Dominates(p.result.objective_terms, f) || p.result.objective_terms == f) return false;
+  }
+  front_.erase(std::remove_if(front_.begin(), front_.end(),
+                              [&](const EvaluationRecord& p) { return Dominates(f, p.result.objective_terms); }),
+               front_.end());
+  front_.push_back(record);
+  return true;
+}
+
+std::vector<double> DerivedReferencePoint(const std::vector<std::vector<double>>& front,
+                                          const std::vector<double>& baseline) {
+  const std::size_t m = baseline.size();
+  std::vector<double> ref(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    double lo = std::numeric_limits<double>::infinity(), hi = baseline[k];
+    for (const auto& p : front) {
+      lo = std::min(lo, p[k]);
+      hi = std::max(hi, p[k]);
+    }
+    if (!std::isfinite(lo)) lo = hi;
+    const double range = hi - lo;
+    ref[k] = range > 0.0 ? hi + 0.1 * range : hi + 1e-12 * std::max(1.0, std::abs(hi));
+  }
+  return ref;
+}
+
+namespace {
+
+// Weight vectors on the simplex lattice with `divisions` steps.
+std::vector<std::vector<double>> WeightLattice(std::size_t m, int divisions) {
+  std::vector<std::vector<double>> out;
+  if (m == 2) {
+    for (int i = 0; i <= divisions; ++i) out.push_back({static_cast<double>(i) / divisions, 1.0 - static_cast<double>(i) / divisions});
+  } else {
+    for (int i = 0; i <= divisions; ++i) {
+      for (int j = 0; i + j <= divisions; ++j) {
+        out.push_back({static_cast<double>(i) / divisions, static_cast<double>(j) / divisions,
+                       static_cast<double>(divisions - i - j) / divisions});
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+ParetoResult RunPareto(const Study& study, const TuneControl& control) {
+  const auto start = std::chrono::steady_clock::now();
+  const ParetoOptions& pareto = *study.pareto;
+  // The evaluator's objective terms are the Pareto objectives, one per term.
+  Study scalar = study;
+  scalar.tuning->objective = pareto.objectives;
+  const TuningOptions& tuning = *scalar.tuning;
+  const Evaluator evaluator(scalar);
+  const std::size_t m = pareto.objectives.size();
+
+  ParetoResult result;
+  result.baseline.values = evaluator.space().InitialValues();
+  result.baseline.result = evaluator.Evaluate(result.baseline.values);
+
+  ParetoArchive archive;
+  std::vector<EvaluationRecord> records;
+  std::size_t archived = 0;
+  const auto absorb = [&]() {
+    for (; archived < records.size(); ++archived) archive.Insert(records[archived]);
+  };
+  const auto tuning_constraints = TuningProblem(tuning).constraints;
+  // A failed candidate has no objectives: it costs failure_cost in every sub-run.
+  const double failure_cost = tuning.failure_cost;
+  const auto objective_k = [failure_cost](std::size_t k) {
+    return [k, failure_cost](const CostResult& r) { return r.failed ? failure_cost : r.objective_terms[k]; };
+  };
+  const auto sub_run = [&](const std::string& label, const ScalarProblem& problem) {
+    const std::size_t before = records.size();
+    const NloptRun run = MinimizeWithNlopt(evaluator, tuning, problem, evaluator.space().InitialValues(), control, &records);
+    absorb();
+    result.sub_runs.push_back({{"run", label}, {"evaluations", records.size() - before}, {"reason", run.reason}});
+  };
+  const auto interrupted = [&]() { return control.stop && control.stop->load(); };
+
+  // Anchors: each objective alone.
+  std::vector<double> lo(m, std::numeric_limits<double>::infinity()), hi(m, -std::numeric_limits<double>::infinity());
+  for (std::size_t k = 0; k < m && !interrupted(); ++k) {
+    ScalarProblem p;
+    p.objective = objective_k(k);
+    p.constraints = tuning_constraints;
+    sub_run("anchor " + std::to_string(k + 1), p);
+  }
+  for (const EvaluationRecord& e : archive.front()) {
+    for (std::size_t k = 0; k < m; ++k) {
+      lo[k] = std::min(lo[k], e.result.objective_terms[k]);
+      hi[k] = std::max(hi[k], e.result.objective_terms[k]);
+    }
+  }
+  std::vector<double> range(m, 1.0);
+  for (std::size_t k = 0; k < m; ++k) {
+    if (std::isfinite(lo[k]) && hi[k] > lo[k]) range[k] = hi[k] - lo[k];
+  }
+
+  if (!archive.front().empty()) {
+    if (pareto.method == ParetoMethod::kEpsilonConstraint) {
+      // Interior levels of each secondary objective (the anchors hold the ends).
+      std::vector<std::vector<double>> levels;
+      const auto level = [&](std::size_t k, int i) { return lo[k] + (i + 1.0) / (pareto.points + 1.0) * (hi[k] - lo[k]); };
+      if (m == 2) {
+        for (int i = 0; i < pareto.points; ++i) levels.push_back({level(1, i)});
+      } else {
+        for (int i = 0; i < pareto.points; ++i) {
+          for (int j = 0; j < pareto.points; ++j) levels.push_back({level(1, i), level(2, j)});
+        }
+      }
+      for (const std::vector<double>& eps : levels) {
+        if (interrupted()) break;
+        ScalarProblem p;
+        p.objective = objective_k(0);
+        p.constraints = tuning_constraints;
+        std::string label = "epsilon";
+        for (std::size_t k = 1; k < m; ++k) {
+          const double e = eps[k - 1], scale = range[k];
+          p.constraints.push_back(
+              [k, e, scale](const CostResult& r) { return r.failed ? 1.0 : (r.objective_terms[k] - e) / scale; });
+          label += " " + std::to_string(e);
+        }
+        sub_run(label, p);
+      }
+    } else {
+      for (const std::vector<double>& w : WeightLattice(m, std::max(1, pareto.points - 1))) {
+        if (interrupted()) break;
+        ScalarProblem p;
+        p.objective = [w, range, failure_cost](const CostResult& r) {
+          if (r.failed) return failure_cost;
+          double s = 0.0;
+          for (std::size_t k = 0; k < w.size(); ++k) s += w[k] * r.objective_terms[k] / range[k];
+          return s;
+        };
+        p.constraints = tuning_constraints;
+        std::string label = "weights";
+        for (double v : w) label += " " + std::to_string(v);
+        sub_run(label, p);
+      }
+    }
+  }
+
+  result.front = archive.front();
+  std::sort(result.front.begin(), result.front.end(), [](const EvaluationRecord& a, const EvaluationRecord& b) {
+    return a.result.objective_terms < b.result.objective_terms;
+  });
+  std::vector<std::vector<double>> f;
+  for (const EvaluationRecord& e : result.front) f.push_back(e.result.objective_terms);
+  // A failed baseline has no objectives; it then stands at the front's worst corner.
+  std::vector<double> base = result.baseline.result.objective_terms;
+  if (result.baseline.result.failed) {
+    for (std::size_t k = 0; k < m; ++k) {
+      base[k] = f.empty() ? 0.0 : f[0][k];
+      for (const auto& p : f) base[k] = std::max(base[k], p[k]);
+    }
+  }
+  if (pareto.reference_point) {
+    result.reference_point = *pareto.reference_point;
+    result.reference_given = true;
+  } else {
+    result.reference_point = DerivedReferencePoint(f, base);
+  }
+  result.hypervolume = Hypervolume(f, result.reference_point);
+  result.knee = KneeIndex(f);
+  result.evaluations = static_cast<long>(records.size());
+  result.baseline_epsilon = std::numeric_limits<double>::infinity();
+  for (const auto& p : f) {
+    if (Dominates(p, base)) result.baseline_dominated = true;
+    double worst = -std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < m; ++k) worst = std::max(worst, (p[k] - base[k]) / range[k]);
+    result.baseline_epsilon = std::min(result.baseline_epsilon, worst);
+  }
+  if (!std::isfinite(result.baseline_epsilon)) result.baseline_epsilon = 0.0;
+  if (interrupted()) result.status = "interrupted";
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace scaratune
