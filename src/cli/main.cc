@@ -221,8 +221,9 @@ int Regress(const std::vector<std::string>& args) {
     }
     std::free(real_spec);
     std::free(real_dir);
-    const std::string command = "scaratune regress --record " + positional[0] + " --out " + out + " --rtol " +
-                                std::to_string(rtol) + " --atol " + std::to_string(atol);
+    char tolerances[64];
+    std::snprintf(tolerances, sizeof(tolerances), " --rtol %g --atol %g", rtol, atol);
+    const std::string command = "build/scaratune regress --record " + positional[0] + " --out " + out + tolerances;
     scaratune::WriteFileAtomic(out, scaratune::RecordRegression(study, runs, spec, rtol, atol, command).dump(2) + "\n");
     std::cout << "recorded " << runs.size() << " runs of " << positional[0] << " into " << out << "\n";
     return kExitOk;
