@@ -286,12 +286,28 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   result.evaluations = static_cast<long>(records.size());
   result.baseline_epsilon = std::numeric_limits<double>::infinity();
   for (const auto& p : f) {
+    if (result.baseline.result.failed) break;
     if (Dominates(p, base)) result.baseline_dominated = true;
     double worst = -std::numeric_limits<double>::infinity();
     for (std::size_t k = 0; k < m; ++k) worst = std::max(worst, (p[k] - base[k]) / range[k]);
     result.baseline_epsilon = std::min(result.baseline_epsilon, worst);
   }
   if (!std::isfinite(result.baseline_epsilon)) result.baseline_epsilon = 0.0;
+  double best_min = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < f.size() && !result.baseline.result.failed; ++i) {
+    if (!Dominates(f[i], base)) continue;
+    std::vector<double> rel(m);
+    double mn = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < m; ++k) {
+      rel[k] = base[k] != 0.0 ? (base[k] - f[i][k]) / std::abs(base[k]) : 0.0;
+      mn = std::min(mn, rel[k]);
+    }
+    if (mn > best_min) {
+      best_min = mn;
+      result.dominating_point = static_cast<long>(i);
+      result.relative_improvement = rel;
+    }
+  }
   if (interrupted()) result.status = "interrupted";
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

@@ -76,6 +76,8 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
   baseline["objectives"] = result.baseline.result.objective_terms;
   baseline["dominated_by_front"] = result.baseline_dominated;
   baseline["additive_epsilon"] = result.baseline_epsilon;
+  baseline["dominating_point"] = result.dominating_point;
+  baseline["relative_improvement"] = result.relative_improvement;
   json out = {{"name", study.name},
               {"status", result.status},
               {"method", ToString(study.pareto->method)},
@@ -121,7 +123,7 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
       gp << "set xlabel '" << objectives[a].get<std::string>() << "' noenhanced\n"
          << "set ylabel '" << objectives[b].get<std::string>() << "' noenhanced\n";
       if (m == 2) gp << "set title '" << study.name << ": Pareto front' noenhanced\n";
-      gp << "$base << EOD\n" << (result.baseline.result.failed ? std::string("") : point(base, a, b) + "\n") << "EOD\n"
+      gp << "$base << EOD\n" << (result.baseline.result.failed ? std::string("nan,nan") : point(base, a, b)) << "\nEOD\n"
          << "$knee << EOD\n" << point(knee, a, b) << "\nEOD\n"
          << "plot '" << dir << "/front.csv' every ::1 using " << a + 2 << ":" << b + 2
          << " with points pt 7 ps 0.8 lc rgb '#1f77b4' title 'front', "
@@ -149,10 +151,19 @@ std::string ParetoTable(const Study& study, const ParetoResult& result) {
   for (std::size_t i = 0; i < result.front.size(); ++i) {
     row((i == result.knee ? "knee " : "     ") + Fmt(static_cast<double>(i), "%4.0f"), result.front[i].result.objective_terms);
   }
+  if (result.baseline.result.failed) {
+    out << "baseline (the spec's gains) failed: " << result.baseline.result.failure << "\n";
+    return out.str();
+  }
   row("baseline ", result.baseline.result.objective_terms);
   out << "baseline (the spec's gains) is " << (result.baseline_dominated ? "" : "not ")
       << "dominated by the front; additive epsilon " << Fmt(result.baseline_epsilon)
       << " of the front's range (negative: some front point is better in every objective by that much)\n";
+  if (result.dominating_point >= 0) {
+    out << "front point " << result.dominating_point << " dominates it, better by";
+    for (double r : result.relative_improvement) out << " " << Fmt(100.0 * r, "%.3g") << " %";
+    out << " (per objective, relative to the baseline)\n";
+  }
   return out.str();
 }
 

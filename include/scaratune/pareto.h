@@ -59,6 +59,10 @@ struct ParetoResult {
   // negative means some front point is better in every objective by at
   // least that fraction of the front's range.
   double baseline_epsilon = 0.0;
+  // Among front points that dominate the baseline, the one whose smallest
+  // relative improvement min_k (b_k − f_k)/|b_k| is largest (-1 if none).
+  long dominating_point = -1;
+  std::vector<double> relative_improvement;
   std::vector<nlohmann::json> sub_runs;
   double wall_time_s = 0.0;
   std::string status = "complete";
