@@ -61,6 +61,16 @@ if(SCARATUNE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_executable(scaratune_bench bench/simulate_bench.cc)
   target_link_libraries(scaratune_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+  # SUNDIALS CVODE, benchmark-only: the reference the benchmark compares with.
+  # Without it the benchmark builds without its CVODE cases.
+  find_package(SUNDIALS 6 QUIET COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
+  if(SUNDIALS_FOUND)
+    target_link_libraries(scaratune_bench PRIVATE
+      SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)
+    target_compile_definitions(scaratune_bench PRIVATE SCARATUNE_HAVE_CVODE=1)
+  else()
+    message(STATUS "SUNDIALS CVODE not found: scaratune_bench without the CVODE cases")
+  endif()
 endif()
 
 if(SCARATUNE_BUILD_TESTS)

@@ -79,10 +79,9 @@ struct ControllerInput {
   ReferenceSample ref;
 };
 
-// paper Eq. (21).
+// paper Eq. (21); `terms` = EvaluateModel(model, in.q, in.dq) of the controller's model.
 template <typename T>
-Vec2<T> BacksteppingTorque(ModelType model, const BacksteppingGains<T>& g, const ControllerInput<T>& in) {
-  const ModelTerms<T> terms = EvaluateModel(model, in.q, in.dq);
+Vec2<T> BacksteppingTorque(const ModelTerms<T>& terms, const BacksteppingGains<T>& g, const ControllerInput<T>& in) {
   const Vec2<T> e1 = in.q - in.ref.qd.template cast<T>();
   const Vec2<T> x2d = -g.k1.cwiseProduct(e1) + in.ref.dqd.template cast<T>();
   const Vec2<T> e2 = in.dq - x2d;
@@ -90,16 +89,25 @@ Vec2<T> BacksteppingTorque(ModelType model, const BacksteppingGains<T>& g, const
   return terms.M * (-g.k2.cwiseProduct(e2) + dx2d) + terms.C * in.dq;
 }
 
-// paper Eq. (10), matrix form.
 template <typename T>
-Vec2<T> PchTorque(ModelType model, const PchGains<T>& g, const ControllerInput<T>& in) {
-  const ModelTerms<T> terms = EvaluateModel(model, in.q, in.dq);
+Vec2<T> BacksteppingTorque(ModelType model, const BacksteppingGains<T>& g, const ControllerInput<T>& in) {
+  return BacksteppingTorque<T>(EvaluateModel(model, in.q, in.dq), g, in);
+}
+
+// paper Eq. (10), matrix form; `terms` as for BacksteppingTorque.
+template <typename T>
+Vec2<T> PchTorque(const ModelTerms<T>& terms, const PchGains<T>& g, const ControllerInput<T>& in) {
   const Mat2<T> Md = g.Md();
   const Vec2<T> e = in.q - in.ref.qd.template cast<T>();
   const Vec2<T> de = in.dq - in.ref.dqd.template cast<T>();
   const Vec2<T> p_term = Md * (Inverse2<T>(terms.M) * g.KP.cwiseProduct(e));
   const Vec2<T> d_term = g.KD.cwiseProduct(Inverse2<T>(Md) * (terms.M * de));
   return -p_term - d_term + terms.dHdq;
+}
+
+template <typename T>
+Vec2<T> PchTorque(ModelType model, const PchGains<T>& g, const ControllerInput<T>& in) {
+  return PchTorque<T>(EvaluateModel(model, in.q, in.dq), g, in);
 }
 
 // Coordination weight c_BS(t) of paper Eq. (25); c_PCH = 1 − c_BS.
@@ -112,21 +120,28 @@ T BacksteppingWeight(const T& T_C, double t, double t1) {
 
 // The controller law at time t; `t1` is the blend start in force (paper
 // Eq. (25), possibly re-triggered by β).
+// `terms` = EvaluateModel(model, in.q, in.dq) of the controller's model.
 template <typename T>
-Vec2<T> ControllerTorque(ModelType model, const ControllerParams<T>& c, double t, double t1,
+Vec2<T> ControllerTorque(const ModelTerms<T>& terms, const ControllerParams<T>& c, double t, double t1,
                          const ControllerInput<T>& in) {
   switch (c.type) {
     case ControllerType::kBackstepping:
-      return BacksteppingTorque(model, c.backstepping, in);
+      return BacksteppingTorque(terms, c.backstepping, in);
     case ControllerType::kPch:
-      return PchTorque(model, c.pch, in);
+      return PchTorque(terms, c.pch, in);
     case ControllerType::kHybrid:
       break;
   }
-  const T c_bs = BacksteppingWeight(c.T_C, t, t1);
   // paper Eq. (26); before t1 the PCH term has zero weight and is not evaluated.
-  if (t < t1) return BacksteppingTorque(model, c.backstepping, in);
-  return c_bs * BacksteppingTorque(model, c.backstepping, in) + (T(1.0) - c_bs) * PchTorque(model, c.pch, in);
+  if (t < t1) return BacksteppingTorque(terms, c.backstepping, in);
+  const T c_bs = BacksteppingWeight(c.T_C, t, t1);
+  return c_bs * BacksteppingTorque(terms, c.backstepping, in) + (T(1.0) - c_bs) * PchTorque(terms, c.pch, in);
+}
+
+template <typename T>
+Vec2<T> ControllerTorque(ModelType model, const ControllerParams<T>& c, double t, double t1,
+                         const ControllerInput<T>& in) {
+  return ControllerTorque<T>(EvaluateModel(model, in.q, in.dq), c, t, t1, in);
 }
 
 }  // namespace scaratune

@@ -5,23 +5,33 @@
 //
 //  - Radau5Integrator: Radau IIA of order 5 (3-stage collocation at
 //    c = (4−√6)/10, (4+√6)/10, 1; stage order 3), L-stable and stiffly
-//    accurate. Simplified Newton on the 3N stage system with a fresh Jacobian
-//    each step, embedded error estimate and Gustafsson step control as in
-//    E. Hairer, G. Wanner, "Solving ODEs II", 2nd ed., Sec. IV.8 (RADAU5).
-//    Dense output: the collocation polynomial (cubic) of each step.
+//    accurate, as E. Hairer, G. Wanner, "Solving ODEs II", 2nd ed., Sec. IV.8
+//    (RADAU5): simplified Newton on the stage system transformed by the
+//    eigenvectors of A^{-1}, so that it needs one real and one complex N×N LU
+//    instead of a 3N×3N one; the Jacobian is kept while the Newton iteration
+//    contracts fast (rate ≤ 0.001) and the LUs while h is unchanged (h is kept
+//    for a proposed increase of at most 20 %); embedded error estimate and
+//    Gustafsson step control. Dense output: the collocation polynomial (cubic)
+//    of each step. The Jacobian is the system's ValueJacobian if it has one
+//    (ClosedLoop: forward mode), else forward differences.
 //  - Rk4Integrator: classical fixed-step Runge–Kutta 4 (Butcher tableau
 //    c = (0, ½, ½, 1), b = (1/6, 1/3, 1/3, 1/6)); dense output by cubic
 //    Hermite interpolation. An independent cross-check, not a production path.
 //
-// With T = Jet the step sequence and Newton matrix are steered by values; the
-// derivative parts follow the same discrete scheme (they are the exact
-// derivatives of the computed solution for that step sequence).
+// With T = Jet the step sequence and Newton matrix are steered by values: the
+// stage equations are solved on values in double (so the values and the step
+// sequence are exactly those of the double run), then the derivative parts by
+// at least two iterations of the same simplified Newton map (as many as the
+// values took) with the values held: the derivatives of the collocation
+// solution for that step sequence, up to the Newton iteration's convergence.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -173,11 +183,92 @@ void ValueJacobian(const System& system, double t, const Eigen::Matrix<T, N, 1>&
 
 }  // namespace internal
 
+// How the integrators reach the value part of a system. A system may provide
+//   void ValueDerivative(double t, const Eigen::Matrix<double, N, 1>& x,
+//                        Eigen::Matrix<double, N, 1>* dx) const;   // f on values
+//   void ValueJacobian(double t, const Eigen::Matrix<double, N, 1>& x,
+//                      Eigen::Matrix<double, N, N>* jac) const;    // ∂f/∂x on values
+// A system whose Derivative is a template also serves double states directly.
+// Without either, Radau runs its Newton iteration in T and differences f for J.
+namespace internal {
+template <typename System, int N, typename = void>
+struct HasValueDerivative : std::false_type {};
+template <typename System, int N>
+struct HasValueDerivative<System, N,
+                          std::void_t<decltype(std::declval<const System&>().ValueDerivative(
+                              0.0, std::declval<const Eigen::Matrix<double, N, 1>&>(),
+                              std::declval<Eigen::Matrix<double, N, 1>*>()))>> : std::true_type {};
+template <typename System, int N, typename = void>
+struct DerivativeTakesDouble : std::false_type {};
+template <typename System, int N>
+struct DerivativeTakesDouble<System, N,
+                             std::void_t<decltype(std::declval<const System&>().Derivative(
+                                 0.0, std::declval<const Eigen::Matrix<double, N, 1>&>(),
+                                 std::declval<Eigen::Matrix<double, N, 1>*>()))>> : std::true_type {};
+template <typename System, int N, typename = void>
+struct HasValueJacobian : std::false_type {};
+template <typename System, int N>
+struct HasValueJacobian<System, N,
+                        std::void_t<decltype(std::declval<const System&>().ValueJacobian(
+                            0.0, std::declval<const Eigen::Matrix<double, N, 1>&>(),
+                            std::declval<Eigen::Matrix<double, N, N>*>()))>> : std::true_type {};
+
+template <typename System, int N>
+constexpr bool kHasValues = HasValueDerivative<System, N>::value || DerivativeTakesDouble<System, N>::value;
+
+template <typename System, int N>
+void EvaluateValues(const System& system, double t, const Eigen::Matrix<double, N, 1>& x,
+                    Eigen::Matrix<double, N, 1>* dx) {
+  if constexpr (HasValueDerivative<System, N>::value) {
+    system.ValueDerivative(t, x, dx);
+  } else {
+    system.Derivative(t, x, dx);
+  }
+}
+}  // namespace internal
+
+// Radau IIA (5) coefficients.
+namespace radau5 {
+inline const double kS6 = std::sqrt(6.0);
+inline const double kC[3] = {(4.0 - kS6) / 10.0, (4.0 + kS6) / 10.0, 1.0};
+inline const double kA[3][3] = {
+    {(88.0 - 7.0 * kS6) / 360.0, (296.0 - 169.0 * kS6) / 1800.0, (-2.0 + 3.0 * kS6) / 225.0},
+    {(296.0 + 169.0 * kS6) / 1800.0, (88.0 + 7.0 * kS6) / 360.0, (-2.0 - 3.0 * kS6) / 225.0},
+    {(16.0 - kS6) / 36.0, (16.0 + kS6) / 36.0, 1.0 / 9.0}};
+// Embedded error estimate (Hairer–Wanner IV.8, RADAU5 "ESTRAD"):
+//   err = (γ/h I − J)^{-1} (f(t0, x0) + Σ_i e_i Z_i / h),
+// γ the real eigenvalue of A^{-1}.
+inline const double kE[3] = {(-13.0 - 7.0 * kS6) / 3.0, (-13.0 + 7.0 * kS6) / 3.0, -1.0 / 3.0};
+inline const double kGamma = 3.0 + std::cbrt(9.0) - std::cbrt(3.0);
+// A^{-1} = T Λ T^{-1}, Λ = [[γ, 0, 0], [0, α, −β], [0, β, α]] (RADAU5's T and TI).
+// With W = (T^{-1} ⊗ I) Z the simplified Newton matrix of the 3N stage system
+// splits into (γ/h) I − J (real) and ((α + iβ)/h) I − J (complex).
+inline const double kAlpha = (12.0 - std::cbrt(81.0) + std::cbrt(9.0)) / 60.0 /
+                             (std::pow((12.0 - std::cbrt(81.0) + std::cbrt(9.0)) / 60.0, 2) +
+                              std::pow((std::cbrt(81.0) + std::cbrt(9.0)) * std::sqrt(3.0) / 60.0, 2));
+inline const double kBeta = (std::cbrt(81.0) + std::cbrt(9.0)) * std::sqrt(3.0) / 60.0 /
+                            (std::pow((12.0 - std::cbrt(81.0) + std::cbrt(9.0)) / 60.0, 2) +
+                             std::pow((std::cbrt(81.0) + std::cbrt(9.0)) * std::sqrt(3.0) / 60.0, 2));
+inline constexpr double kT[3][3] = {
+    {9.1232394870892942792e-02, -0.14125529502095420843, -3.0029194105147424492e-02},
+    {0.24171793270710701896, 0.20412935229379993199, 0.38294211275726193779},
+    {0.96604818261509293619, 1.0, 0.0}};
+inline constexpr double kTI[3][3] = {
+    {4.3255798900631553510, 0.33919925181580986954, 0.54177053993587487119},
+    {-4.1787185915519047273, -0.32768282076106238708, 0.47662355450055045196},
+    {-0.50287263494578687595, 2.5719269498556054292, -0.59603920482822492497}};
+
+// Collocation polynomial u(θ) = Σ_{k=1..3} p_k θ^k with u(c_i) = Z_i:
+// p = V^{-1} Z, V_ik = c_i^k. Returns V^{-1}.
+Eigen::Matrix3d DenseOutputMatrix();
+}  // namespace radau5
+
 template <typename T, int N>
 class Radau5Integrator {
  public:
   using Vec = Eigen::Matrix<T, N, 1>;
   using VecD = Eigen::Matrix<double, N, 1>;
+  using MatD = Eigen::Matrix<double, N, N>;
 
   explicit Radau5Integrator(const IntegratorOptions& options) : options_(options) {}
 
@@ -187,14 +278,31 @@ class Radau5Integrator {
   AdvanceResult Advance(const System& system, double t_a, double t_b, int mode, Vec* x,
                         DenseSolution<T, N>* solution, SolverStats* stats, const Event& event = Event());
 
+  // Newton iterations on the derivative parts per step when T is a Jet and the
+  // system gives values (the values are solved in double first): as many as the
+  // values needed, at least this many (one alone can diverge over many steps).
+  static constexpr int kMinDerivativeIterations = 2;
+
  private:
-  enum class StepOutcome { kAccepted, kRejected, kFailed };
-  template <typename System>
-  StepOutcome DoStep(const System& system, double t, const Vec& x, const Vec& fx, double h,
-                     Eigen::Matrix<T, N, 3>* Z, double* error_norm, int* newton_iterations,
-                     SolverStats* stats);
+  static constexpr int kMaxNewton = 7;  // RADAU5's NIT
+  static constexpr double kThet = 0.001;  // reuse J after a step whose Newton rate was below this
+
+  struct Newton {
+    double faccon = 1.0;
+    double theta = kThet;
+    int iterations = 0;
+    double h_factor = 0.5;  // step factor after a failure
+    bool fresh_jacobian = true;
+  };
+
+  // Simplified Newton on the transformed stage system, in scalar S.
+  template <typename S, typename Eval>
+  bool SolveStages(const Eval& eval, double t, const Eigen::Matrix<S, N, 1>& x, double h, const VecD& scale,
+                   Eigen::Matrix<S, N, 3>* Z, Newton* newton, SolverStats* stats) const;
 
   IntegratorOptions options_;
+  FixedLU<N> e1_;
+  FixedComplexLU<N> e2_;
   double h_next_ = 0.0;  // carried across intervals
 };
 
@@ -212,132 +320,84 @@ class Rk4Integrator {
   IntegratorOptions options_;
 };
 
-// ---------------------------------------------------------------------------
-// Radau IIA (5) coefficients.
-namespace radau5 {
-inline const double kS6 = std::sqrt(6.0);
-inline const double kC[3] = {(4.0 - kS6) / 10.0, (4.0 + kS6) / 10.0, 1.0};
-inline const double kA[3][3] = {
-    {(88.0 - 7.0 * kS6) / 360.0, (296.0 - 169.0 * kS6) / 1800.0, (-2.0 + 3.0 * kS6) / 225.0},
-    {(296.0 + 169.0 * kS6) / 1800.0, (88.0 + 7.0 * kS6) / 360.0, (-2.0 - 3.0 * kS6) / 225.0},
-    {(16.0 - kS6) / 36.0, (16.0 + kS6) / 36.0, 1.0 / 9.0}};
-// Embedded error estimate (Hairer–Wanner IV.8, RADAU5 "ESTRAD"):
-//   err = (γ/h I − J)^{-1} (f(t0, x0) + Σ_i e_i Z_i / h),
-// γ the real eigenvalue of A^{-1}.
-inline const double kE[3] = {(-13.0 - 7.0 * kS6) / 3.0, (-13.0 + 7.0 * kS6) / 3.0, -1.0 / 3.0};
-inline const double kGamma = 3.0 + std::cbrt(9.0) - std::cbrt(3.0);
-
-// Collocation polynomial u(θ) = Σ_{k=1..3} p_k θ^k with u(c_i) = Z_i:
-// p = V^{-1} Z, V_ik = c_i^k. Returns V^{-1}.
-Eigen::Matrix3d DenseOutputMatrix();
-}  // namespace radau5
 
 template <typename T, int N>
-template <typename System>
-typename Radau5Integrator<T, N>::StepOutcome Radau5Integrator<T, N>::DoStep(
-    const System& system, double t, const Vec& x, const Vec& fx, double h, Eigen::Matrix<T, N, 3>* Z,
-    double* error_norm, int* newton_iterations, SolverStats* stats) {
-  constexpr int kMaxNewton = 6;
+template <typename S, typename Eval>
+bool Radau5Integrator<T, N>::SolveStages(const Eval& eval, double t, const Eigen::Matrix<S, N, 1>& x, double h,
+                                         const VecD& scale, Eigen::Matrix<S, N, 3>* Z, Newton* newton,
+                                         SolverStats* stats) const {
+  using VecS = Eigen::Matrix<S, N, 1>;
   const double eps = std::numeric_limits<double>::epsilon();
-  const double newton_tol = std::max(10.0 * eps / options_.rtol, std::min(0.03, std::sqrt(options_.rtol)));
-
-  VecD scale;
-  for (int i = 0; i < N; ++i) scale(i) = options_.atol + options_.rtol * std::abs(Value(x(i)));
-
-  Eigen::Matrix<double, N, N> jac;
-  internal::ValueJacobian<T, N>(system, t, x, fx, scale, &jac, stats);
-
-  Eigen::Matrix<double, 3 * N, 3 * N> newton_matrix;
+  const double fnewt = std::max(10.0 * eps / options_.rtol, std::min(0.03, std::sqrt(options_.rtol)));
+  const double fac1 = radau5::kGamma / h, alphn = radau5::kAlpha / h, betan = radau5::kBeta / h;
+  Eigen::Matrix<S, N, 3> W;
   for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < 3; ++k) {
-      newton_matrix.template block<N, N>(i * N, k * N) = -h * radau5::kA[i][k] * jac;
-      if (i == k) newton_matrix.template block<N, N>(i * N, k * N).diagonal().array() += 1.0;
-    }
+    W.col(i) = radau5::kTI[i][0] * Z->col(0) + radau5::kTI[i][1] * Z->col(1) + radau5::kTI[i][2] * Z->col(2);
   }
-  FixedLU<3 * N> newton_lu;
-  ++stats->lu_decompositions;
-  if (!newton_lu.Factor(newton_matrix)) return StepOutcome::kFailed;
-
-  Eigen::Matrix<T, N, 3> F;
-  Eigen::Matrix<T, 3 * N, 1> residual;
-  Vec stage;
-  Vec stage_rate;
-  double norm_old = 0.0;
-  bool converged = false;
-  for (int k = 0; k < kMaxNewton; ++k) {
-    *newton_iterations = k + 1;
+  newton->faccon = std::pow(std::max(newton->faccon, eps), 0.8);
+  newton->theta = kThet;
+  newton->h_factor = 0.5;
+  double dyno_old = 0.0, thq_old = 0.0;
+  VecS stage, F[3], r1, r2, r3;
+  for (int it = 1; it <= kMaxNewton; ++it) {
+    newton->iterations = it;
     for (int i = 0; i < 3; ++i) {
       stage = x + Z->col(i);
-      system.Derivative(t + radau5::kC[i] * h, stage, &stage_rate);
-      ++stats->rhs_evaluations;
-      F.col(i) = stage_rate;
+      eval(t + radau5::kC[i] * h, stage, &F[i]);
     }
-    if (!AllFinite(F)) break;
-    // Newton residual −G(Z) = −Z + h (A ⊗ I) F(Z).
-    for (int i = 0; i < 3; ++i) {
-      Vec r = -Z->col(i);
-      for (int m = 0; m < 3; ++m) r += (h * radau5::kA[i][m]) * F.col(m);
-      residual.template segment<N>(i * N) = r;
+    stats->rhs_evaluations += 3;
+    if (!AllFinite(F[0]) || !AllFinite(F[1]) || !AllFinite(F[2])) return false;
+    // Transformed residual: (T^{-1} ⊗ I) F(Z) − (Λ/h ⊗ I) W.
+    for (int j = 0; j < N; ++j) {
+      const S a1 = radau5::kTI[0][0] * F[0](j) + radau5::kTI[0][1] * F[1](j) + radau5::kTI[0][2] * F[2](j);
+      const S a2 = radau5::kTI[1][0] * F[0](j) + radau5::kTI[1][1] * F[1](j) + radau5::kTI[1][2] * F[2](j);
+      const S a3 = radau5::kTI[2][0] * F[0](j) + radau5::kTI[2][1] * F[1](j) + radau5::kTI[2][2] * F[2](j);
+      r1(j) = a1 - fac1 * W(j, 0);
+      r2(j) = a2 - alphn * W(j, 1) + betan * W(j, 2);
+      r3(j) = a3 - alphn * W(j, 2) - betan * W(j, 1);
     }
-    newton_lu.SolveInPlace(residual);
+    e1_.SolveInPlace(r1);
+    e2_.SolveInPlace(r2, r3);
     double sum = 0.0;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < N; ++j) {
-        const double r = Value(residual(i * N + j)) / scale(j);
-        sum += r * r;
+    for (int j = 0; j < N; ++j) {
+      const double v1 = Value(r1(j)) / scale(j), v2 = Value(r2(j)) / scale(j), v3 = Value(r3(j)) / scale(j);
+      sum += v1 * v1 + v2 * v2 + v3 * v3;
+    }
+    const double dyno = std::sqrt(sum / (3 * N));
+    if (!std::isfinite(dyno)) return false;
+    if (it >= 2) {
+      const double thq = dyno / dyno_old;
+      newton->theta = (it == 2) ? thq : std::sqrt(thq * thq_old);
+      thq_old = thq;
+      if (newton->theta < 0.99) {
+        newton->faccon = newton->theta / (1.0 - newton->theta);
+        double power = 1.0;  // θ^(NIT − 1 − it)
+        for (int k = it; k < kMaxNewton - 1; ++k) power *= newton->theta;
+        const double dyth = newton->faccon * dyno * power / fnewt;
+        if (dyth >= 1.0) {
+          const double qnewt = std::max(1e-4, std::min(20.0, dyth));
+          newton->h_factor = 0.8 * std::pow(qnewt, -1.0 / (4.0 + kMaxNewton - 1 - it));
+          return false;
+        }
+      } else {
+        newton->h_factor = 0.5;
+        return false;
       }
     }
-    const double norm = std::sqrt(sum / (3 * N));
-    double rate = -1.0;
-    if (k > 0) {
-      rate = norm / norm_old;
-      if (rate >= 1.0 || std::pow(rate, kMaxNewton - k) / (1.0 - rate) * norm > newton_tol) break;
+    dyno_old = std::max(dyno, eps);
+    W.col(0) += r1;
+    W.col(1) += r2;
+    W.col(2) += r3;
+    for (int i = 0; i < 3; ++i) {
+      Z->col(i) = radau5::kT[i][0] * W.col(0) + radau5::kT[i][1] * W.col(1) + radau5::kT[i][2] * W.col(2);
     }
-    for (int i = 0; i < 3; ++i) Z->col(i) += residual.template segment<N>(i * N);
-    if (norm == 0.0 || (rate >= 0.0 && rate / (1.0 - rate) * norm < newton_tol)) {
-      converged = true;
-      break;
-    }
-    norm_old = norm;
+    // A first iteration is accepted on the previous step's rate only with a
+    // Jacobian computed at this step's start; with a kept one the rate is
+    // measured first (its contraction may have changed since).
+    if ((it >= 2 || newton->fresh_jacobian) && newton->faccon * dyno <= fnewt) return true;
   }
-  if (!converged) return StepOutcome::kFailed;
-
-  // Error estimate.
-  Eigen::Matrix<double, N, N> e_matrix = -jac;
-  e_matrix.diagonal().array() += radau5::kGamma / h;
-  FixedLU<N> e_lu;
-  ++stats->lu_decompositions;
-  if (!e_lu.Factor(e_matrix)) return StepOutcome::kFailed;
-  Eigen::Matrix<double, N, 1> ze;
-  for (int i = 0; i < N; ++i) {
-    double s = 0.0;
-    for (int m = 0; m < 3; ++m) s += radau5::kE[m] * Value((*Z)(i, m));
-    ze(i) = s / h;
-  }
-  Eigen::Matrix<double, N, 1> err;
-  for (int i = 0; i < N; ++i) err(i) = Value(fx(i)) + ze(i);
-  e_lu.SolveInPlace(err);
-  VecD err_scale;
-  for (int i = 0; i < N; ++i) {
-    err_scale(i) = options_.atol +
-                   options_.rtol * std::max(std::abs(Value(x(i))), std::abs(Value(x(i) + (*Z)(i, 2))));
-  }
-  double en = internal::ScaledRmsNorm<double, N>(err, err_scale);
-  if (en > 1.0) {
-    // Hairer's second estimate, which damps the stiff components.
-    Eigen::Matrix<T, N, 1> xe = x;
-    for (int i = 0; i < N; ++i) AddToValue(xe(i), err(i));
-    Vec fe;
-    system.Derivative(t, xe, &fe);
-    ++stats->rhs_evaluations;
-    for (int i = 0; i < N; ++i) err(i) = Value(fe(i)) + ze(i);
-    if (err.allFinite()) {
-      e_lu.SolveInPlace(err);
-      en = internal::ScaledRmsNorm<double, N>(err, err_scale);
-    }
-  }
-  *error_norm = std::isfinite(en) ? en : std::numeric_limits<double>::infinity();
-  return *error_norm <= 1.0 ? StepOutcome::kAccepted : StepOutcome::kRejected;
+  newton->h_factor = 0.5;
+  return false;
 }
 
 template <typename T, int N>
@@ -345,13 +405,40 @@ template <typename System, typename Event>
 AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, double t_b, int mode, Vec* x,
                                               DenseSolution<T, N>* solution, SolverStats* stats,
                                               const Event& event) {
-  constexpr int kMaxNewton = 6;
   static const Eigen::Matrix3d kDense = radau5::DenseOutputMatrix();
+  // With values available the Newton iteration runs in double; for a Jet T the
+  // derivative parts then follow by iterations of the same
+  // simplified Newton map with the values held at the converged solution, so the
+  // value parts (and the step sequence) are exactly those of a double run.
+  constexpr bool kValues = internal::kHasValues<System, N>;
+  constexpr bool kIsDouble = std::is_same<T, double>::value;
+  using S = std::conditional_t<kValues, double, T>;  // scalar of the Newton iteration
+  using VecS = Eigen::Matrix<S, N, 1>;
+  const auto eval_s = [&system](double tt, const VecS& xx, VecS* dd) {
+    if constexpr (kValues) {
+      internal::EvaluateValues<System, N>(system, tt, xx, dd);
+    } else {
+      system.Derivative(tt, xx, dd);
+    }
+  };
+  const auto values_of = [](const Vec& v) {
+    VecS out;
+    for (int i = 0; i < N; ++i) {
+      if constexpr (kValues) {
+        out(i) = Value(v(i));
+      } else {
+        out(i) = v(i);
+      }
+    }
+    return out;
+  };
+
   AdvanceResult result;
   double t = t_a;
   const double eps = std::numeric_limits<double>::epsilon();
-  Vec fx;
-  system.Derivative(t, *x, &fx);
+  VecS xs = values_of(*x);
+  VecS fx;
+  eval_s(t, xs, &fx);
   ++stats->rhs_evaluations;
   if (!AllFinite(fx)) {
     result.status = SolverStatus::kDiverged;
@@ -364,16 +451,16 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
   if (!(h > 0.0)) {
     // Initial step (Hairer–Wanner I, Sec. II.4), for an error estimate of order 3.
     VecD scale;
-    for (int i = 0; i < N; ++i) scale(i) = options_.atol + options_.rtol * std::abs(Value((*x)(i)));
-    const double d0 = internal::ScaledRmsNorm<T, N>(*x, scale);
-    const double d1 = internal::ScaledRmsNorm<T, N>(fx, scale);
+    for (int i = 0; i < N; ++i) scale(i) = options_.atol + options_.rtol * std::abs(Value(xs(i)));
+    const double d0 = internal::ScaledRmsNorm<S, N>(xs, scale);
+    const double d1 = internal::ScaledRmsNorm<S, N>(fx, scale);
     double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
     h0 = std::min(h0, t_b - t_a);
-    Vec x1 = *x + h0 * fx;
-    Vec f1;
-    system.Derivative(t + h0, x1, &f1);
+    const VecS x1 = xs + h0 * fx;
+    VecS f1;
+    eval_s(t + h0, x1, &f1);
     ++stats->rhs_evaluations;
-    const double d2 = internal::ScaledRmsNorm<T, N>(Vec(f1 - fx), scale) / h0;
+    const double d2 = internal::ScaledRmsNorm<S, N>(VecS(f1 - fx), scale) / h0;
     double h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? std::max(1e-6, h0 * 1e-3)
                                              : std::pow(0.01 / std::max(d1, d2), 0.25);
     if (!std::isfinite(h1)) h1 = 1e-6;
@@ -388,7 +475,17 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
   double previous_h = 0.0;
   bool rejected = false;
 
+  // Jacobian and LU reuse (Hairer–Wanner IV.8): J is kept while the Newton
+  // iteration contracts fast (rate ≤ kThet); the LUs while h is unchanged.
+  MatD jac;
+  bool jac_valid = false;  // jac may be used for this step
+  bool jac_fresh = false;  // jac was computed at the current (t, x)
+  bool lu_valid = false;
+  double h_lu = 0.0;
+  Newton newton;
+
   Eigen::Matrix<T, N, 3> Z;
+  Eigen::Matrix<S, N, 3> Zs;
   while (t < t_b) {
     if (stats->accepted_steps + stats->rejected_steps >= options_.max_steps) {
       result.status = SolverStatus::kMaxSteps;
@@ -414,6 +511,44 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
       return result;
     }
 
+    VecD scale;
+    for (int i = 0; i < N; ++i) scale(i) = options_.atol + options_.rtol * std::abs(Value(xs(i)));
+    if (!jac_valid) {
+      VecD xv;
+      for (int i = 0; i < N; ++i) xv(i) = Value(xs(i));
+      if constexpr (internal::HasValueJacobian<System, N>::value) {
+        system.ValueJacobian(t, xv, &jac);
+        ++stats->jacobian_evaluations;
+      } else if constexpr (kValues) {
+        VecD fv;
+        for (int i = 0; i < N; ++i) fv(i) = Value(fx(i));
+        const double sqrt_eps = std::sqrt(eps);
+        VecD xp = xv, fp;
+        for (int j = 0; j < N; ++j) {
+          const double delta = sqrt_eps * std::max(std::abs(xv(j)), scale(j) * 1e3);
+          xp(j) = xv(j) + delta;
+          internal::EvaluateValues<System, N>(system, t, xp, &fp);
+          ++stats->rhs_evaluations;
+          for (int i = 0; i < N; ++i) jac(i, j) = (fp(i) - fv(i)) / delta;
+          xp(j) = xv(j);
+        }
+        ++stats->jacobian_evaluations;
+      } else {
+        internal::ValueJacobian<T, N>(system, t, *x, fx, scale, &jac, stats);
+      }
+      jac_valid = jac_fresh = true;
+      lu_valid = false;
+    }
+    bool factored = lu_valid && h_step == h_lu;
+    if (!factored) {
+      ++stats->lu_decompositions;
+      MatD e1 = -jac;
+      e1.diagonal().array() += radau5::kGamma / h_step;
+      factored = e1_.Factor(e1) && e2_.FactorShifted(jac, radau5::kAlpha / h_step, radau5::kBeta / h_step);
+      lu_valid = factored;
+      h_lu = h_step;
+    }
+
     if (have_previous) {
       // Start Newton from the previous collocation polynomial, extrapolated.
       for (int i = 0; i < 3; ++i) {
@@ -429,12 +564,11 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
     } else {
       Z.setZero();
     }
+    for (int i = 0; i < 3; ++i) Zs.col(i) = values_of(Vec(Z.col(i)));
 
-    double error_norm = 0.0;
-    int newton_iterations = kMaxNewton;
-    const StepOutcome outcome =
-        DoStep(system, t, *x, fx, h_step, &Z, &error_norm, &newton_iterations, stats);
-    if (outcome == StepOutcome::kFailed) {
+    newton.fresh_jacobian = jac_fresh;
+    const bool converged = factored && SolveStages<S>(eval_s, t, xs, h_step, scale, &Zs, &newton, stats);
+    if (!converged) {
       ++stats->rejected_steps;
       if (options_.radau_fixed_step > 0.0) {
         result.status = SolverStatus::kDiverged;
@@ -442,20 +576,87 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
         result.message = "Newton iteration failed at the fixed step size";
         return result;
       }
-      h = 0.5 * h_step;
+      h = (factored ? newton.h_factor : 0.5) * h_step;
+      if (!jac_fresh) jac_valid = false;
       rejected = true;
       have_previous = false;
       continue;
     }
-    const double safety = 0.9 * (2 * kMaxNewton + 1) / (2 * kMaxNewton + newton_iterations);
-    if (outcome == StepOutcome::kRejected && options_.radau_fixed_step <= 0.0) {
+
+    // Error estimate on values: (γ/h I − J)^{-1} (f(t0, x0) + Σ e_i Z_i / h).
+    VecD ze, err;
+    for (int i = 0; i < N; ++i) {
+      double sum = 0.0;
+      for (int m = 0; m < 3; ++m) sum += radau5::kE[m] * Value(Zs(i, m));
+      ze(i) = sum / h_step;
+      err(i) = Value(fx(i)) + ze(i);
+    }
+    e1_.SolveInPlace(err);
+    VecD err_scale;
+    for (int i = 0; i < N; ++i) {
+      err_scale(i) = options_.atol + options_.rtol * std::max(std::abs(Value(xs(i))), std::abs(Value(xs(i) + Zs(i, 2))));
+    }
+    double error_norm = internal::ScaledRmsNorm<double, N>(err, err_scale);
+    if (error_norm > 1.0) {
+      // Hairer's second estimate, which damps the stiff components.
+      VecS xe = xs;
+      for (int i = 0; i < N; ++i) AddToValue(xe(i), err(i));
+      VecS fe;
+      eval_s(t, xe, &fe);
+      ++stats->rhs_evaluations;
+      for (int i = 0; i < N; ++i) err(i) = Value(fe(i)) + ze(i);
+      if (err.allFinite()) {
+        e1_.SolveInPlace(err);
+        error_norm = internal::ScaledRmsNorm<double, N>(err, err_scale);
+      }
+    }
+    if (!std::isfinite(error_norm)) error_norm = std::numeric_limits<double>::infinity();
+    const double safety = 0.9 * (2 * kMaxNewton + 1) / (2 * kMaxNewton + newton.iterations);
+    if (error_norm > 1.0 && options_.radau_fixed_step <= 0.0) {
       ++stats->rejected_steps;
-      h = h_step * std::max(0.2, safety * std::pow(error_norm, -0.25));
+      h = h_step * std::max(0.2, safety / std::sqrt(std::sqrt(error_norm)));
+      if (!jac_fresh) jac_valid = false;
       rejected = true;
       continue;
     }
 
-    // Accepted.
+    // Accepted. For a Jet T, the derivative parts of the stages.
+    if constexpr (kValues && !kIsDouble) {
+      const double fac1 = radau5::kGamma / h_step, alphn = radau5::kAlpha / h_step, betan = radau5::kBeta / h_step;
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < N; ++j) Z(j, i).a = Zs(j, i);
+      }
+      Vec stage, F[3], r1, r2, r3;
+      const int iterations = std::max(kMinDerivativeIterations, newton.iterations);
+      for (int k = 0; k < iterations; ++k) {
+        for (int i = 0; i < 3; ++i) {
+          stage = *x + Z.col(i);
+          system.Derivative(t + radau5::kC[i] * h_step, stage, &F[i]);
+        }
+        stats->rhs_evaluations += 3;
+        for (int j = 0; j < N; ++j) {
+          const T w1 = radau5::kTI[0][0] * Z(j, 0) + radau5::kTI[0][1] * Z(j, 1) + radau5::kTI[0][2] * Z(j, 2);
+          const T w2 = radau5::kTI[1][0] * Z(j, 0) + radau5::kTI[1][1] * Z(j, 1) + radau5::kTI[1][2] * Z(j, 2);
+          const T w3 = radau5::kTI[2][0] * Z(j, 0) + radau5::kTI[2][1] * Z(j, 1) + radau5::kTI[2][2] * Z(j, 2);
+          const T a1 = radau5::kTI[0][0] * F[0](j) + radau5::kTI[0][1] * F[1](j) + radau5::kTI[0][2] * F[2](j);
+          const T a2 = radau5::kTI[1][0] * F[0](j) + radau5::kTI[1][1] * F[1](j) + radau5::kTI[1][2] * F[2](j);
+          const T a3 = radau5::kTI[2][0] * F[0](j) + radau5::kTI[2][1] * F[1](j) + radau5::kTI[2][2] * F[2](j);
+          r1(j) = a1 - fac1 * w1;
+          r2(j) = a2 - alphn * w2 + betan * w3;
+          r3(j) = a3 - alphn * w3 - betan * w2;
+        }
+        e1_.SolveInPlace(r1);
+        e2_.SolveInPlace(r2, r3);
+        for (int i = 0; i < 3; ++i) {
+          for (int j = 0; j < N; ++j) {
+            Z(j, i).v += radau5::kT[i][0] * r1(j).v + radau5::kT[i][1] * r2(j).v + radau5::kT[i][2] * r3(j).v;
+          }
+        }
+      }
+    } else {
+      Z = Zs;
+    }
+
     const Vec x_new = *x + Z.col(2);
     if (!internal::WithinBound<T, N>(x_new, options_.divergence_bound)) {
       result.status = SolverStatus::kDiverged;
@@ -481,16 +682,20 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
     // Gustafsson predictive control.
     double multiplier = 1.0;
     if (h_old > 0.0 && err_old > 0.0 && error_norm > 0.0) {
-      multiplier = h_step / h_old * std::pow(err_old / error_norm, 0.25);
+      multiplier = h_step / h_old * std::sqrt(std::sqrt(err_old / error_norm));
     }
-    double factor = error_norm > 0.0 ? std::min(1.0, multiplier) * std::pow(error_norm, -0.25) : 10.0;
-    factor = std::min(10.0, safety * factor);
+    double factor = error_norm > 0.0 ? std::min(1.0, multiplier) / std::sqrt(std::sqrt(error_norm)) : 8.0;
+    factor = std::min(8.0, safety * factor);
     if (rejected) factor = std::min(1.0, factor);
     h_old = h_step;
     err_old = std::max(error_norm, 1e-10);
     rejected = false;
     // A step shortened to meet t_b says little about the natural step size.
     h = (h_step < h) ? std::max(h, h_step * factor) : h_step * factor;
+    jac_fresh = false;
+    if (newton.theta > kThet) jac_valid = false;
+    // Keep h (and the LUs) for a small increase while J is kept.
+    if (jac_valid && h >= h_step && h <= 1.2 * h_step) h = h_step;
     h_next_ = h;
 
     const double g_new = event(seg.t_end, x_new);
@@ -512,7 +717,8 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
     have_previous = true;
     t = seg.t_end;
     *x = x_new;
-    system.Derivative(t, *x, &fx);
+    xs = values_of(*x);
+    eval_s(t, xs, &fx);
     ++stats->rhs_evaluations;
   }
   result.t = t_b;

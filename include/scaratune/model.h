@@ -29,12 +29,10 @@ struct ModelTerms {
 };
 
 // paper Eq. (1); dHdq is the last term of Eq. (10) as READING.md reads it.
+// The same from s2 = sin q2 and c2 = cos q2 (so that one right-hand side
+// evaluates them once for the controller's model and the plant's).
 template <typename T>
-ModelTerms<T> EvaluateModel(ModelType type, const Vec2<T>& q, const Vec2<T>& dq) {
-  using std::cos;
-  using std::sin;
-  const T s2 = sin(q(1));
-  const T c2 = cos(q(1));
+ModelTerms<T> EvaluateModelAt(ModelType type, const T& s2, const T& c2, const Vec2<T>& dq) {
   ModelTerms<T> terms;
   terms.M(0, 0) = 0.006012 * c2 - 0.00507 * s2 + 0.065;
   terms.M(0, 1) = 0.003006 * c2 - 0.002535 * s2 + 0.02934;
@@ -57,6 +55,13 @@ ModelTerms<T> EvaluateModel(ModelType type, const Vec2<T>& q, const Vec2<T>& dq)
     terms.dHdq(1) = h * velocity_product;
   }
   return terms;
+}
+
+template <typename T>
+ModelTerms<T> EvaluateModel(ModelType type, const Vec2<T>& q, const Vec2<T>& dq) {
+  using std::cos;
+  using std::sin;
+  return EvaluateModelAt<T>(type, sin(q(1)), cos(q(1)), dq);
 }
 
 // dM/dt along dq (for the skew-symmetry identity of the consistent model).
@@ -97,11 +102,11 @@ struct PlantOptions {
 };
 
 // Plant acceleration: M ddq = tau + tau_disturbance − C dq − friction(dq).
+// `terms` = EvaluateModel(plant.model, q, dq).
 template <typename T>
-Vec2<T> PlantAcceleration(const PlantOptions& plant, const Vec2<T>& q, const Vec2<T>& dq,
+Vec2<T> PlantAcceleration(const PlantOptions& plant, const ModelTerms<T>& terms, const Vec2<T>& dq,
                           const Vec2<T>& tau_total) {
   using std::tanh;
-  const ModelTerms<T> terms = EvaluateModel(plant.model, q, dq);
   Vec2<T> friction;
   for (int j = 0; j < 2; ++j) {
     friction(j) = plant.viscous_friction[j] * dq(j);
@@ -111,6 +116,12 @@ Vec2<T> PlantAcceleration(const PlantOptions& plant, const Vec2<T>& q, const Vec
   }
   const Vec2<T> rhs = tau_total - plant.inertia_scale * (terms.C * dq) - friction;
   return Inverse2<T>(terms.M) * rhs / plant.inertia_scale;
+}
+
+template <typename T>
+Vec2<T> PlantAcceleration(const PlantOptions& plant, const Vec2<T>& q, const Vec2<T>& dq,
+                          const Vec2<T>& tau_total) {
+  return PlantAcceleration<T>(plant, EvaluateModel(plant.model, q, dq), dq, tau_total);
 }
 
 }  // namespace scaratune

@@ -64,10 +64,33 @@ struct SimulationResult {
 };
 
 template <typename T>
+ControllerParams<double> ControllerValues(const ControllerParams<T>& c) {
+  ControllerParams<double> v;
+  v.type = c.type;
+  for (int j = 0; j < 2; ++j) {
+    v.backstepping.k1(j) = Value(c.backstepping.k1(j));
+    v.backstepping.k2(j) = Value(c.backstepping.k2(j));
+    v.pch.KP(j) = Value(c.pch.KP(j));
+    v.pch.KD(j) = Value(c.pch.KD(j));
+  }
+  for (int i = 0; i < 3; ++i) v.pch.a(i) = Value(c.pch.a(i));
+  v.T_C = Value(c.T_C);
+  v.t1 = c.t1;
+  v.beta = c.beta;
+  return v;
+}
+
+template <typename T>
 class ClosedLoop {
  public:
+  using Jet4 = ceres::Jet<double, 4>;
+
   ClosedLoop(ModelType controller_model, const ControllerParams<T>& controller, const ScenarioOptions& scenario)
-      : controller_model_(controller_model), controller_(controller), scenario_(scenario) {}
+      : controller_model_(controller_model),
+        controller_(controller),
+        values_(ControllerValues(controller)),
+        jet_gains_(CastGains<Jet4>(values_)),
+        scenario_(scenario) {}
 
   void SetMode(const DiscreteState<T>* mode) { mode_ = mode; }
 
@@ -86,12 +109,22 @@ class ClosedLoop {
     return SaturatedControl(t, x, mode.t1);
   }
 
-  void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const {
-    const Vec2<T> tau = AppliedTorque(t, x, *mode_) + mode_->disturbance.template cast<T>();
-    const Vec2<T> q = x.template head<2>();
-    const Vec2<T> dq = x.template tail<2>();
-    dx->template head<2>() = dq;
-    dx->template tail<2>() = PlantAcceleration<T>(scenario_.plant, q, dq, tau);
+  // dx/dt in the mode set by SetMode.
+  void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const { Rhs<T>(controller_, mode_->held_tau, t, x, dx); }
+
+  // The same on values only (gains and held torque without derivative parts):
+  // for T = double exactly Derivative; the integrator solves its stage
+  // equations with it and carries derivative parts separately.
+  void ValueDerivative(double t, const Vec4<double>& x, Vec4<double>* dx) const {
+    Rhs<double>(values_, HeldValues<double>(), t, x, dx);
+  }
+
+  // ∂(dx/dt)/∂x on values, by forward-mode differentiation (ceres::Jet<double, 4>).
+  void ValueJacobian(double t, const Vec4<double>& x, Eigen::Matrix4d* jac) const {
+    Vec4<Jet4> xj, dj;
+    for (int i = 0; i < 4; ++i) xj(i) = Jet4(x(i), i);
+    Rhs<Jet4>(jet_gains_, HeldValues<Jet4>(), t, xj, &dj);
+    for (int i = 0; i < 4; ++i) jac->row(i) = dj(i).v.transpose();
   }
 
   // max_j |q_j − qd_j| − β: rises through zero when the β re-trigger fires.
@@ -105,8 +138,44 @@ class ClosedLoop {
   const ScenarioOptions& scenario() const { return scenario_; }
 
  private:
+  template <typename S>
+  Vec2<S> HeldValues() const {
+    Vec2<S> held;
+    for (int j = 0; j < 2; ++j) held(j) = S(Value(mode_->held_tau(j)));
+    return held;
+  }
+
+  template <typename S>
+  void Rhs(const ControllerParams<S>& gains, const Vec2<S>& held, double t, const Vec4<S>& x, Vec4<S>* dx) const {
+    using std::cos;
+    using std::sin;
+    const Vec2<S> q = x.template head<2>();
+    const Vec2<S> dq = x.template tail<2>();
+    // sin q2 and cos q2 once for the controller's model and the plant's.
+    const S s2 = sin(q(1)), c2 = cos(q(1));
+    const ModelTerms<S> plant_terms = EvaluateModelAt<S>(scenario_.plant.model, s2, c2, dq);
+    Vec2<S> tau;
+    if (mode_->holding) {
+      tau = held;
+    } else {
+      ControllerInput<S> in;
+      in.q = q;
+      in.dq = dq;
+      in.ref = EvaluateReference(scenario_.reference, t);
+      const ModelTerms<S> terms = controller_model_ == scenario_.plant.model
+                                      ? plant_terms
+                                      : EvaluateModelAt<S>(controller_model_, s2, c2, dq);
+      tau = Saturate(scenario_.actuator, ControllerTorque<S>(terms, gains, t, mode_->t1, in));
+    }
+    tau += mode_->disturbance.template cast<S>();
+    dx->template head<2>() = dq;
+    dx->template tail<2>() = PlantAcceleration<S>(scenario_.plant, plant_terms, dq, tau);
+  }
+
   ModelType controller_model_;
   ControllerParams<T> controller_;
+  ControllerParams<double> values_;   // value parts of controller_
+  ControllerParams<Jet4> jet_gains_;  // values_ as constants of the Jacobian's Jets
   ScenarioOptions scenario_;
   const DiscreteState<T>* mode_ = nullptr;
 };
@@ -114,23 +183,6 @@ class ClosedLoop {
 // Every time at which the right-hand side may jump, sorted, within [0, duration].
 std::vector<double> Breakpoints(const ScenarioOptions& scenario, const ControllerParams<double>& controller_values,
                                 double duration);
-
-template <typename T>
-ControllerParams<double> ControllerValues(const ControllerParams<T>& c) {
-  ControllerParams<double> v;
-  v.type = c.type;
-  for (int j = 0; j < 2; ++j) {
-    v.backstepping.k1(j) = Value(c.backstepping.k1(j));
-    v.backstepping.k2(j) = Value(c.backstepping.k2(j));
-    v.pch.KP(j) = Value(c.pch.KP(j));
-    v.pch.KD(j) = Value(c.pch.KD(j));
-  }
-  for (int i = 0; i < 3; ++i) v.pch.a(i) = Value(c.pch.a(i));
-  v.T_C = Value(c.T_C);
-  v.t1 = c.t1;
-  v.beta = c.beta;
-  return v;
-}
 
 template <typename T, typename Integrator>
 void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integrator& integrator,

@@ -1,0 +1,170 @@
+// No heap allocation in the integrator's step loop: this binary replaces the
+// global operator new (all forms) with a counting one and counts while a
+// simulation runs. Radau's Advance on a solution with reserved capacity must
+// allocate nothing; a whole Simulate must allocate the same handful of blocks
+// (breakpoints, modes, the reserved segment vector) whatever its step count.
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include <ceres/jet.h>
+#include <gtest/gtest.h>
+
+#include "scaratune/simulator.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+
+void* Allocate(std::size_t size, std::size_t alignment) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (size == 0) size = 1;
+  void* p = nullptr;
+  if (alignment <= alignof(std::max_align_t)) {
+    p = std::malloc(size);
+  } else if (posix_memalign(&p, alignment, size) != 0) {
+    p = nullptr;
+  }
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+}  // namespace
+
+void* operator new(std::size_t size) { return Allocate(size, 0); }
+void* operator new[](std::size_t size) { return Allocate(size, 0); }
+void* operator new(std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
+void* operator new[](std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return Allocate(size, 0);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return Allocate(size, 0);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace scaratune {
+namespace {
+
+using Jet12 = ceres::Jet<double, 12>;
+
+class Counting {
+ public:
+  Counting() {
+    g_allocations = 0;
+    g_counting = true;
+  }
+  ~Counting() { g_counting = false; }
+  long count() const { return g_allocations.load(); }
+};
+
+TEST(AllocationTest, CounterSeesAllocations) {
+  long n = 0;
+  {
+    Counting c;
+    auto* p = new std::vector<double>(10);
+    delete p;
+    n = c.count();
+  }
+  EXPECT_EQ(n, 2);  // the vector object and its buffer
+}
+
+// The paper's hybrid step through one Radau Advance per breakpoint interval,
+// driven by hand so that the counting window holds only the step loops.
+template <typename T>
+long AllocationsInAdvance(const ControllerParams<T>& controller, const ScenarioOptions& scenario, double rtol,
+                          long* steps) {
+  SimulationOptions options;
+  options.integrator.rtol = rtol;
+  options.integrator.atol = 1e-3 * rtol;
+  ClosedLoop<T> loop(ModelType::kPaper, controller, scenario);
+  const std::vector<double> breaks = Breakpoints(scenario, ControllerValues(controller), options.duration);
+  std::vector<DiscreteState<T>> modes(breaks.size());
+  DenseSolution<T, 4> solution;
+  solution.segments.reserve(100000);
+  SolverStats stats;
+  Radau5Integrator<T, 4> integrator(options.integrator);
+  Vec4<T> x = Vec4<T>::Zero();
+  long n = 0;
+  {
+    Counting counting;
+    for (std::size_t b = 0; b + 1 < breaks.size(); ++b) {
+      modes[b].t1 = controller.t1;
+      loop.SetMode(&modes[b]);
+      const AdvanceResult r = integrator.Advance(loop, breaks[b], breaks[b + 1], static_cast<int>(b), &x, &solution,
+                                                 &stats);
+      EXPECT_EQ(r.status, SolverStatus::kOk) << r.message;
+    }
+    n = counting.count();
+  }
+  *steps = stats.accepted_steps;
+  return n;
+}
+
+TEST(AllocationTest, RadauStepLoopAllocatesNothing) {
+  for (ControllerType type : {ControllerType::kHybrid, ControllerType::kPch, ControllerType::kBackstepping}) {
+    ControllerParams<double> c;
+    c.type = type;
+    for (ReferenceType ref : {ReferenceType::kStep, ReferenceType::kCosine}) {
+      ScenarioOptions s;
+      s.reference.type = ref;
+      for (double rtol : {1e-6, 1e-9}) {
+        long steps = 0;
+        EXPECT_EQ(AllocationsInAdvance(c, s, rtol, &steps), 0) << ToString(type) << " rtol " << rtol;
+        EXPECT_GT(steps, 100);  // a real run, not a trivial one
+      }
+    }
+  }
+}
+
+TEST(AllocationTest, JetStepLoopAllocatesNothing) {
+  ControllerParams<Jet12> c = CastGains<Jet12>(ControllerParams<double>());
+  c.T_C.v(11) = 1.0;
+  c.backstepping.k1(0).v(0) = 1.0;
+  long steps = 0;
+  EXPECT_EQ(AllocationsInAdvance(c, ScenarioOptions(), 1e-6, &steps), 0);
+  EXPECT_GT(steps, 100);
+}
+
+// A whole Simulate: its allocations are set-up (breakpoints, the reserved mode
+// and segment vectors, blend_starts), the same for 4× the steps.
+TEST(AllocationTest, SimulateAllocationsDoNotGrowWithSteps) {
+  const ControllerParams<double> c;
+  const ScenarioOptions s;
+  long counts[2] = {0, 0};
+  long steps[2] = {0, 0};
+  const double rtols[2] = {1e-6, 1e-8};
+  for (int i = 0; i < 2; ++i) {
+    SimulationOptions o;
+    o.integrator.rtol = rtols[i];
+    o.integrator.atol = 1e-3 * rtols[i];
+    Counting counting;
+    const SimulationResult<double> r = Simulate<double>(ModelType::kPaper, c, s, o);
+    counts[i] = counting.count();
+    steps[i] = r.stats.accepted_steps;
+    ASSERT_EQ(r.status, SolverStatus::kOk);
+    // The test relies on the run fitting the reserved segment vector.
+    ASSERT_LE(r.solution.segments.size(), r.solution.segments.capacity());
+  }
+  EXPECT_GT(steps[1], 2 * steps[0]);
+  EXPECT_EQ(counts[0], counts[1]) << "steps " << steps[0] << " and " << steps[1];
+  EXPECT_LE(counts[0], 12);
+}
+
+}  // namespace
+}  // namespace scaratune
