@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include <omp.h>
@@ -38,7 +39,8 @@ std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRec
     if (!run || !run->metrics) return std::nullopt;
     const auto joint_value = [&](int j) {
       const std::optional<double> v = MetricValue(*run->metrics, term.metric, j);
-      return (v && std::isfinite(*v)) ? *v : term.penalty;
+      // A null metric takes the penalty; a non-finite one makes the cost non-finite (a failure below).
+      return v ? *v : term.penalty;
     };
     double v = 0.0;
     switch (term.joint) {
@@ -98,11 +100,15 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
     out.constraint_values.push_back(g);
     if (g > 0.0) out.feasible = false;
   }
-  if (!std::isfinite(out.cost)) {
+  bool finite = std::isfinite(out.cost);
+  for (double g : out.constraint_values) finite = finite && !std::isnan(g) && g != std::numeric_limits<double>::infinity();
+  if (!finite) {
     out.failed = true;
     out.feasible = false;
-    out.failure = "non-finite cost";
+    out.failure = "non-finite metric in an objective term or constraint";
     out.cost = tuning.failure_cost;
+    out.objective_terms.assign(tuning.objective.size(), 0.0);
+    out.constraint_values.assign(tuning.constraints.size(), 1.0);
   }
   return out;
 }

@@ -632,9 +632,12 @@ void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* stu
     }
     const std::string prefix = "/controllers/" + std::to_string(t.optimizer.residual_controller) + "/";
     for (std::size_t i = 0; i < t.parameters.size(); ++i) {
-      if (t.parameters[i].path.rfind(prefix, 0) != 0) {
+      const std::string& path = t.parameters[i].path;
+      ControllerParams<double> probe = study->controllers[t.optimizer.residual_controller].params;
+      if (path.rfind(prefix, 0) != 0 || !SetControllerGain(path.substr(prefix.size() - 1), 1.0, &probe)) {
         r.Fail(p + "/parameters/" + std::to_string(i) + "/path",
-               "the Ceres backend differentiates controller gains only: expected a pointer under \"" + prefix + "\"");
+               "the Ceres backend differentiates controller gains only (k1, k2, KP, KD, a, T_C): expected a gain "
+               "under \"" + prefix + "\", got \"" + path + "\"");
       }
     }
   }
