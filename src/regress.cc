@@ -1,5 +1,6 @@
 #include "scaratune/regress.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -179,8 +180,12 @@ json RecordRegression(const Study& study, const std::vector<RunRecord>& runs, co
         const bool disturbance = n == "peak_deviation" || n == "recovery_time" || n == "iae_after";
         if (disturbance && !r.metrics->has_disturbance) continue;
         const std::optional<double> v = MetricValue(*r.metrics, n, j);
-        expect.push_back({{"scenario", s}, {"controller", c}, {"metric", n}, {"joint", j + 1},
-                          {"value", v ? json(*v) : json(nullptr)}});
+        json e = {{"scenario", s}, {"controller", c}, {"metric", n}, {"joint", j + 1},
+                  {"value", v ? json(*v) : json(nullptr)}};
+        // Overshoot is max(q − target) in percent of the step, with q ≈ target: it
+        // moves with the solver's error on q (≈ rtol·|q|), not with atol.
+        if (n == "overshoot") e["atol"] = std::max(atol, 100.0 * study.simulation.integrator.rtol);
+        expect.push_back(e);
       }
     }
     expect.push_back({{"scenario", s}, {"controller", c}, {"metric", "control_energy"}, {"joint", nullptr},
