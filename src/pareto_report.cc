@@ -10,12 +10,6 @@ using nlohmann::json;
 
 namespace {
 
-std::string Fmt(double v, const char* f = "%.6g") {
-  char b[40];
-  std::snprintf(b, sizeof(b), f, v);
-  return b;
-}
-
 std::string ObjectiveName(const Study& study, const MetricTerm& t) {
   std::string joint = t.joint == JointSelector::kJoint1   ? "1"
                       : t.joint == JointSelector::kJoint2 ? "2"
@@ -26,7 +20,7 @@ std::string ObjectiveName(const Study& study, const MetricTerm& t) {
   std::string name = t.metric;
   if (t.metric != "control_energy") name += "[" + joint + "]";
   name += " " + std::string(t.aggregate == Aggregate::kWorst ? "worst " : "") + scenarios;
-  if (t.weight != 1.0 || t.scale != 1.0) name += " x" + Fmt(t.weight / t.scale);
+  if (t.weight != 1.0 || t.scale != 1.0) name += " x" + FormatNumber(t.weight / t.scale);
   return name;
 }
 
@@ -64,8 +58,8 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
                      {"evaluation", e.evaluation},
                      {"metrics", MetricsJson(study, e.result)}});
     csv << i;
-    for (double v : e.result.objective_terms) csv << ',' << Fmt(v, "%.17g");
-    for (double v : e.values) csv << ',' << Fmt(v, "%.17g");
+    for (double v : e.result.objective_terms) csv << ',' << FormatNumber(v, "%.17g");
+    for (double v : e.values) csv << ',' << FormatNumber(v, "%.17g");
     csv << "\n";
     const std::string spec = dir + "/front/" + std::to_string(i) + ".json";
     WriteFileAtomic(spec, space.WriteInto(study.source, resolved, e.values).dump(2) + "\n");
@@ -101,7 +95,7 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
     // Baseline and knee as inline data blocks.
     std::ostringstream gp;
     const auto point = [&](const std::vector<double>& f, std::size_t a, std::size_t b) {
-      return Fmt(f[a], "%.17g") + "," + Fmt(f[b], "%.17g");
+      return FormatNumber(f[a], "%.17g") + "," + FormatNumber(f[b], "%.17g");
     };
     const std::vector<double>& base = result.baseline.result.objective_terms;
     const std::vector<double>& knee = result.front[result.knee].result.objective_terms;
@@ -139,17 +133,17 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
 std::string ParetoTable(const Study& study, const ParetoResult& result) {
   std::ostringstream out;
   const std::size_t m = study.pareto->objectives.size();
-  out << "front: " << result.front.size() << " points, hypervolume " << Fmt(result.hypervolume) << " (reference";
-  for (double r : result.reference_point) out << " " << Fmt(r);
-  out << "), " << result.evaluations << " evaluations, " << Fmt(result.wall_time_s, "%.1f") << " s\n";
+  out << "front: " << result.front.size() << " points, hypervolume " << FormatNumber(result.hypervolume) << " (reference";
+  for (double r : result.reference_point) out << " " << FormatNumber(r);
+  out << "), " << result.evaluations << " evaluations, " << FormatNumber(result.wall_time_s, "%.1f") << " s\n";
   for (std::size_t k = 0; k < m; ++k) out << "  f" << k + 1 << " = " << ObjectiveName(study, study.pareto->objectives[k]) << "\n";
   const auto row = [&](const std::string& label, const std::vector<double>& f) {
     out << "  " << label;
-    for (double v : f) out << " " << Fmt(v, "%14.6g");
+    for (double v : f) out << " " << FormatNumber(v, "%14.6g");
     out << "\n";
   };
   for (std::size_t i = 0; i < result.front.size(); ++i) {
-    row((i == result.knee ? "knee " : "     ") + Fmt(static_cast<double>(i), "%4.0f"), result.front[i].result.objective_terms);
+    row((i == result.knee ? "knee " : "     ") + FormatNumber(static_cast<double>(i), "%4.0f"), result.front[i].result.objective_terms);
   }
   if (result.baseline.result.failed) {
     out << "baseline (the spec's gains) failed: " << result.baseline.result.failure << "\n";
@@ -157,11 +151,11 @@ std::string ParetoTable(const Study& study, const ParetoResult& result) {
   }
   row("baseline ", result.baseline.result.objective_terms);
   out << "baseline (the spec's gains) is " << (result.baseline_dominated ? "" : "not ")
-      << "dominated by the front; additive epsilon " << Fmt(result.baseline_epsilon)
+      << "dominated by the front; additive epsilon " << FormatNumber(result.baseline_epsilon)
       << " of the front's range (negative: some front point is better in every objective by that much)\n";
   if (result.dominating_point >= 0) {
     out << "front point " << result.dominating_point << " dominates it, better by";
-    for (double r : result.relative_improvement) out << " " << Fmt(100.0 * r, "%.3g") << " %";
+    for (double r : result.relative_improvement) out << " " << FormatNumber(100.0 * r, "%.3g") << " %";
     out << " (per objective, relative to the baseline)\n";
   }
   return out.str();

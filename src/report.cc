@@ -52,6 +52,12 @@ bool HaveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") ==
 
 }  // namespace
 
+std::string FormatNumber(double value, const char* format) {
+  char buf[48];
+  std::snprintf(buf, sizeof(buf), format, value);
+  return buf;
+}
+
 std::string CsvName(const Study& study, const RunRecord& run) {
   return study.scenarios[run.scenario].name + "__" + study.controllers[run.controller].name + ".csv";
 }

@@ -18,12 +18,6 @@ json RecordJson(const ParameterSpace& space, const EvaluationRecord& r) {
   return j;
 }
 
-std::string Fmt(double v, const char* f = "%.6g") {
-  char b[40];
-  std::snprintf(b, sizeof(b), f, v);
-  return b;
-}
-
 }  // namespace
 
 json ToJson(const CostResult& c) {
@@ -75,9 +69,9 @@ std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResu
       best_feasible = best_feasible || r.result.feasible;
     }
     history.push_back({{"evaluation", r.evaluation}, {"cost", Number(r.result.cost)}, {"best_cost", Number(best)}});
-    csv << r.evaluation << ',' << Fmt(r.result.cost, "%.17g") << ',' << Fmt(best, "%.17g") << ','
+    csv << r.evaluation << ',' << FormatNumber(r.result.cost, "%.17g") << ',' << FormatNumber(best, "%.17g") << ','
         << (r.result.feasible ? 1 : 0);
-    for (double v : r.values) csv << ',' << Fmt(v, "%.17g");
+    for (double v : r.values) csv << ',' << FormatNumber(v, "%.17g");
     csv << "\n";
   }
 
@@ -127,14 +121,14 @@ std::string TuningTable(const Study& study, const TuningResult& result) {
     const MetricTerm& term = t.objective[i];
     std::string name = term.metric + " [" + study.controllers[term.controller].name + "]";
     const auto value = [&](const EvaluationRecord& r) {
-      return i < r.result.objective_terms.size() ? Fmt(r.result.objective_terms[i]) : std::string("-");
+      return i < r.result.objective_terms.size() ? FormatNumber(r.result.objective_terms[i]) : std::string("-");
     };
     std::snprintf(line, sizeof(line), "%-44s %14s %14s\n", name.c_str(), value(result.baseline).c_str(),
                   value(result.best).c_str());
     out << line;
   }
-  std::snprintf(line, sizeof(line), "%-44s %14s %14s\n", "cost", Fmt(result.baseline.result.cost).c_str(),
-                Fmt(result.best.result.cost).c_str());
+  std::snprintf(line, sizeof(line), "%-44s %14s %14s\n", "cost", FormatNumber(result.baseline.result.cost).c_str(),
+                FormatNumber(result.best.result.cost).c_str());
   out << line;
   std::snprintf(line, sizeof(line), "%-44s %14s %14s\n", "feasible", result.baseline.result.feasible ? "yes" : "no",
                 result.best.result.feasible ? "yes" : "no");
@@ -142,7 +136,7 @@ std::string TuningTable(const Study& study, const TuningResult& result) {
   const ParameterSpace space(t.parameters);
   for (std::size_t i = 0; i < space.size(); ++i) {
     std::snprintf(line, sizeof(line), "%-44s %14s %14s\n", space[i].path.c_str(),
-                  Fmt(result.baseline.values[i]).c_str(), Fmt(result.best.values[i]).c_str());
+                  FormatNumber(result.baseline.values[i]).c_str(), FormatNumber(result.best.values[i]).c_str());
     out << line;
   }
   return out.str();
@@ -230,7 +224,7 @@ std::string CompareTable(const json& c) {
   char line[256];
   out << "A = " << c["a"]["name"].get<std::string>() << " (" << c["a"]["file"].get<std::string>() << ")\n"
       << "B = " << c["b"]["name"].get<std::string>() << " (" << c["b"]["file"].get<std::string>() << ")\n";
-  const auto show = [](const json& v) { return v.is_null() ? std::string("-") : Fmt(v.get<double>(), "%.6g"); };
+  const auto show = [](const json& v) { return v.is_null() ? std::string("-") : FormatNumber(v.get<double>(), "%.6g"); };
   for (const json& r : c["runs"]) {
     out << "\n" << r["scenario"].get<std::string>() << ": " << r["controller_a"].get<std::string>() << " (A, "
         << r["status_a"].get<std::string>() << ") vs " << r["controller_b"].get<std::string>() << " (B, "
@@ -273,7 +267,7 @@ std::vector<std::string> WriteComparison(const Study& a, const Study& b, const s
     for (int j = 1; j <= 2; ++j) {
       std::ostringstream gp;
       gp << "set datafile separator ','\nset grid\nset key top right\n"
-         << (step ? "set logscale x\nset xrange [" + Fmt(a.simulation.output_step) + ":" + Fmt(a.simulation.duration) +
+         << (step ? "set logscale x\nset xrange [" + FormatNumber(a.simulation.output_step) + ":" + FormatNumber(a.simulation.duration) +
                         "]\nset xlabel 't [s] (log scale)'\n"
                   : "set xlabel 't [s]'\n")
          << "set ylabel 'q" << j << " [rad]'\n"

@@ -33,6 +33,9 @@ nlohmann::json Provenance(const Study& study);
 std::vector<std::string> WriteSimulationOutputs(const Study& study, const std::vector<RunRecord>& runs,
                                                 const std::string& dir, std::string* warnings);
 
+// printf-style formatting of one number, for tables and CSV.
+std::string FormatNumber(double value, const char* format = "%.6g");
+
 // File name of a run's CSV: <scenario>__<controller>.csv.
 std::string CsvName(const Study& study, const RunRecord& run);
 
