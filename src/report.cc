@@ -24,6 +24,8 @@ using nlohmann::json;
 
 namespace {
 
+constexpr const char* kCsvFormat = "%.10g";  // CSV values and plot ranges
+
 std::string Dirname(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
@@ -40,12 +42,6 @@ void FsyncDirectory(const std::string& dir) {
     ::fsync(fd);
     ::close(fd);
   }
-}
-
-std::string Format(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.10g", v);
-  return buf;
 }
 
 bool HaveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
@@ -192,9 +188,9 @@ std::string RunCsv(const Study& study, const RunRecord& run) {
     const Eigen::Vector4d x = seg.Evaluate(t);
     const ReferenceSample ref = EvaluateReference(scenario.reference, t);
     const Eigen::Vector2d tau = loop.AppliedTorque(t, x, run.result.modes[seg.mode]);
-    out << Format(t);
-    for (int c = 0; c < 4; ++c) out << ',' << Format(x(c));
-    out << ',' << Format(ref.qd(0)) << ',' << Format(ref.qd(1)) << ',' << Format(tau(0)) << ',' << Format(tau(1))
+    out << FormatNumber(t, kCsvFormat);
+    for (int c = 0; c < 4; ++c) out << ',' << FormatNumber(x(c), kCsvFormat);
+    out << ',' << FormatNumber(ref.qd(0), kCsvFormat) << ',' << FormatNumber(ref.qd(1), kCsvFormat) << ',' << FormatNumber(tau(0), kCsvFormat) << ',' << FormatNumber(tau(1), kCsvFormat)
         << '\n';
   }
   return out.str();
@@ -217,8 +213,8 @@ std::vector<std::string> WriteFigures(const Study& study, const std::vector<RunR
         gp << "set datafile separator ','\nset key top right\nset grid\n"
            << (tracking ? "set xlabel 't [s]'\n"
                         : "set xlabel 't [s] (log scale: the backstepping transient lasts milliseconds)'\n"
-                          "set logscale x\nset xrange [" + Format(study.simulation.output_step) + ":" +
-                              Format(study.simulation.duration) + "]\n")
+                          "set logscale x\nset xrange [" + FormatNumber(study.simulation.output_step, kCsvFormat) + ":" +
+                              FormatNumber(study.simulation.duration, kCsvFormat) + "]\n")
            << "set title '" << study.name << ": " << scenario.name << ", joint " << j << "' noenhanced\n";
         gp << (kind == 0 ? "set ylabel 'q" + std::to_string(j) + " [rad]'\n"
                          : "set ylabel 'e" + std::to_string(j) + " = q" + std::to_string(j) + " - q" +

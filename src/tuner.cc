@@ -59,11 +59,6 @@ std::string TuningSummary::BriefReport() const {
 
 namespace {
 
-bool Better(const CostResult& a, const CostResult& b) {
-  if (a.feasible != b.feasible) return a.feasible;
-  return a.cost < b.cost;
-}
-
 bool TakesConstraints(const std::string& algorithm) {
   return algorithm == "LN_COBYLA" || algorithm == "GN_ISRES" || algorithm == "GN_AGS" || algorithm == "GN_ORIG_DIRECT" ||
          algorithm == "GN_ORIG_DIRECT_L" || algorithm == "AUGLAG" || algorithm == "LN_AUGLAG";
@@ -323,9 +318,9 @@ void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, cons
 
 class RecordIterations : public ceres::IterationCallback {
  public:
-  RecordIterations(const Evaluator& evaluator, const std::vector<double>& unit, const TuneControl& control,
-                   std::vector<EvaluationRecord>* records)
-      : evaluator_(evaluator), unit_(unit), control_(control), records_(records) {}
+  RecordIterations(const Evaluator& evaluator, const ScalarProblem& problem, const std::vector<double>& unit,
+                   const TuneControl& control, std::vector<EvaluationRecord>* records)
+      : evaluator_(evaluator), problem_(problem), unit_(unit), control_(control), records_(records) {}
 
   ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
     EvaluationRecord rec;
@@ -333,7 +328,7 @@ class RecordIterations : public ceres::IterationCallback {
     rec.result = evaluator_.Evaluate(rec.values);
     records_->push_back(std::move(rec));
     const long last = static_cast<long>(records_->size()) - 1;
-    if (best_ < 0 || Better((*records_)[last].result, (*records_)[best_].result)) best_ = last;
+    if (best_ < 0 || ProblemBetter(problem_, (*records_)[last].result, (*records_)[best_].result)) best_ = last;
     if (control_.progress) control_.progress(static_cast<long>(records_->size()), (*records_)[best_].result.cost);
     if (control_.stop && control_.stop->load()) return ceres::SOLVER_ABORT;
     return ceres::SOLVER_CONTINUE;
@@ -341,6 +336,7 @@ class RecordIterations : public ceres::IterationCallback {
 
  private:
   const Evaluator& evaluator_;
+  const ScalarProblem& problem_;
   const std::vector<double>& unit_;
   const TuneControl& control_;
   std::vector<EvaluationRecord>* records_;
@@ -374,7 +370,8 @@ void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, cons
   // (rad²·s); Ceres' absolute gradient test would stop at the start.
   options.gradient_tolerance = 0.0;
   options.logging_type = ceres::SILENT;
-  RecordIterations callback(evaluator, unit, control, &records);
+  const ScalarProblem tuning_problem = TuningProblem(tuning);
+  RecordIterations callback(evaluator, tuning_problem, unit, control, &records);
   options.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
@@ -422,8 +419,9 @@ TuningResult Tune(const Study& study, const TuneControl& control) {
     result.summary.algorithm = tuning.optimizer.algorithm;
     TuneWithNlopt(evaluator, tuning, control, &result);
   }
-  const EvaluationRecord* best = BestOf(TuningProblem(tuning), result.history);
-  result.best = best && Better(best->result, result.baseline.result) ? *best : result.baseline;
+  const ScalarProblem problem = TuningProblem(tuning);
+  const EvaluationRecord* best = BestOf(problem, result.history);
+  result.best = best && ProblemBetter(problem, best->result, result.baseline.result) ? *best : result.baseline;
   result.summary.evaluations = static_cast<long>(result.history.size());
   result.summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
