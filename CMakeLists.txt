@@ -38,7 +38,8 @@ add_library(scaratune
   src/pareto.cc
   src/pareto_report.cc
   src/regress.cc
-  src/tuning_report.cc)
+  src/tuning_report.cc
+  src/journal.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
 target_include_directories(scaratune PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(scaratune PUBLIC cxx_std_17)

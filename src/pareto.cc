@@ -1,5 +1,7 @@
 #include "scaratune/pareto.h"
 
+#include "scaratune/journal.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -176,7 +178,7 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
 
   ParetoResult result;
   result.baseline.values = evaluator.space().InitialValues();
-  result.baseline.result = evaluator.Evaluate(result.baseline.values);
+  result.baseline.result = JournaledEvaluate(evaluator, control.journal, "pareto/baseline/0", result.baseline.values);
 
   ParetoArchive archive;
   std::vector<EvaluationRecord> records;
@@ -192,7 +194,9 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   };
   const auto sub_run = [&](const std::string& label, const ScalarProblem& problem) {
     const std::size_t before = records.size();
-    const NloptRun run = MinimizeWithNlopt(evaluator, tuning, problem, evaluator.space().InitialValues(), control, &records);
+    const std::string key = "sub-run " + std::to_string(result.sub_runs.size() + 1);
+    const NloptRun run =
+        MinimizeWithNlopt(evaluator, tuning, problem, evaluator.space().InitialValues(), control, key, &records);
     absorb();
     result.sub_runs.push_back({{"run", label}, {"evaluations", records.size() - before}, {"reason", run.reason}});
   };

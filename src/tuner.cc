@@ -1,5 +1,6 @@
 #include "scaratune/tuner.h"
 
+#include "scaratune/journal.h"
 #include "scaratune/residuals.h"
 
 #include <algorithm>
@@ -99,6 +100,7 @@ struct PhaseContext {
   bool report_progress = false;
   long best = -1;  // index into *records (records grow: no pointers)
   std::vector<double> last_unit;
+  std::string key_prefix;  // journal keys: key_prefix + index in the phase
 
   const CostResult& Evaluate(unsigned n, const double* u) {
     if (!records->empty() && last_unit.size() == n && std::equal(last_unit.begin(), last_unit.end(), u)) {
@@ -107,7 +109,8 @@ struct PhaseContext {
     last_unit.assign(u, u + n);
     EvaluationRecord rec;
     rec.values = evaluator->space().Values(last_unit);
-    rec.result = evaluator->Evaluate(rec.values, /*parallel_runs=*/omp_get_active_level() == 0);
+    rec.result = JournaledEvaluate(*evaluator, control->journal, key_prefix + std::to_string(used), rec.values,
+                                   /*parallel_runs=*/omp_get_active_level() == 0);
     records->push_back(std::move(rec));
     ++used;
     const long last = static_cast<long>(records->size()) - 1;
@@ -148,7 +151,8 @@ struct PhaseOutcome {
 PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::string& algorithm, const std::string& subsidiary, long budget,
                            const std::vector<double>& start, std::uint64_t seed, const TuneControl& control,
-                           bool report_progress, std::vector<EvaluationRecord>* records) {
+                           bool report_progress, const std::string& key_prefix,
+                           std::vector<EvaluationRecord>* records) {
   const unsigned n = static_cast<unsigned>(start.size());
   const bool constrained = !problem.constraints.empty();
   const std::string main_algorithm = (constrained && !TakesConstraints(algorithm)) ? "AUGLAG" : algorithm;
@@ -173,6 +177,7 @@ PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuni
   ctx.opt = opt;
   ctx.control = &control;
   ctx.report_progress = report_progress;
+  ctx.key_prefix = key_prefix;
   for (long i = 0; i < static_cast<long>(records->size()); ++i) {
     if (ctx.best < 0 || ProblemBetter(problem, (*records)[i].result, (*records)[ctx.best].result)) ctx.best = i;
   }
@@ -241,7 +246,7 @@ ScalarProblem TuningProblem(const TuningOptions& tuning) {
 
 NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::vector<double>& start_values, const TuneControl& control,
-                           std::vector<EvaluationRecord>* out) {
+                           const std::string& label, std::vector<EvaluationRecord>* out) {
   const OptimizerOptions& o = tuning.optimizer;
   const std::size_t n = evaluator.space().size();
   const std::vector<double> initial_unit = evaluator.space().Units(start_values);
@@ -263,8 +268,10 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (parallel)
   for (int r = 0; r < static_cast<int>(starts.size()); ++r) {
     try {
+      const std::string phase = starts.size() > 1 ? "restart " + std::to_string(r) : std::string("main");
       outcomes[r] = RunNloptPhase(evaluator, tuning, problem, o.algorithm, subsidiary, per_start, starts[r],
-                                  o.seed + r, control, /*report_progress=*/!parallel, &per_restart[r]);
+                                  o.seed + r, control, /*report_progress=*/!parallel, label + "/" + phase + "/",
+                                  &per_restart[r]);
     } catch (const std::exception& e) {
       outcomes[r].reason = std::string("failure: ") + e.what();
     }
@@ -287,7 +294,8 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
     const std::vector<double> start = evaluator.space().Units(best->values);
     std::vector<EvaluationRecord> local_records;
     const PhaseOutcome local = RunNloptPhase(evaluator, tuning, problem, o.local->algorithm, "LN_BOBYQA",
-                                             o.local->max_evaluations, start, o.seed, control, true, &local_records);
+                                             o.local->max_evaluations, start, o.seed, control, true,
+                                             label + "/local/", &local_records);
     run.phases.push_back({{"phase", "local"},
                           {"algorithm", o.local->algorithm},
                           {"evaluations", local_records.size()},
@@ -310,7 +318,7 @@ namespace {
 void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
                    TuningResult* result) {
   const NloptRun run = MinimizeWithNlopt(evaluator, tuning, TuningProblem(tuning), evaluator.space().InitialValues(),
-                                         control, &result->history);
+                                         control, "tune", &result->history);
   result->summary.termination_reason = run.reason;
   result->summary.message = run.message;
   result->summary.details["phases"] = run.phases;
@@ -325,7 +333,8 @@ class RecordIterations : public ceres::IterationCallback {
   ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
     EvaluationRecord rec;
     rec.values = evaluator_.space().Values(unit_);
-    rec.result = evaluator_.Evaluate(rec.values);
+    rec.result = JournaledEvaluate(evaluator_, control_.journal, "tune/ceres/" + std::to_string(records_->size()),
+                                   rec.values);
     records_->push_back(std::move(rec));
     const long last = static_cast<long>(records_->size()) - 1;
     if (best_ < 0 || ProblemBetter(problem_, (*records_)[last].result, (*records_)[best_].result)) best_ = last;
@@ -376,12 +385,14 @@ void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, cons
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
 
-  // The point Ceres ends at, if the callback did not record it already.
+  // The point Ceres ends at, if the callback did not record it already (not
+  // after an interruption: a resumed run would end elsewhere).
   const std::vector<double> final_values = space.Values(unit);
-  if (records.empty() || records.back().values != final_values) {
+  const bool interrupted = control.stop && control.stop->load();
+  if (!interrupted && (records.empty() || records.back().values != final_values)) {
     EvaluationRecord rec;
     rec.values = final_values;
-    rec.result = evaluator.Evaluate(rec.values);
+    rec.result = JournaledEvaluate(evaluator, control.journal, "tune/ceres-final/0", rec.values);
     records.push_back(std::move(rec));
   }
   for (std::size_t i = 0; i < records.size(); ++i) records[i].evaluation = static_cast<long>(i) + 1;
@@ -409,7 +420,7 @@ TuningResult Tune(const Study& study, const TuneControl& control) {
   TuningResult result;
   result.summary.threads = tuning.threads > 0 ? tuning.threads : omp_get_max_threads();
   result.baseline.values = evaluator.space().InitialValues();
-  result.baseline.result = evaluator.Evaluate(result.baseline.values);
+  result.baseline.result = JournaledEvaluate(evaluator, control.journal, "tune/baseline/0", result.baseline.values);
   if (tuning.optimizer.library == OptimizerLibrary::kCeres) {
     result.summary.library = "ceres";
     result.summary.algorithm = "LEVENBERG_MARQUARDT";

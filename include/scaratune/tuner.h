@@ -51,10 +51,15 @@ struct TuningResult {
   std::vector<EvaluationRecord> history;
 };
 
+class Journal;
+
 struct TuneControl {
   // Called from the optimizer thread after each evaluation.
   std::function<void(long evaluations, double best_cost)> progress;
   const std::atomic<bool>* stop = nullptr;  // set to stop the study early
+  // Every evaluation goes through it (journal.h): stored results are
+  // replayed, new ones appended. Null: no journal.
+  Journal* journal = nullptr;
 };
 
 TuningResult Tune(const Study& study, const TuneControl& control = TuneControl());
@@ -76,10 +81,11 @@ struct NloptRun {
 
 // The NLopt strategy of the tuning block (restarts, AUGLAG where needed, the
 // local polish) on `problem`, from `start_values`; appends every evaluation
-// to `records` (numbered on from its size).
+// to `records` (numbered on from its size). `label` names the run in journal
+// keys ("<label>/<phase>/<index>") and must be unique within a study.
 NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::vector<double>& start_values, const TuneControl& control,
-                           std::vector<EvaluationRecord>* records);
+                           const std::string& label, std::vector<EvaluationRecord>* records);
 
 // Name of an NLopt result code ("xtol_reached", "roundoff_limited", ...).
 const char* NloptResultName(int code);

@@ -9,9 +9,11 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "scaratune/journal.h"
 #include "scaratune/report.h"
 #include "scaratune/pareto_report.h"
 #include "scaratune/regress.h"
@@ -29,10 +31,13 @@ const char* kUsage =
     "usage:\n"
     "  scaratune simulate SPEC.json --out DIR   simulate every scenario x controller\n"
     "  scaratune validate SPEC.json             check a study file, simulate nothing\n"
-    "  scaratune tune SPEC.json --out DIR       run the study's tuning block\n"
+    "  scaratune tune SPEC.json --out DIR [--resume]\n"
+    "                                           run the study's tuning block; every evaluation\n"
+    "                                           goes to DIR/journal.jsonl, --resume continues it\n"
     "  scaratune compare SPEC_A.json SPEC_B.json [--out DIR]\n"
     "                                           simulate both, metrics side by side\n"
-    "  scaratune pareto SPEC.json --out DIR     trade-off front of the study's \"pareto\" block\n"
+    "  scaratune pareto SPEC.json --out DIR [--resume]\n"
+    "                                           trade-off front of the study's \"pareto\" block\n"
     "  scaratune regress FILE.json              re-simulate and check stored metric values (exit 1 on a miss)\n"
     "  scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A]\n"
     "                                           write such a file from a spec\n"
@@ -92,11 +97,13 @@ extern "C" void OnSignal(int sig) {
   g_stop.store(true);
 }
 
-// Positional arguments and "--out DIR".
+// Positional arguments, "--out DIR" and (where `resume` is given) "--resume".
 bool SplitArgs(const std::vector<std::string>& args, std::vector<std::string>* positional, std::string* out,
-               std::string* error) {
+               std::string* error, bool* resume = nullptr) {
   for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--out") {
+    if (resume && args[i] == "--resume") {
+      *resume = true;
+    } else if (args[i] == "--out") {
       if (i + 1 >= args.size()) {
         *error = "--out needs a folder";
         return false;
@@ -112,10 +119,47 @@ bool SplitArgs(const std::vector<std::string>& args, std::vector<std::string>* p
   return true;
 }
 
+// DIR/journal.jsonl of a tune or pareto study, fresh or resumed.
+std::unique_ptr<scaratune::Journal> OpenJournal(const std::string& command, const scaratune::Study& study,
+                                                const std::string& out, bool resume) {
+  if (!resume) scaratune::EnsureDirectory(out);
+  std::string warnings;
+  auto journal = std::make_unique<scaratune::Journal>(out + "/journal.jsonl", command,
+                                                      scaratune::StudyFingerprint(command, study), resume, &warnings);
+  std::cerr << warnings;
+  if (resume) {
+    std::cerr << "resuming from " << journal->path() << " (" << journal->entries_read() << " evaluations)\n";
+  }
+  return journal;
+}
+
+// After the study: what the journal replayed and whether it is whole. False
+// if a journal line could not be written.
+bool ReportJournal(scaratune::Journal& journal, bool resume) {
+  journal.Sync();
+  if (resume) {
+    std::cerr << "journal: " << journal.replayed() << " evaluations replayed, " << journal.appended() << " new\n";
+  }
+  if (journal.mismatches() > 0) {
+    std::cerr << "warning: " << journal.mismatches()
+              << " journal entries did not match the re-run (same key, other parameters) and were re-evaluated\n";
+  }
+  if (!journal.error().empty()) {
+    std::cerr << "error: " << journal.error() << " (the results are complete, the journal is not)\n";
+    return false;
+  }
+  return true;
+}
+
+std::string ResumeHint(const std::string& command, const std::string& spec, const std::string& out) {
+  return "resume with: scaratune " + command + " " + spec + " --out " + out + " --resume";
+}
+
 int Tune(const std::vector<std::string>& args) {
   std::vector<std::string> positional;
   std::string out, error;
-  if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
+  bool resume = false;
+  if (!SplitArgs(args, &positional, &out, &error, &resume)) return Usage(error);
   if (positional.size() != 1) return Usage("tune takes one SPEC.json");
   if (out.empty()) return Usage("tune needs --out DIR");
   const scaratune::Study study = scaratune::LoadStudy(positional[0]);
@@ -125,10 +169,12 @@ int Tune(const std::vector<std::string>& args) {
   if (study.tuning->objective.empty()) {
     throw scaratune::SpecError(positional[0], "/tuning/objective", "missing; tune needs objective terms");
   }
+  const std::unique_ptr<scaratune::Journal> journal = OpenJournal("tune", study, out, resume);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   scaratune::TuneControl control;
   control.stop = &g_stop;
+  control.journal = journal.get();
   const bool tty = ::isatty(STDERR_FILENO) == 1;
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
@@ -150,33 +196,42 @@ int Tune(const std::vector<std::string>& args) {
   std::cout << study.name << ": " << result.summary.BriefReport() << "\n"
             << scaratune::TuningTable(study, result) << "results: " << out << "/result.json, " << out
             << "/best_spec.json\n";
+  const bool journal_whole = ReportJournal(*journal, resume);
   if (interrupted) {
     std::cerr << "interrupted after " << result.summary.evaluations << " evaluations; partial results in " << out
-              << "\n";
+              << "\n" << ResumeHint("tune", positional[0], out) << "\n";
     return g_signal.load() == SIGTERM ? 143 : 130;
   }
-  return kExitOk;
+  return journal_whole ? kExitOk : kExitFailure;
 }
 
 int Pareto(const std::vector<std::string>& args) {
   std::vector<std::string> positional;
   std::string out, error;
-  if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
+  bool resume = false;
+  if (!SplitArgs(args, &positional, &out, &error, &resume)) return Usage(error);
   if (positional.size() != 1) return Usage("pareto takes one SPEC.json");
   if (out.empty()) return Usage("pareto needs --out DIR");
   const scaratune::Study study = scaratune::LoadStudy(positional[0]);
   if (!study.pareto) throw scaratune::SpecError(positional[0], "/pareto", "missing; pareto needs a \"pareto\" block");
+  const std::unique_ptr<scaratune::Journal> journal = OpenJournal("pareto", study, out, resume);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   scaratune::TuneControl control;
   control.stop = &g_stop;
+  control.journal = journal.get();
   const scaratune::ParetoResult result = scaratune::RunPareto(study, control);
   std::string warnings;
   scaratune::WriteParetoOutputs(study, result, out, &warnings);
   std::cerr << warnings;
   std::cout << study.name << "\n" << scaratune::ParetoTable(study, result) << "results: " << out << "/pareto.json\n";
-  if (g_stop.load()) return g_signal.load() == SIGTERM ? 143 : 130;
-  return kExitOk;
+  const bool journal_whole = ReportJournal(*journal, resume);
+  if (g_stop.load()) {
+    std::cerr << "interrupted after " << result.evaluations << " evaluations in " << result.sub_runs.size()
+              << " sub-runs; partial results in " << out << "\n" << ResumeHint("pareto", positional[0], out) << "\n";
+    return g_signal.load() == SIGTERM ? 143 : 130;
+  }
+  return journal_whole ? kExitOk : kExitFailure;
 }
 
 int Regress(const std::vector<std::string>& args) {
@@ -276,6 +331,9 @@ int main(int argc, char** argv) {
     if (command == "regress") return Regress(args);
     return Usage("unknown command \"" + command + "\"");
   } catch (const scaratune::SpecError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const scaratune::JournalError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitUsage;
   } catch (const std::exception& e) {

@@ -1,0 +1,345 @@
+#include "scaratune/journal.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace scaratune {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr int kJournalVersion = 1;
+
+json Exact(double v) {
+  if (std::isfinite(v)) return v;
+  if (std::isnan(v)) return "nan";
+  return v > 0 ? "inf" : "-inf";
+}
+
+double ExactFrom(const json& j) {
+  if (j.is_number()) return j.get<double>();
+  if (j.is_string()) {
+    const std::string& s = j.get_ref<const std::string&>();
+    if (s == "nan") return std::numeric_limits<double>::quiet_NaN();
+    if (s == "inf") return std::numeric_limits<double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<double>::infinity();
+  }
+  throw JournalError("expected a number, \"inf\", \"-inf\" or \"nan\", got " + j.dump());
+}
+
+json ExactOptional(const std::optional<double>& v) { return v ? Exact(*v) : json(nullptr); }
+
+std::optional<double> ExactOptionalFrom(const json& j) {
+  if (j.is_null()) return std::nullopt;
+  return ExactFrom(j);
+}
+
+json ExactArray(const std::vector<double>& values) {
+  json a = json::array();
+  for (double v : values) a.push_back(Exact(v));
+  return a;
+}
+
+std::vector<double> ExactArrayFrom(const json& j) {
+  if (!j.is_array()) throw JournalError("expected an array, got " + j.dump());
+  std::vector<double> out;
+  for (const json& v : j) out.push_back(ExactFrom(v));
+  return out;
+}
+
+json JointJson(const JointMetrics& m) {
+  return {{"rise_time", ExactOptional(m.rise_time)},
+          {"settling_time", ExactOptional(m.settling_time)},
+          {"overshoot", ExactOptional(m.overshoot)},
+          {"steady_state_error", Exact(m.steady_state_error)},
+          {"max_abs_error", Exact(m.max_abs_error)},
+          {"iae", Exact(m.iae)},
+          {"ise", Exact(m.ise)},
+          {"itae", Exact(m.itae)},
+          {"peak_torque", Exact(m.peak_torque)},
+          {"peak_deviation", ExactOptional(m.peak_deviation)},
+          {"recovery_time", ExactOptional(m.recovery_time)},
+          {"iae_after", ExactOptional(m.iae_after)}};
+}
+
+JointMetrics JointFrom(const json& j) {
+  JointMetrics m;
+  m.rise_time = ExactOptionalFrom(j.at("rise_time"));
+  m.settling_time = ExactOptionalFrom(j.at("settling_time"));
+  m.overshoot = ExactOptionalFrom(j.at("overshoot"));
+  m.steady_state_error = ExactFrom(j.at("steady_state_error"));
+  m.max_abs_error = ExactFrom(j.at("max_abs_error"));
+  m.iae = ExactFrom(j.at("iae"));
+  m.ise = ExactFrom(j.at("ise"));
+  m.itae = ExactFrom(j.at("itae"));
+  m.peak_torque = ExactFrom(j.at("peak_torque"));
+  m.peak_deviation = ExactOptionalFrom(j.at("peak_deviation"));
+  m.recovery_time = ExactOptionalFrom(j.at("recovery_time"));
+  m.iae_after = ExactOptionalFrom(j.at("iae_after"));
+  return m;
+}
+
+std::string Fnv1a64(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+std::string Folder(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+}
+
+void FsyncFolder(const std::string& path) {
+  const int fd = ::open(Folder(path).c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+}  // namespace
+
+json JournalJson(const CostResult& r) {
+  json metrics = json::array();
+  for (const auto& [run, m] : r.metrics) {
+    metrics.push_back({{"scenario", run.first},
+                       {"controller", run.second},
+                       {"joints", {JointJson(m.joints[0]), JointJson(m.joints[1])}},
+                       {"control_energy", Exact(m.control_energy)},
+                       {"has_disturbance", m.has_disturbance}});
+  }
+  return {{"cost", Exact(r.cost)},
+          {"objective_terms", ExactArray(r.objective_terms)},
+          {"constraint_values", ExactArray(r.constraint_values)},
+          {"feasible", r.feasible},
+          {"failed", r.failed},
+          {"failure", r.failure},
+          {"metrics", metrics}};
+}
+
+CostResult CostResultFromJournal(const json& j) {
+  try {
+    CostResult r;
+    r.cost = ExactFrom(j.at("cost"));
+    r.objective_terms = ExactArrayFrom(j.at("objective_terms"));
+    r.constraint_values = ExactArrayFrom(j.at("constraint_values"));
+    r.feasible = j.at("feasible").get<bool>();
+    r.failed = j.at("failed").get<bool>();
+    r.failure = j.at("failure").get<std::string>();
+    for (const json& m : j.at("metrics")) {
+      RunMetrics rm;
+      rm.joints[0] = JointFrom(m.at("joints").at(0));
+      rm.joints[1] = JointFrom(m.at("joints").at(1));
+      rm.control_energy = ExactFrom(m.at("control_energy"));
+      rm.has_disturbance = m.at("has_disturbance").get<bool>();
+      r.metrics[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = rm;
+    }
+    return r;
+  } catch (const json::exception& e) {
+    throw JournalError(std::string("not a journal result: ") + e.what());
+  }
+}
+
+std::string StudyFingerprint(const std::string& command, const Study& study) {
+  // The resolved document has every default but no tuning or pareto block; the source has those.
+  return Fnv1a64(std::string(SCARATUNE_VERSION) + "\n" + command + "\n" + ResolvedJson(study).dump() + "\n" +
+                 study.source.dump());
+}
+
+Journal::Journal(const std::string& path, const std::string& command, const std::string& fingerprint, bool resume,
+                 std::string* warnings)
+    : path_(path) {
+  const json header = {{"scaratune_journal", kJournalVersion}, {"command", command}, {"study", fingerprint}};
+  if (!resume) {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw JournalError("cannot create " + path + ": " + std::strerror(errno));
+    WriteLine(header.dump());
+    if (!error_.empty() || ::fsync(fd_) != 0) throw JournalError("cannot write " + path + ": " + std::strerror(errno));
+    FsyncFolder(path);
+    syncer_ = std::thread(&Journal::SyncLoop, this);
+    return;
+  }
+
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw JournalError("no journal to resume: cannot read " + path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  std::size_t good_length = 0;  // bytes up to the end of the last good line
+  bool newline_missing = false;
+  long line_number = 0;
+  for (std::size_t begin = 0; begin < text.size();) {
+    ++line_number;
+    const std::size_t end = text.find('\n', begin);
+    const bool complete = end != std::string::npos;
+    const std::string line = text.substr(begin, (complete ? end : text.size()) - begin);
+    const std::string where = path + " line " + std::to_string(line_number);
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::parse_error& e) {
+      if (!complete) {
+        if (warnings) {
+          *warnings += "warning: " + where + " is incomplete (the study was killed while writing it); dropped\n";
+        }
+        break;
+      }
+      throw JournalError(where + ": not valid JSON (" + e.what() + "); the journal is corrupt");
+    }
+    if (line_number == 1) {
+      if (!j.is_object() || j.value("scaratune_journal", 0) != kJournalVersion) {
+        throw JournalError(where + ": not a scaratune journal header");
+      }
+      if (j.value("command", std::string()) != command || j.value("study", std::string()) != fingerprint) {
+        throw JournalError(path + " was written by `" + j.value("command", std::string("?")) +
+                           "` of another study (the spec or its resolved defaults changed); run without --resume "
+                           "to start afresh");
+      }
+    } else {
+      try {
+        Entry entry;
+        entry.values = ExactArrayFrom(j.at("values"));
+        entry.result = CostResultFromJournal(j.at("result"));
+        const std::string key = j.at("key").get<std::string>();
+        const auto [it, inserted] = entries_.emplace(key, std::move(entry));
+        if (!inserted) throw JournalError("key \"" + key + "\" appears twice");
+      } catch (const json::exception& e) {
+        throw JournalError(where + ": not a journal entry (" + e.what() + ")");
+      } catch (const JournalError& e) {
+        throw JournalError(where + ": " + e.what());
+      }
+    }
+    good_length = complete ? end + 1 : text.size();
+    newline_missing = !complete;
+    if (!complete) break;
+    begin = end + 1;
+  }
+  if (line_number == 0) throw JournalError(path + " is empty: nothing to resume");
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd_ < 0) throw JournalError("cannot open " + path + ": " + std::strerror(errno));
+  if (good_length < text.size() && ::ftruncate(fd_, static_cast<off_t>(good_length)) != 0) {
+    throw JournalError("cannot cut the torn line of " + path + ": " + std::strerror(errno));
+  }
+  if (::lseek(fd_, 0, SEEK_END) < 0) throw JournalError("cannot seek in " + path + ": " + std::strerror(errno));
+  if (good_length == 0) {
+    WriteLine(header.dump());  // the header itself was torn
+  } else if (newline_missing) {
+    WriteLine("");
+  }
+  if (!error_.empty() || ::fsync(fd_) != 0) throw JournalError("cannot write " + path + ": " + std::strerror(errno));
+  syncer_ = std::thread(&Journal::SyncLoop, this);
+}
+
+Journal::~Journal() {
+  if (syncer_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(sync_mutex_);
+      closing_ = true;
+    }
+    sync_wanted_.notify_one();
+    syncer_.join();
+  }
+  if (fd_ >= 0) {
+    ::fsync(fd_);
+    ::close(fd_);
+  }
+}
+
+void Journal::SetError(const std::string& message) {
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  if (error_.empty()) error_ = message;
+}
+
+void Journal::SyncLoop() {
+  std::unique_lock<std::mutex> lock(sync_mutex_);
+  for (;;) {
+    sync_wanted_.wait(lock, [this] { return dirty_ || closing_; });
+    if (!dirty_) return;
+    dirty_ = false;
+    lock.unlock();
+    if (::fdatasync(fd_) != 0) SetError("cannot fsync " + path_ + ": " + std::strerror(errno));
+    lock.lock();
+  }
+}
+
+void Journal::Sync() {
+  if (::fdatasync(fd_) != 0) SetError("cannot fsync " + path_ + ": " + std::strerror(errno));
+}
+
+// Caller holds write_mutex_ (or is the constructor).
+void Journal::WriteLine(const std::string& line) {
+  const std::string data = line + "\n";
+  std::size_t written = 0;
+  while (written < data.size()) {
+    const ssize_t n = ::write(fd_, data.data() + written, data.size() - written);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      if (error_.empty()) error_ = "cannot write " + path_ + ": " + std::strerror(errno);
+      return;
+    }
+    written += static_cast<std::size_t>(n);
+  }
+  if (syncer_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(sync_mutex_);
+      dirty_ = true;
+    }
+    sync_wanted_.notify_one();
+  }
+}
+
+std::optional<CostResult> Journal::Lookup(const std::string& key, const std::vector<double>& values) {
+  const auto it = entries_.find(key);
+  if (it == entries_.end()) return std::nullopt;
+  if (!SameBits(it->second.values, values)) {
+    ++mismatches_;
+    return std::nullopt;
+  }
+  ++replayed_;
+  return it->second.result;
+}
+
+void Journal::Append(const std::string& key, const std::vector<double>& values, const CostResult& result) {
+  const std::string line = json{{"key", key}, {"values", ExactArray(values)}, {"result", JournalJson(result)}}.dump();
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  if (entries_.count(key)) return;  // a mismatched replay: the line is there already
+  WriteLine(line);
+  ++appended_;
+}
+
+std::string Journal::error() const {
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  return error_;
+}
+
+CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const std::string& key,
+                             const std::vector<double>& values, bool parallel_runs) {
+  if (journal) {
+    if (std::optional<CostResult> stored = journal->Lookup(key, values)) return *std::move(stored);
+  }
+  CostResult result = evaluator.Evaluate(values, parallel_runs);
+  if (journal) journal->Append(key, values, result);
+  return result;
+}
+
+}  // namespace scaratune
