@@ -1,0 +1,342 @@
+// Long studies as separate processes (src/cli/main.cc): a tune or pareto
+// study killed with SIGKILL at several points and resumed with --resume ends
+// with the same result files, byte for byte (timing fields aside), and the
+// same journal entries, as an uninterrupted run; SIGINT stops it with partial
+// results and a resume hint; results do not depend on the thread count or on
+// the run.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+long LineCount(const std::string& path) {
+  const std::string text = ReadText(path);
+  long n = 0;
+  for (char c : text) n += c == '\n';
+  return n;
+}
+
+// The document without its timing fields (wall_time_s at any depth).
+std::string WithoutTiming(const std::string& text) {
+  json doc = json::parse(text);
+  std::vector<json*> stack{&doc};
+  while (!stack.empty()) {
+    json* j = stack.back();
+    stack.pop_back();
+    if (j->is_object()) {
+      j->erase("wall_time_s");
+      for (auto& [key, value] : j->items()) stack.push_back(&value);
+    } else if (j->is_array()) {
+      for (json& value : *j) stack.push_back(&value);
+    }
+  }
+  return doc.dump(1);
+}
+
+std::set<std::string> JournalKeys(const std::string& path) {
+  std::set<std::string> keys;
+  const std::vector<std::string> lines = Lines(ReadText(path));
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const std::string key = json::parse(lines[i]).at("key").get<std::string>();
+    EXPECT_TRUE(keys.insert(key).second) << "key twice: " << key;
+  }
+  return keys;
+}
+
+// A study of a few hundred cheap evaluations (backstepping on the exact
+// model, two scenarios, a constraint) with parallel restarts and a local polish.
+json BaseStudy(const std::string& name, int threads) {
+  return {{"name", name},
+          {"simulation", {{"duration", 0.5}, {"output_step", 0.01}, {"rtol", 1e-8}, {"atol", 1e-11}}},
+          {"scenarios", json::array({{{"name", "step2"}, {"reference", {{"type", "step"}, {"target", {0, 1}}}}},
+                                     {{"name", "step12"}, {"reference", {{"type", "step"}, {"target", {0.5, -0.5}}}}}})},
+          {"controllers",
+           json::array({{{"name", "bs"}, {"type", "backstepping"}, {"k1", {20, 20}}, {"k2", {2000, 2000}}}})},
+          {"tuning",
+           {{"parameters", json::array({{{"path", "/controllers/0/k1/0"}, {"lower", 5}, {"upper", 100}, {"scale", "log"}},
+                                        {{"path", "/controllers/0/k1/1"}, {"lower", 5}, {"upper", 100}, {"scale", "log"}},
+                                        {{"path", "/controllers/0/k2/0"}, {"lower", 200}, {"upper", 5000}, {"scale", "log"}}})},
+            {"constraints", json::array({{{"metric", "overshoot"}, {"joint", "max"}, {"max", 5}, {"scenario", "step12"}}})},
+            {"threads", threads}}}};
+}
+
+json ObjectiveTerms() {
+  return json::array({{{"metric", "ise"}, {"joint", "sum"}, {"scenario", {"step2", "step12"}}},
+                      {{"metric", "peak_torque"}, {"joint", "max"}, {"weight", 2e-5}, {"scenario", {"step2", "step12"}}}});
+}
+
+json TuneStudy(int threads) {
+  json d = BaseStudy("resume_tune", threads);
+  d["tuning"]["objective"] = ObjectiveTerms();
+  d["tuning"]["optimizer"] = {{"algorithm", "LN_COBYLA"}, {"max_evaluations", 300}, {"restarts", 3}, {"seed", 7},
+                              {"local", {{"algorithm", "LN_BOBYQA"}, {"max_evaluations", 60}}}};
+  return d;
+}
+
+json ParetoStudy() {
+  json d = BaseStudy("resume_pareto", 2);
+  d["tuning"]["optimizer"] = {{"algorithm", "LN_COBYLA"}, {"max_evaluations", 40}, {"seed", 3}};
+  d["pareto"] = {{"objectives", ObjectiveTerms()}, {"points", 3}};
+  d["pareto"]["objectives"][1].erase("weight");
+  return d;
+}
+
+class Resume : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = ::testing::TempDir() + "scaratune_resume_XXXXXX";
+    std::vector<char> buf(tmpl.begin(), tmpl.end());
+    buf.push_back('\0');
+    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
+    dir_ = buf.data();
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  std::string Write(const std::string& name, const json& doc) {
+    const std::string path = dir_ + "/" + name;
+    std::ofstream(path) << doc.dump(2);
+    return path;
+  }
+
+  struct Process {
+    pid_t pid = -1;
+    std::string err_path;
+  };
+
+  Process Start(const std::vector<std::string>& args) {
+    static int count = 0;
+    Process p;
+    p.err_path = dir_ + "/stderr." + std::to_string(count++);
+    std::vector<std::string> argv_strings{SCARATUNE_CLI};
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& s : argv_strings) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, p.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    EXPECT_EQ(posix_spawn(&p.pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
+    posix_spawn_file_actions_destroy(&actions);
+    return p;
+  }
+
+  static int Wait(const Process& p, bool* signalled = nullptr) {
+    int status = 0;
+    ::waitpid(p.pid, &status, 0);
+    if (signalled) *signalled = WIFSIGNALED(status);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  }
+
+  // Runs to the end; returns the exit status and the standard error.
+  int RunToEnd(const std::vector<std::string>& args, std::string* err = nullptr) {
+    const Process p = Start(args);
+    const int code = Wait(p);
+    if (err) *err = ReadText(p.err_path);
+    return code;
+  }
+
+  // Sends `sig` once `journal` holds at least `lines` lines. Fails the test
+  // if the study ended before.
+  int SignalAt(const std::vector<std::string>& args, const std::string& journal, long lines, int sig,
+               std::string* err = nullptr) {
+    const Process p = Start(args);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    bool ended = false;
+    while (LineCount(journal) < lines) {
+      int status = 0;
+      if (::waitpid(p.pid, &status, WNOHANG) == p.pid) {
+        ended = true;
+        break;
+      }
+      if (std::chrono::steady_clock::now() > deadline) break;
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    EXPECT_FALSE(ended) << "the study ended before its journal had " << lines << " lines";
+    if (ended) return 0;
+    ::kill(p.pid, sig);
+    const int code = Wait(p);
+    if (err) *err = ReadText(p.err_path);
+    return code;
+  }
+
+  void ExpectSameFiles(const std::string& a, const std::string& b, const std::vector<std::string>& json_files,
+                       const std::vector<std::string>& text_files) {
+    for (const std::string& f : json_files) {
+      EXPECT_EQ(WithoutTiming(ReadText(a + "/" + f)), WithoutTiming(ReadText(b + "/" + f))) << f;
+    }
+    for (const std::string& f : text_files) EXPECT_EQ(ReadText(a + "/" + f), ReadText(b + "/" + f)) << f;
+  }
+
+  std::string dir_;
+};
+
+TEST_F(Resume, TuneKilledAtSeveralPointsResumesToTheUninterruptedResults) {
+  const std::string spec = Write("tune.json", TuneStudy(2));
+  const std::string ref = dir_ + "/reference";
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  ASSERT_GT(total, 300);
+  const std::set<std::string> keys = JournalKeys(ref + "/journal.jsonl");
+  const std::vector<std::string> json_files{"result.json", "best_spec.json"}, text_files{"history.csv"};
+
+  struct Case {
+    std::string name;
+    std::vector<double> kill_fractions;  // one kill per entry (of the journal's final length); then resume to the end
+    bool tear_last_line = false;
+  };
+  const std::vector<Case> cases{{"at start", {0.0}},
+                                {"a third in", {0.33}},
+                                {"during the local polish", {0.9}},
+                                {"twice", {0.25, 0.6}},
+                                {"with a torn last line", {0.5}, true}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string out = dir_ + "/" + std::to_string(&c - cases.data());
+    const std::string journal = out + "/journal.jsonl";
+    for (std::size_t k = 0; k < c.kill_fractions.size(); ++k) {
+      std::vector<std::string> args{"tune", spec, "--out", out};
+      if (k > 0) args.push_back("--resume");
+      const long at = std::max<long>(1, static_cast<long>(c.kill_fractions[k] * total));
+      EXPECT_EQ(SignalAt(args, journal, at, SIGKILL), -SIGKILL);
+      EXPECT_LT(LineCount(journal), total);
+    }
+    if (c.tear_last_line) {
+      std::string text = ReadText(journal);
+      const std::size_t last = text.rfind('\n', text.size() - 2) + 1;
+      text.resize(last + (text.size() - last) / 2);
+      std::ofstream(journal, std::ios::binary | std::ios::trunc) << text;
+    }
+    const long stored = LineCount(journal) - 1;  // complete entries after the header
+    std::string err;
+    ASSERT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 0) << err;
+    // Every stored evaluation replayed, every other one evaluated once.
+    long replayed = -1, fresh = -1;
+    const std::size_t at = err.find("journal: ");
+    ASSERT_NE(at, std::string::npos) << err;
+    ASSERT_EQ(std::sscanf(err.c_str() + at, "journal: %ld evaluations replayed, %ld new", &replayed, &fresh), 2) << err;
+    EXPECT_EQ(replayed, stored);
+    EXPECT_EQ(fresh, total - 1 - stored);
+    if (c.tear_last_line) EXPECT_NE(err.find("incomplete"), std::string::npos) << err;
+    ExpectSameFiles(ref, out, json_files, text_files);
+    EXPECT_EQ(LineCount(journal), total);
+    EXPECT_EQ(JournalKeys(journal), keys);
+  }
+}
+
+TEST_F(Resume, SigintWritesPartialResultsAndSaysHowToResume) {
+  const std::string spec = Write("tune.json", TuneStudy(2));
+  const std::string ref = dir_ + "/reference", out = dir_ + "/out";
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  std::string err;
+  EXPECT_EQ(SignalAt({"tune", spec, "--out", out}, out + "/journal.jsonl", total / 2, SIGINT, &err), 130);
+  EXPECT_NE(err.find("interrupted after"), std::string::npos) << err;
+  EXPECT_NE(err.find("resume with: scaratune tune " + spec + " --out " + out + " --resume"), std::string::npos) << err;
+  const json partial = json::parse(ReadText(out + "/result.json"));
+  EXPECT_EQ(partial["status"], "interrupted");
+  EXPECT_LT(partial["evaluations"].get<long>(), total - 1);
+  EXPECT_EQ(partial["evaluations"].get<long>(), LineCount(out + "/journal.jsonl") - 2);  // header, baseline
+
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 0) << err;
+  ExpectSameFiles(ref, out, {"result.json", "best_spec.json"}, {"history.csv"});
+}
+
+TEST_F(Resume, ParetoKilledAndResumedGivesTheUninterruptedFront) {
+  const std::string spec = Write("pareto.json", ParetoStudy());
+  const std::string ref = dir_ + "/reference", out = dir_ + "/out";
+  ASSERT_EQ(RunToEnd({"pareto", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  ASSERT_GT(total, 100);
+  EXPECT_EQ(SignalAt({"pareto", spec, "--out", out}, out + "/journal.jsonl", total / 2, SIGKILL), -SIGKILL);
+  std::string err;
+  ASSERT_EQ(RunToEnd({"pareto", spec, "--out", out, "--resume"}, &err), 0) << err;
+  ExpectSameFiles(ref, out, {"pareto.json"}, {"front.csv"});
+  EXPECT_EQ(JournalKeys(out + "/journal.jsonl"), JournalKeys(ref + "/journal.jsonl"));
+}
+
+TEST_F(Resume, ResumeOfAnotherStudyIsRefusedAndChangesNothing) {
+  const std::string spec = Write("tune.json", TuneStudy(2));
+  const std::string out = dir_ + "/out";
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", out}), 0);
+  const std::string before = ReadText(out + "/journal.jsonl"), result = ReadText(out + "/result.json");
+  json other = TuneStudy(2);
+  other["tuning"]["optimizer"]["seed"] = 8;
+  const std::string other_spec = Write("other.json", other);
+  std::string err;
+  EXPECT_EQ(RunToEnd({"tune", other_spec, "--out", out, "--resume"}, &err), 2);
+  EXPECT_NE(err.find(out + "/journal.jsonl"), std::string::npos) << err;
+  EXPECT_EQ(ReadText(out + "/journal.jsonl"), before);
+  EXPECT_EQ(ReadText(out + "/result.json"), result);
+  EXPECT_EQ(RunToEnd({"tune", spec, "--out", dir_ + "/empty", "--resume"}, &err), 2);
+  EXPECT_NE(err.find("no journal to resume"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir_ + "/empty"));
+}
+
+TEST_F(Resume, ResultsAreTheSameOnOneAndTwoThreadsRunTwiceEach) {
+  std::vector<std::string> outs;
+  for (int threads : {1, 2}) {
+    const std::string spec = Write("tune" + std::to_string(threads) + ".json", TuneStudy(threads));
+    for (int run = 0; run < 2; ++run) {
+      outs.push_back(dir_ + "/t" + std::to_string(threads) + "_" + std::to_string(run));
+      ASSERT_EQ(RunToEnd({"tune", spec, "--out", outs.back()}), 0);
+    }
+  }
+  // Same threads: every file equal; across thread counts the spec (threads) differs, the numbers must not.
+  ExpectSameFiles(outs[0], outs[1], {"result.json", "best_spec.json"}, {"history.csv", "journal.jsonl"});
+  // Parallel restarts interleave their journal lines: the same lines, in some order.
+  ExpectSameFiles(outs[2], outs[3], {"result.json", "best_spec.json"}, {"history.csv"});
+  std::vector<std::string> a = Lines(ReadText(outs[2] + "/journal.jsonl")), b = Lines(ReadText(outs[3] + "/journal.jsonl"));
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(ReadText(outs[0] + "/history.csv"), ReadText(outs[2] + "/history.csv"));
+  const json one = json::parse(ReadText(outs[0] + "/result.json")), two = json::parse(ReadText(outs[2] + "/result.json"));
+  for (const char* key : {"baseline", "best", "history", "evaluations", "termination", "details"}) {
+    EXPECT_EQ(one[key], two[key]) << key;
+  }
+  EXPECT_EQ(one["optimizer"]["threads_used"], 1);
+  EXPECT_EQ(two["optimizer"]["threads_used"], 2);
+}
+
+}  // namespace
