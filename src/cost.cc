@@ -30,6 +30,18 @@ std::set<std::pair<std::size_t, std::size_t>> NeededRuns(const TuningOptions& t)
   return needed;
 }
 
+// A failed or rejected candidate: failure_cost, infeasible, every constraint violated.
+CostResult FailedCost(const TuningOptions& tuning, const std::string& why) {
+  CostResult out;
+  out.failed = true;
+  out.feasible = false;
+  out.failure = why;
+  out.cost = tuning.failure_cost;
+  out.objective_terms.assign(tuning.objective.size(), 0.0);
+  out.constraint_values.assign(tuning.constraints.size(), 1.0);
+  return out;
+}
+
 }  // namespace
 
 std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRecord>& runs, std::size_t) {
@@ -74,16 +86,13 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
   for (const auto& [s, c] : NeededRuns(tuning)) {
     const RunRecord* run = FindRun(runs, s, c);
     if (!run || run->result.status != SolverStatus::kOk || !run->metrics) {
-      out.failed = true;
-      out.feasible = false;
-      out.failure = "run " + study.scenarios[s].name + " x " + study.controllers[c].name + ": " +
-                    (run ? std::string(ToString(run->result.status)) + " at t = " + std::to_string(run->result.t_stop) +
-                               " s: " + run->result.message
-                         : std::string("not simulated"));
-      out.cost = tuning.failure_cost;
-      out.objective_terms.assign(tuning.objective.size(), 0.0);
-      out.constraint_values.assign(tuning.constraints.size(), 1.0);
-      return out;
+      CostResult failed = FailedCost(
+          tuning, "run " + study.scenarios[s].name + " x " + study.controllers[c].name + ": " +
+                      (run ? std::string(ToString(run->result.status)) + " at t = " +
+                                 std::to_string(run->result.t_stop) + " s: " + run->result.message
+                           : std::string("not simulated")));
+      failed.metrics = std::move(out.metrics);
+      return failed;
     }
   }
   out.cost = 0.0;
@@ -103,12 +112,9 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
   bool finite = std::isfinite(out.cost);
   for (double g : out.constraint_values) finite = finite && !std::isnan(g) && g != std::numeric_limits<double>::infinity();
   if (!finite) {
-    out.failed = true;
-    out.feasible = false;
-    out.failure = "non-finite metric in an objective term or constraint";
-    out.cost = tuning.failure_cost;
-    out.objective_terms.assign(tuning.objective.size(), 0.0);
-    out.constraint_values.assign(tuning.constraints.size(), 1.0);
+    CostResult failed = FailedCost(tuning, "non-finite metric in an objective term or constraint");
+    failed.metrics = std::move(out.metrics);
+    return failed;
   }
   return out;
 }
@@ -129,14 +135,9 @@ CostResult Evaluator::Evaluate(const std::vector<double>& values, bool parallel_
   try {
     candidate = CandidateStudy(values);
   } catch (const SpecError& e) {
-    CostResult out;
-    out.failed = true;
-    out.feasible = false;
-    out.cost = tuning_.failure_cost;
-    out.failure = std::string("rejected candidate: ") + e.what();
-    out.objective_terms.assign(tuning_.objective.size(), 0.0);
-    out.constraint_values.assign(tuning_.constraints.size(), 1.0);
-    return out;
+    return FailedCost(tuning_, std::string("rejected candidate: ") + e.what());
+  } catch (const std::exception& e) {  // Evaluate runs in optimizer callbacks and parallel regions
+    return FailedCost(tuning_, std::string("internal error: ") + e.what());
   }
   std::vector<RunRecord> runs(needed_runs_.size());
   const int n = static_cast<int>(runs.size());
@@ -158,7 +159,13 @@ std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<d
   const int n = static_cast<int>(batch.size());
   const int nthreads = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads)
-  for (int i = 0; i < n; ++i) out[i] = Evaluate(batch[i], false);
+  for (int i = 0; i < n; ++i) {
+    try {  // never let an exception leave the parallel region
+      out[i] = Evaluate(batch[i], false);
+    } catch (const std::exception& e) {
+      out[i] = FailedCost(tuning_, std::string("internal error: ") + e.what());
+    }
+  }
   return out;
 }
 
