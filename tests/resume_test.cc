@@ -313,6 +313,25 @@ TEST_F(Resume, ResumeOfAnotherStudyIsRefusedAndChangesNothing) {
   EXPECT_FALSE(fs::exists(dir_ + "/empty"));
 }
 
+TEST_F(Resume, CorruptJournalLineIsRefusedAndChangesNothing) {
+  const std::string spec = Write("tune.json", TuneStudy(2));
+  const std::string out = dir_ + "/out", journal = out + "/journal.jsonl";
+  EXPECT_EQ(SignalAt({"tune", spec, "--out", out}, journal, 20, SIGKILL), -SIGKILL);
+  std::vector<std::string> lines = Lines(ReadText(journal));
+  ASSERT_GE(lines.size(), 5u);
+  lines[3] = "{\"key\": \"tune/restart 0/2\", \"values\": [1, 2";
+  std::string text;
+  for (const std::string& l : lines) text += l + "\n";
+  std::ofstream(journal, std::ios::binary | std::ios::trunc) << text;
+  const std::set<fs::path> before{fs::directory_iterator(out), fs::directory_iterator()};
+  std::string err;
+  EXPECT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 2);
+  EXPECT_NE(err.find(journal + " line 4: not valid JSON"), std::string::npos) << err;
+  EXPECT_EQ(ReadText(journal), text);
+  const std::set<fs::path> after{fs::directory_iterator(out), fs::directory_iterator()};
+  EXPECT_EQ(before, after);
+}
+
 TEST_F(Resume, ResultsAreTheSameOnOneAndTwoThreadsRunTwiceEach) {
   std::vector<std::string> outs;
   for (int threads : {1, 2}) {
