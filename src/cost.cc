@@ -31,11 +31,12 @@ std::set<std::pair<std::size_t, std::size_t>> NeededRuns(const TuningOptions& t)
 }
 
 // A failed or rejected candidate: failure_cost, infeasible, every constraint violated.
-CostResult FailedCost(const TuningOptions& tuning, const std::string& why) {
+CostResult FailedCost(const TuningOptions& tuning, const std::string& kind, const std::string& why) {
   CostResult out;
   out.failed = true;
   out.feasible = false;
   out.failure = why;
+  out.failure_kind = kind;
   out.cost = tuning.failure_cost;
   out.objective_terms.assign(tuning.objective.size(), 0.0);
   out.constraint_values.assign(tuning.constraints.size(), 1.0);
@@ -86,8 +87,11 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
   for (const auto& [s, c] : NeededRuns(tuning)) {
     const RunRecord* run = FindRun(runs, s, c);
     if (!run || run->result.status != SolverStatus::kOk || !run->metrics) {
+      const std::string kind = !run || run->result.status == SolverStatus::kOk ? "internal"
+                               : run->result.status == SolverStatus::kMaxSteps ? "max_steps"
+                                                                                : "diverged";
       CostResult failed = FailedCost(
-          tuning, "run " + study.scenarios[s].name + " x " + study.controllers[c].name + ": " +
+          tuning, kind, "run " + study.scenarios[s].name + " x " + study.controllers[c].name + ": " +
                       (run ? std::string(ToString(run->result.status)) + " at t = " +
                                  std::to_string(run->result.t_stop) + " s: " + run->result.message
                            : std::string("not simulated")));
@@ -112,7 +116,7 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
   bool finite = std::isfinite(out.cost);
   for (double g : out.constraint_values) finite = finite && !std::isnan(g) && g != std::numeric_limits<double>::infinity();
   if (!finite) {
-    CostResult failed = FailedCost(tuning, "non-finite metric in an objective term or constraint");
+    CostResult failed = FailedCost(tuning, "non_finite", "non-finite metric in an objective term or constraint");
     failed.metrics = std::move(out.metrics);
     return failed;
   }
@@ -135,9 +139,9 @@ CostResult Evaluator::Evaluate(const std::vector<double>& values, bool parallel_
   try {
     candidate = CandidateStudy(values);
   } catch (const SpecError& e) {
-    return FailedCost(tuning_, std::string("rejected candidate: ") + e.what());
+    return FailedCost(tuning_, "rejected", std::string("rejected candidate: ") + e.what());
   } catch (const std::exception& e) {  // Evaluate runs in optimizer callbacks and parallel regions
-    return FailedCost(tuning_, std::string("internal error: ") + e.what());
+    return FailedCost(tuning_, "internal", std::string("internal error: ") + e.what());
   }
   std::vector<RunRecord> runs(needed_runs_.size());
   const int n = static_cast<int>(runs.size());
@@ -163,7 +167,7 @@ std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<d
     try {  // never let an exception leave the parallel region
       out[i] = Evaluate(batch[i], false);
     } catch (const std::exception& e) {
-      out[i] = FailedCost(tuning_, std::string("internal error: ") + e.what());
+      out[i] = FailedCost(tuning_, "internal", std::string("internal error: ") + e.what());
     }
   }
   return out;

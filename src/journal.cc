@@ -134,6 +134,7 @@ json JournalJson(const CostResult& r) {
           {"feasible", r.feasible},
           {"failed", r.failed},
           {"failure", r.failure},
+          {"failure_kind", r.failure_kind},
           {"metrics", metrics}};
 }
 
@@ -146,6 +147,7 @@ CostResult CostResultFromJournal(const json& j) {
     r.feasible = j.at("feasible").get<bool>();
     r.failed = j.at("failed").get<bool>();
     r.failure = j.at("failure").get<std::string>();
+    r.failure_kind = j.at("failure_kind").get<std::string>();
     for (const json& m : j.at("metrics")) {
       RunMetrics rm;
       rm.joints[0] = JointFrom(m.at("joints").at(0));

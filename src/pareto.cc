@@ -288,6 +288,7 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   result.hypervolume = Hypervolume(f, result.reference_point);
   result.knee = KneeIndex(f);
   result.evaluations = static_cast<long>(records.size());
+  result.failures = CountFailures(records);
   result.baseline_epsilon = std::numeric_limits<double>::infinity();
   for (const auto& p : f) {
     if (result.baseline.result.failed) break;

@@ -82,6 +82,7 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
               {"front", front},
               {"knee", result.knee},
               {"evaluations", result.evaluations},
+              {"failed_evaluations", result.failures},
               {"baseline", baseline},
               {"sub_runs", result.sub_runs},
               {"wall_time_s", result.wall_time_s},
@@ -136,6 +137,7 @@ std::string ParetoTable(const Study& study, const ParetoResult& result) {
   out << "front: " << result.front.size() << " points, hypervolume " << FormatNumber(result.hypervolume) << " (reference";
   for (double r : result.reference_point) out << " " << FormatNumber(r);
   out << "), " << result.evaluations << " evaluations, " << FormatNumber(result.wall_time_s, "%.1f") << " s\n";
+  out << FailureLine(result.failures, study.tuning->failure_cost);
   for (std::size_t k = 0; k < m; ++k) out << "  f" << k + 1 << " = " << ObjectiveName(study, study.pareto->objectives[k]) << "\n";
   const auto row = [&](const std::string& label, const std::vector<double>& f) {
     out << "  " << label;

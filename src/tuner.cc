@@ -235,6 +235,16 @@ const EvaluationRecord* BestOf(const ScalarProblem& problem, const std::vector<E
 
 }  // namespace
 
+std::map<std::string, long> CountFailures(const std::vector<EvaluationRecord>& records) {
+  std::map<std::string, long> counts{{"total", 0}};
+  for (const EvaluationRecord& r : records) {
+    if (!r.result.failed) continue;
+    ++counts["total"];
+    ++counts[r.result.failure_kind.empty() ? std::string("internal") : r.result.failure_kind];
+  }
+  return counts;
+}
+
 ScalarProblem TuningProblem(const TuningOptions& tuning) {
   ScalarProblem problem;
   problem.objective = [](const CostResult& r) { return r.cost; };

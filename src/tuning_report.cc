@@ -26,7 +26,10 @@ json ToJson(const CostResult& c) {
   json cons = json::array();
   for (double v : c.constraint_values) cons.push_back(Number(v));
   json j = {{"cost", Number(c.cost)}, {"objective_terms", terms}, {"constraints", cons}, {"feasible", c.feasible}};
-  if (c.failed) j["failure"] = c.failure;
+  if (c.failed) {
+    j["failure"] = c.failure;
+    j["failure_kind"] = c.failure_kind;
+  }
   return j;
 }
 
@@ -69,6 +72,7 @@ std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResu
       best_feasible = best_feasible || r.result.feasible;
     }
     history.push_back({{"evaluation", r.evaluation}, {"cost", Number(r.result.cost)}, {"best_cost", Number(best)}});
+    if (r.result.failed) history.back()["failure"] = r.result.failure;
     csv << r.evaluation << ',' << FormatNumber(r.result.cost, "%.17g") << ',' << FormatNumber(best, "%.17g") << ','
         << (r.result.feasible ? 1 : 0);
     for (double v : r.values) csv << ',' << FormatNumber(v, "%.17g");
@@ -82,6 +86,7 @@ std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResu
   out["optimizer"]["threads_used"] = result.summary.threads;
   out["termination"] = {{"reason", result.summary.termination_reason}, {"message", result.summary.message}};
   out["evaluations"] = result.summary.evaluations;
+  out["failed_evaluations"] = CountFailures(result.history);
   out["baseline"] = RecordJson(space, result.baseline);
   out["best"] = RecordJson(space, result.best);
   out["best"]["evaluation"] = result.best.evaluation;
@@ -139,7 +144,21 @@ std::string TuningTable(const Study& study, const TuningResult& result) {
                   FormatNumber(result.baseline.values[i]).c_str(), FormatNumber(result.best.values[i]).c_str());
     out << line;
   }
+  out << FailureLine(CountFailures(result.history), t.failure_cost);
   return out.str();
+}
+
+std::string FailureLine(const std::map<std::string, long>& failures, double failure_cost) {
+  const auto total = failures.find("total");
+  if (total == failures.end() || total->second == 0) return "";
+  std::string line = std::to_string(total->second) + " failed evaluations (";
+  bool first = true;
+  for (const auto& [kind, n] : failures) {
+    if (kind == "total") continue;
+    line += (first ? "" : ", ") + kind + " " + std::to_string(n);
+    first = false;
+  }
+  return line + "), each costed failure_cost = " + FormatNumber(failure_cost) + "\n";
 }
 
 namespace {

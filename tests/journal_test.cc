@@ -45,6 +45,7 @@ void ExpectSame(const CostResult& a, const CostResult& b) {
   EXPECT_EQ(a.feasible, b.feasible);
   EXPECT_EQ(a.failed, b.failed);
   EXPECT_EQ(a.failure, b.failure);
+  EXPECT_EQ(a.failure_kind, b.failure_kind);
   ASSERT_EQ(a.metrics.size(), b.metrics.size());
   for (auto ia = a.metrics.begin(), ib = b.metrics.begin(); ia != a.metrics.end(); ++ia, ++ib) {
     EXPECT_EQ(ia->first, ib->first);
@@ -102,6 +103,7 @@ CostResult SampleResult(const std::vector<double>& pool, std::size_t* next) {
   r.feasible = false;
   r.failed = true;
   r.failure = "run \"step\" x bs: diverged at t = 0.1 s: non-finite state\n(quoted)";
+  r.failure_kind = "diverged";
   for (std::size_t s = 0; s < 2; ++s) {
     RunMetrics m;
     for (JointMetrics& jm : m.joints) {

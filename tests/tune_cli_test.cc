@@ -241,8 +241,15 @@ TEST_F(TuneCli, FailedCandidatesHaveNumericCosts) {
   for (const json& h : res["history"]) {
     ASSERT_TRUE(IsFiniteNumber(h["cost"])) << h.dump();
     ASSERT_TRUE(IsFiniteNumber(h["best_cost"])) << h.dump();
-    if (h["cost"].get<double>() == 500.0) ++failed;
+    if (h["cost"].get<double>() == 500.0) {
+      ++failed;
+      EXPECT_NE(h.value("failure", std::string()).find("positive definite"), std::string::npos) << h.dump();
+    }
   }
+  EXPECT_EQ(res["failed_evaluations"], json({{"total", failed}, {"rejected", failed}}));
+  EXPECT_NE(r.out.find(std::to_string(failed) + " failed evaluations (rejected " + std::to_string(failed) + ")"),
+            std::string::npos)
+      << r.out;
   EXPECT_GT(failed, 0) << "DIRECT samples a2 = ±0.0067, outside |a2| < 2.236e-3";
   EXPECT_TRUE(IsFiniteNumber(res["best"]["cost"]));
   EXPECT_EQ(res["best"]["feasible"], true);

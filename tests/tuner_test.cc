@@ -522,6 +522,7 @@ TEST(TunerFailures, RejectedCandidateIsPenalisedAndTheStudyContinues) {
       EXPECT_FALSE(rec.result.feasible);
       EXPECT_EQ(rec.result.cost, 1234.5);
       EXPECT_NE(rec.result.failure.find("positive definite"), std::string::npos) << rec.result.failure;
+      EXPECT_EQ(rec.result.failure_kind, "rejected");
     } else {
       ++accepted;
       EXPECT_FALSE(rec.result.failed) << "a2 = " << a2 << ": " << rec.result.failure;
@@ -530,6 +531,8 @@ TEST(TunerFailures, RejectedCandidateIsPenalisedAndTheStudyContinues) {
   }
   EXPECT_GT(rejected, 0);
   EXPECT_GT(accepted, 0);
+  const std::map<std::string, long> expected{{"total", rejected}, {"rejected", rejected}};
+  EXPECT_EQ(CountFailures(r.history), expected);
   EXPECT_TRUE(r.best.result.feasible);
   EXPECT_LT(r.best.values[0] * r.best.values[0], 0.05 * 1e-4);
 }
@@ -557,6 +560,8 @@ TEST(TunerFailures, DivergingSimulationIsPenalisedAndTheStudyContinues) {
       EXPECT_TRUE(rec.result.failure.find("diverged") != std::string::npos ||
                   rec.result.failure.find("max_steps") != std::string::npos)
           << rec.result.failure;
+      EXPECT_TRUE(rec.result.failure_kind == "diverged" || rec.result.failure_kind == "max_steps")
+          << rec.result.failure_kind;
       EXPECT_GT(rec.values[0], 100.0) << "k2 T_s = " << rec.values[0] * 0.01 << " failed";
     } else {
       EXPECT_LT(rec.result.cost, 1.0);  // ISE of a unit step over 1 s is below 1
@@ -564,6 +569,9 @@ TEST(TunerFailures, DivergingSimulationIsPenalisedAndTheStudyContinues) {
   }
   EXPECT_GT(failed, 0);
   EXPECT_LT(failed, 12);
+  const std::map<std::string, long> counts = CountFailures(r.history);
+  EXPECT_EQ(counts.at("total"), failed);
+  EXPECT_EQ(counts.count("diverged") ? counts.at("diverged") : 0, failed - (counts.count("max_steps") ? counts.at("max_steps") : 0));
   EXPECT_FALSE(r.best.result.failed);
 }
 

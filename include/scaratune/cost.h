@@ -30,8 +30,9 @@ struct CostResult {
   std::vector<double> objective_terms;
   std::vector<double> constraint_values;  // g_i, feasible if ≤ 0
   bool feasible = true;
-  bool failed = false;   // simulation failure or rejected candidate
-  std::string failure;   // why
+  bool failed = false;        // simulation failure or rejected candidate
+  std::string failure;        // why
+  std::string failure_kind;   // "rejected", "diverged", "max_steps", "non_finite", "internal"; "" if not failed
   // Metrics of every simulated run, keyed by (scenario, controller).
   std::map<std::pair<std::size_t, std::size_t>, RunMetrics> metrics;
 };

@@ -10,6 +10,7 @@
 // Hypervolume is exact (2 objectives: sweep; 3: slicing along the third).
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,6 +54,7 @@ struct ParetoResult {
   double hypervolume = 0.0;
   std::size_t knee = 0;
   long evaluations = 0;
+  std::map<std::string, long> failures;  // CountFailures of every evaluation of the sub-runs
   EvaluationRecord baseline;
   bool baseline_dominated = false;
   // min over front points of max_k (f_k(point) − f_k(baseline)) / range_k:

@@ -16,6 +16,7 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,9 @@ struct TuneControl {
 };
 
 TuningResult Tune(const Study& study, const TuneControl& control = TuneControl());
+
+// Failed evaluations by CostResult::failure_kind, and "total".
+std::map<std::string, long> CountFailures(const std::vector<EvaluationRecord>& records);
 
 // A scalarised problem over the evaluations of an Evaluator: minimise
 // objective(r) subject to g_i(r) ≤ 0. Tuning: the cost and the tuning

@@ -2,6 +2,7 @@
 // written atomically (report.h).
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,9 @@
 namespace scaratune {
 
 nlohmann::json ToJson(const CostResult& cost);
+
+// "N failed evaluations (diverged 3, rejected 1), ..." for the console; "" if none failed.
+std::string FailureLine(const std::map<std::string, long>& failures, double failure_cost);
 nlohmann::json ToJson(const OptimizerOptions& optimizer, const TuningOptions& tuning);
 
 // result.json (status "complete" or "interrupted"), best_spec.json (the input
