@@ -122,9 +122,15 @@ bool SplitArgs(const std::vector<std::string>& args, std::vector<std::string>* p
 // DIR/journal.jsonl of a tune or pareto study, fresh or resumed.
 std::unique_ptr<scaratune::Journal> OpenJournal(const std::string& command, const scaratune::Study& study,
                                                 const std::string& out, bool resume) {
-  if (!resume) scaratune::EnsureDirectory(out);
+  const std::string path = out + "/journal.jsonl";
+  if (!resume) {
+    scaratune::EnsureDirectory(out);
+    if (::access(path.c_str(), F_OK) == 0) {
+      std::cerr << "note: starting a new journal; the previous one in " << out << " is replaced (--resume continues it)\n";
+    }
+  }
   std::string warnings;
-  auto journal = std::make_unique<scaratune::Journal>(out + "/journal.jsonl", command,
+  auto journal = std::make_unique<scaratune::Journal>(path, command,
                                                       scaratune::StudyFingerprint(command, study), resume, &warnings);
   std::cerr << warnings;
   if (resume) {
