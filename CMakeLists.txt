@@ -29,6 +29,7 @@ add_library(scaratune
   src/integrator.cc
   src/simulator.cc
   src/metrics.cc
+  src/json_reader.cc
   src/spec.cc
   src/runs.cc
   src/report.cc

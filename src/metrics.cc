@@ -187,6 +187,20 @@ const std::array<const char*, 12>& JointMetricNames() {
   return names;
 }
 
+bool IsMetricName(const std::string& name) {
+  if (name == "control_energy") return true;
+  for (const char* n : JointMetricNames()) {
+    if (name == n) return true;
+  }
+  return false;
+}
+
+std::string MetricNameList() {
+  std::string list;
+  for (const char* n : JointMetricNames()) list += std::string(list.empty() ? "" : ", ") + n;
+  return list + ", control_energy";
+}
+
 std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, int joint) {
   if (name == "control_energy") return m.control_energy;
   const JointMetrics& j = m.joints[joint];

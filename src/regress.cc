@@ -3,91 +3,70 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <filesystem>
 #include <sstream>
+
+#include "json_reader.h"
 
 namespace scaratune {
 
 using nlohmann::json;
 
-namespace {
-
-[[noreturn]] void Fail(const std::string& file, const std::string& pointer, const std::string& message) {
-  throw SpecError(file, pointer, message);
-}
-
-double NumberAt(const std::string& file, const json& j, const std::string& p) {
-  if (!j.is_number() || j.is_boolean() || !std::isfinite(j.get<double>())) {
-    Fail(file, p, "expected a finite number, got " + j.dump());
-  }
-  return j.get<double>();
-}
-
-std::string StringAt(const std::string& file, const json& j, const std::string& key, const std::string& p) {
-  if (!j.contains(key) || !j[key].is_string()) Fail(file, p + "/" + key, "expected a string");
-  return j[key].get<std::string>();
-}
-
-void OnlyKeys(const std::string& file, const json& j, const std::string& p, std::initializer_list<const char*> keys) {
-  if (!j.is_object()) Fail(file, p, "expected an object, got " + j.dump().substr(0, 60));
-  for (const auto& item : j.items()) {
-    bool ok = false;
-    for (const char* k : keys) ok = ok || item.key() == k;
-    if (!ok) Fail(file, p + "/" + item.key(), "unknown key \"" + item.key() + "\"");
-  }
-}
-
-}  // namespace
-
 RegressionFile LoadRegressionFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) Fail(path, "", "cannot open the file");
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::exception& e) {
-    Fail(path, "", std::string("invalid JSON: ") + e.what());
-  }
-  OnlyKeys(path, doc, "", {"version", "command", "description", "tolerances", "cases"});
+  json doc = ReadJsonFile(path);
+  const JsonReader r(path);
+  r.CheckObject(doc, "", {"version", "command", "description", "tolerances", "cases"});
+  if (doc.contains("version")) r.Integer(doc["version"], "/version", 1, 1);
+  if (doc.contains("command")) r.String(doc["command"], "/command");
+  if (doc.contains("description")) r.String(doc["description"], "/description");
   RegressionFile file;
   file.file = path;
   double rtol = 1e-6, atol = 1e-9;
   if (doc.contains("tolerances")) {
-    OnlyKeys(path, doc["tolerances"], "/tolerances", {"rtol", "atol"});
-    if (doc["tolerances"].contains("rtol")) rtol = NumberAt(path, doc["tolerances"]["rtol"], "/tolerances/rtol");
-    if (doc["tolerances"].contains("atol")) atol = NumberAt(path, doc["tolerances"]["atol"], "/tolerances/atol");
+    json& t = doc["tolerances"];
+    r.CheckObject(t, "/tolerances", {"rtol", "atol"});
+    if (t.contains("rtol")) rtol = r.NonNegative(t["rtol"], "/tolerances/rtol");
+    if (t.contains("atol")) atol = r.NonNegative(t["atol"], "/tolerances/atol");
   }
   if (!doc.contains("cases") || !doc["cases"].is_array() || doc["cases"].empty()) {
-    Fail(path, "/cases", "expected a non-empty array of cases");
+    r.Expected("/cases", doc.value("cases", json()), "a non-empty array of cases");
   }
   const std::size_t slash = path.find_last_of('/');
   const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
   for (std::size_t i = 0; i < doc["cases"].size(); ++i) {
-    const json& c = doc["cases"][i];
+    json& c = doc["cases"][i];
     const std::string cp = "/cases/" + std::to_string(i);
-    OnlyKeys(path, c, cp, {"spec", "expect"});
+    r.CheckObject(c, cp, {"spec", "expect"});
     RegressionCase rc;
-    rc.spec = StringAt(path, c, "spec", cp);
-    rc.spec_path = (!rc.spec.empty() && rc.spec[0] == '/') ? rc.spec : dir + "/" + rc.spec;
-    if (!c.contains("expect") || !c["expect"].is_array()) Fail(path, cp + "/expect", "expected an array");
+    if (!c.contains("spec")) r.Fail(cp + "/spec", "missing; expected the path of a study file");
+    rc.spec = r.String(c["spec"], cp + "/spec");
+    if (rc.spec.empty()) r.Expected(cp + "/spec", c["spec"], "the path of a study file");
+    rc.spec_path = rc.spec[0] == '/' ? rc.spec : dir + "/" + rc.spec;
+    if (!c.contains("expect") || !c["expect"].is_array()) {
+      r.Expected(cp + "/expect", c.value("expect", json()), "an array of expected values");
+    }
     for (std::size_t k = 0; k < c["expect"].size(); ++k) {
-      const json& e = c["expect"][k];
+      json& e = c["expect"][k];
       const std::string ep = cp + "/expect/" + std::to_string(k);
-      OnlyKeys(path, e, ep, {"scenario", "controller", "metric", "joint", "value", "rtol", "atol"});
+      r.CheckObject(e, ep, {"scenario", "controller", "metric", "joint", "value", "rtol", "atol"});
       RegressionExpectation x;
-      x.scenario = StringAt(path, e, "scenario", ep);
-      x.controller = StringAt(path, e, "controller", ep);
-      x.metric = StringAt(path, e, "metric", ep);
-      if (e.contains("joint") && !e["joint"].is_null()) {
-        const double j = NumberAt(path, e["joint"], ep + "/joint");
-        if (j != 1.0 && j != 2.0) Fail(path, ep + "/joint", "expected 1, 2 or null");
-        x.joint = static_cast<int>(j);
+      for (const char* key : {"scenario", "controller", "metric"}) {
+        if (!e.contains(key)) r.Fail(ep + "/" + key, std::string("missing; expected the ") + key + " name");
       }
-      if (!e.contains("value")) Fail(path, ep + "/value", "missing; expected a number or null");
-      if (!e["value"].is_null()) x.value = NumberAt(path, e["value"], ep + "/value");
-      x.rtol = e.contains("rtol") ? NumberAt(path, e["rtol"], ep + "/rtol") : rtol;
-      x.atol = e.contains("atol") ? NumberAt(path, e["atol"], ep + "/atol") : atol;
-      if (x.rtol < 0 || x.atol < 0) Fail(path, ep, "tolerances must be non-negative");
+      x.scenario = r.String(e["scenario"], ep + "/scenario");
+      x.controller = r.String(e["controller"], ep + "/controller");
+      x.metric = r.String(e["metric"], ep + "/metric");
+      if (e.contains("joint") && !e["joint"].is_null()) {
+        const json& jv = e["joint"];
+        if (!jv.is_number() || jv.is_boolean() || (jv.get<double>() != 1.0 && jv.get<double>() != 2.0)) {
+          r.Expected(ep + "/joint", jv, "1, 2 or null");
+        }
+        x.joint = static_cast<int>(jv.get<double>());
+      }
+      if (!e.contains("value")) r.Fail(ep + "/value", "missing; expected a number or null");
+      if (!e["value"].is_null()) x.value = r.Number(e["value"], ep + "/value");
+      x.rtol = e.contains("rtol") ? r.NonNegative(e["rtol"], ep + "/rtol") : rtol;
+      x.atol = e.contains("atol") ? r.NonNegative(e["atol"], ep + "/atol") : atol;
       rc.expect.push_back(x);
     }
     file.cases.push_back(rc);
@@ -96,33 +75,45 @@ RegressionFile LoadRegressionFile(const std::string& path) {
 }
 
 std::vector<RegressionRow> RunRegression(const RegressionFile& file) {
+  // Every case is read and checked against its study before any is simulated.
+  const JsonReader r(file.file);
+  std::vector<Study> studies;
+  for (std::size_t i = 0; i < file.cases.size(); ++i) {
+    const RegressionCase& rc = file.cases[i];
+    const std::string cp = "/cases/" + std::to_string(i);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(rc.spec_path, ec)) {
+      r.Expected(cp + "/spec", rc.spec, "a study file (relative to this file's folder; resolved to " + rc.spec_path + ")");
+    }
+    studies.push_back(LoadStudy(rc.spec_path));
+    const Study& study = studies.back();
+    for (std::size_t k = 0; k < rc.expect.size(); ++k) {
+      const RegressionExpectation& x = rc.expect[k];
+      const std::string ep = cp + "/expect/" + std::to_string(k);
+      if (ScenarioIndex(study, x.scenario) < 0) r.Expected(ep + "/scenario", x.scenario, "a scenario of " + rc.spec);
+      if (ControllerIndex(study, x.controller) < 0) r.Expected(ep + "/controller", x.controller, "a controller of " + rc.spec);
+      if (!IsMetricName(x.metric)) r.Expected(ep + "/metric", x.metric, "one of " + MetricNameList());
+      if (x.metric != "control_energy" && x.joint == 0) r.Fail(ep + "/joint", "missing; a joint metric needs joint 1 or 2");
+    }
+  }
   std::vector<RegressionRow> rows;
   for (std::size_t i = 0; i < file.cases.size(); ++i) {
     const RegressionCase& rc = file.cases[i];
-    const Study study = LoadStudy(rc.spec_path);
+    const Study& study = studies[i];
     const std::vector<RunRecord> runs = SimulateStudy(study);
-    for (std::size_t k = 0; k < rc.expect.size(); ++k) {
-      const RegressionExpectation& x = rc.expect[k];
-      const std::string ep = "/cases/" + std::to_string(i) + "/expect/" + std::to_string(k);
-      const int s = ScenarioIndex(study, x.scenario);
-      const int c = ControllerIndex(study, x.controller);
-      if (s < 0) Fail(file.file, ep + "/scenario", "no scenario \"" + x.scenario + "\" in " + rc.spec);
-      if (c < 0) Fail(file.file, ep + "/controller", "no controller \"" + x.controller + "\" in " + rc.spec);
-      if (x.metric != "control_energy" && x.joint == 0) Fail(file.file, ep + "/joint", "a joint metric needs joint 1 or 2");
+    for (const RegressionExpectation& x : rc.expect) {
+      const std::size_t s = static_cast<std::size_t>(ScenarioIndex(study, x.scenario));
+      const std::size_t c = static_cast<std::size_t>(ControllerIndex(study, x.controller));
       const RunRecord* run = nullptr;
-      for (const RunRecord& r : runs) {
-        if (r.scenario == static_cast<std::size_t>(s) && r.controller == static_cast<std::size_t>(c)) run = &r;
+      for (const RunRecord& rr : runs) {
+        if (rr.scenario == s && rr.controller == c) run = &rr;
       }
       RegressionRow row;
       row.spec = rc.spec;
       row.expectation = x;
       row.status = ToString(run->result.status);
       if (run->metrics) {
-        RunMetrics m = *run->metrics;
-        bool known = x.metric == "control_energy";
-        for (const char* n : JointMetricNames()) known = known || x.metric == n;
-        if (!known) Fail(file.file, ep + "/metric", "unknown metric \"" + x.metric + "\"");
-        row.got = MetricValue(m, x.metric, std::max(0, x.joint - 1));
+        row.got = MetricValue(*run->metrics, x.metric, std::max(0, x.joint - 1));
         if (!x.value) {
           row.pass = !row.got;
         } else {

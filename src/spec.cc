@@ -1,9 +1,9 @@
 #include "scaratune/spec.h"
 
+#include "json_reader.h"
+
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <limits>
 #include <set>
 #include <sstream>
 
@@ -36,21 +36,6 @@ std::string Printable(const std::string& s) {
   return out;
 }
 
-// RFC 6901: '~' becomes "~0" and '/' becomes "~1" inside a reference token.
-std::string PointerToken(const std::string& key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
 }  // namespace
 
 SpecError::SpecError(const std::string& file, const std::string& pointer, const std::string& message)
@@ -60,112 +45,22 @@ SpecError::SpecError(const std::string& file, const std::string& pointer, const 
 
 namespace {
 
-std::string Shown(const json& value) {
-  std::string s = value.dump();
-  if (s.size() > 60) s = s.substr(0, 57) + "...";
-  return s;
-}
-
-// Strict field access: every read names its JSON pointer.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void Fail(const std::string& pointer, const std::string& message) const {
-    throw SpecError(file_, pointer, message);
-  }
-  [[noreturn]] void Expected(const std::string& pointer, const json& value, const std::string& what) const {
-    Fail(pointer, "expected " + what + ", got " + Shown(value));
-  }
-
-  void CheckObject(const json& j, const std::string& pointer, const std::set<std::string>& allowed) const {
-    if (!j.is_object()) Expected(pointer, j, "an object");
-    for (const auto& item : j.items()) {
-      if (!allowed.count(item.key())) {
-        std::string list;
-        for (const std::string& k : allowed) list += (list.empty() ? "" : ", ") + k;
-        Fail(pointer + "/" + PointerToken(item.key()), "unknown key " + json(item.key()).dump() + " (allowed here: " + list + ")");
-      }
-    }
-  }
-
-  static bool Has(const json& obj, const char* key) { return obj.contains(key) && !obj.at(key).is_null(); }
-
-  double Number(const json& j, const std::string& pointer) const {
-    if (!j.is_number() || j.is_boolean()) Expected(pointer, j, "a number");
-    const double v = j.get<double>();
-    if (!std::isfinite(v)) Expected(pointer, j, "a finite number");
-    return v;
-  }
-  double Positive(const json& j, const std::string& pointer) const {
-    const double v = Number(j, pointer);
-    if (!(v > 0.0)) Expected(pointer, j, "a positive number");
-    return v;
-  }
-  double NonNegative(const json& j, const std::string& pointer) const {
-    const double v = Number(j, pointer);
-    if (!(v >= 0.0)) Expected(pointer, j, "a non-negative number");
-    return v;
-  }
-  long Integer(const json& j, const std::string& pointer, long lo, long hi) const {
-    const std::string what = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-    if (!j.is_number() || j.is_boolean()) Expected(pointer, j, what);
-    const double v = j.get<double>();
-    if (!std::isfinite(v) || std::floor(v) != v || v < static_cast<double>(lo) || v > static_cast<double>(hi)) {
-      Expected(pointer, j, what);
-    }
-    return static_cast<long>(v);
-  }
-  std::string String(const json& j, const std::string& pointer) const {
-    if (!j.is_string()) Expected(pointer, j, "a string");
-    return j.get<std::string>();
-  }
-  template <std::size_t N, typename Check>
-  std::array<double, N> Array(const json& j, const std::string& pointer, const Check& check) const {
-    if (!j.is_array() || j.size() != N) Expected(pointer, j, "an array of " + std::to_string(N) + " numbers");
-    std::array<double, N> out{};
-    for (std::size_t i = 0; i < N; ++i) out[i] = check(j[i], pointer + "/" + std::to_string(i));
-    return out;
-  }
-  std::array<double, 2> Pair(const json& j, const std::string& pointer, bool positive) const {
-    return Array<2>(j, pointer, [&](const json& v, const std::string& p) {
-      return positive ? Positive(v, p) : NonNegative(v, p);
-    });
-  }
-  template <typename Enum>
-  Enum Choice(const json& j, const std::string& pointer, const std::string& options) const {
-    Enum e{};
-    if (!j.is_string() || !FromString(j.get<std::string>(), &e)) Expected(pointer, j, "one of " + options);
-    return e;
-  }
-  std::string Name(const json& j, const std::string& pointer) const {
-    const std::string s = String(j, pointer);
-    bool ok = !s.empty() && s.size() <= 64 && s.find("__") == std::string::npos;
-    for (char c : s) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.');
-    if (!ok || s[0] == '.') Expected(pointer, j, "a name of 1-64 letters, digits, '_', '-' or '.', not starting with '.' and without \"__\" (the CSV file separator)");
-    return s;
-  }
-
- private:
-  std::string file_;
-};
-
-void ReadPlant(const Reader& r, const json& j, const std::string& p, PlantOptions* plant) {
+void ReadPlant(const JsonReader& r, const json& j, const std::string& p, PlantOptions* plant) {
   r.CheckObject(j, p, {"model", "inertia_scale", "viscous_friction", "coulomb_friction", "coulomb_velocity"});
-  if (Reader::Has(j, "model")) plant->model = r.Choice<ModelType>(j["model"], p + "/model", "\"paper\", \"consistent\"");
-  if (Reader::Has(j, "inertia_scale")) plant->inertia_scale = r.Positive(j["inertia_scale"], p + "/inertia_scale");
-  if (Reader::Has(j, "viscous_friction"))
+  if (JsonReader::Has(j, "model")) plant->model = r.Choice<ModelType>(j["model"], p + "/model", "\"paper\", \"consistent\"");
+  if (JsonReader::Has(j, "inertia_scale")) plant->inertia_scale = r.Positive(j["inertia_scale"], p + "/inertia_scale");
+  if (JsonReader::Has(j, "viscous_friction"))
     plant->viscous_friction = r.Pair(j["viscous_friction"], p + "/viscous_friction", false);
-  if (Reader::Has(j, "coulomb_friction"))
+  if (JsonReader::Has(j, "coulomb_friction"))
     plant->coulomb_friction = r.Pair(j["coulomb_friction"], p + "/coulomb_friction", false);
-  if (Reader::Has(j, "coulomb_velocity"))
+  if (JsonReader::Has(j, "coulomb_velocity"))
     plant->coulomb_velocity = r.Positive(j["coulomb_velocity"], p + "/coulomb_velocity");
 }
 
-void ReadSimulation(const Reader& r, const json& j, const std::string& p, SimulationOptions* sim) {
+void ReadSimulation(const JsonReader& r, const json& j, const std::string& p, SimulationOptions* sim) {
   r.CheckObject(j, p, {"duration", "output_step", "rtol", "atol", "integrator", "step", "max_steps"});
-  if (Reader::Has(j, "duration")) sim->duration = r.Positive(j["duration"], p + "/duration");
-  if (Reader::Has(j, "output_step")) sim->output_step = r.Positive(j["output_step"], p + "/output_step");
+  if (JsonReader::Has(j, "duration")) sim->duration = r.Positive(j["duration"], p + "/duration");
+  if (JsonReader::Has(j, "output_step")) sim->output_step = r.Positive(j["output_step"], p + "/output_step");
   if (sim->output_step > sim->duration) {
     r.Fail(p + "/output_step", "output_step " + Shown(sim->output_step) + " exceeds the duration " + Shown(sim->duration));
   }
@@ -173,62 +68,62 @@ void ReadSimulation(const Reader& r, const json& j, const std::string& p, Simula
     r.Fail(p + "/output_step", "output_step " + Shown(sim->output_step) + " gives more than 1e7 output rows");
   }
   IntegratorOptions& in = sim->integrator;
-  if (Reader::Has(j, "rtol")) {
+  if (JsonReader::Has(j, "rtol")) {
     in.rtol = r.Number(j["rtol"], p + "/rtol");
     if (!(in.rtol >= 1e-13 && in.rtol < 1.0)) r.Expected(p + "/rtol", j["rtol"], "a number in [1e-13, 1)");
   }
-  if (Reader::Has(j, "atol")) in.atol = r.Positive(j["atol"], p + "/atol");
-  if (Reader::Has(j, "integrator"))
+  if (JsonReader::Has(j, "atol")) in.atol = r.Positive(j["atol"], p + "/atol");
+  if (JsonReader::Has(j, "integrator"))
     in.type = r.Choice<IntegratorType>(j["integrator"], p + "/integrator", "\"adaptive\", \"rk4\"");
-  if (Reader::Has(j, "step")) {
+  if (JsonReader::Has(j, "step")) {
     if (in.type != IntegratorType::kRk4) r.Fail(p + "/step", "a fixed step applies only to \"integrator\": \"rk4\"");
     in.rk4_step = r.Positive(j["step"], p + "/step");
     if (sim->duration / in.rk4_step > 1e8) r.Fail(p + "/step", "step " + Shown(in.rk4_step) + " gives more than 1e8 steps");
   } else if (in.type == IntegratorType::kRk4) {
     r.Fail(p + "/step", "\"integrator\": \"rk4\" needs a fixed \"step\" in seconds");
   }
-  if (Reader::Has(j, "max_steps")) in.max_steps = r.Integer(j["max_steps"], p + "/max_steps", 1, 1000000000L);
+  if (JsonReader::Has(j, "max_steps")) in.max_steps = r.Integer(j["max_steps"], p + "/max_steps", 1, 1000000000L);
   if (in.type == IntegratorType::kRk4) {
     in.max_steps = std::max<long>(in.max_steps, static_cast<long>(std::ceil(sim->duration / in.rk4_step)) + 16);
   }
 }
 
-void ReadMetrics(const Reader& r, const json& j, const std::string& p, MetricsOptions* m) {
+void ReadMetrics(const JsonReader& r, const json& j, const std::string& p, MetricsOptions* m) {
   r.CheckObject(j, p, {"settling_band", "disturbance_band"});
-  if (Reader::Has(j, "settling_band")) {
+  if (JsonReader::Has(j, "settling_band")) {
     m->settling_band = r.Positive(j["settling_band"], p + "/settling_band");
     if (m->settling_band >= 1.0) r.Expected(p + "/settling_band", j["settling_band"], "a fraction in (0, 1)");
   }
-  if (Reader::Has(j, "disturbance_band")) m->disturbance_band = r.Positive(j["disturbance_band"], p + "/disturbance_band");
+  if (JsonReader::Has(j, "disturbance_band")) m->disturbance_band = r.Positive(j["disturbance_band"], p + "/disturbance_band");
 }
 
-void ReadReference(const Reader& r, const json& j, const std::string& p, ReferenceOptions* ref) {
+void ReadReference(const JsonReader& r, const json& j, const std::string& p, ReferenceOptions* ref) {
   if (!j.is_object()) r.Expected(p, j, "an object");
-  if (!Reader::Has(j, "type")) r.Fail(p + "/type", "missing; expected \"step\" or \"cosine\"");
+  if (!JsonReader::Has(j, "type")) r.Fail(p + "/type", "missing; expected \"step\" or \"cosine\"");
   ref->type = r.Choice<ReferenceType>(j["type"], p + "/type", "\"step\", \"cosine\"");
   const auto number = [&](const json& v, const std::string& q) { return r.Number(v, q); };
   if (ref->type == ReferenceType::kStep) {
     r.CheckObject(j, p, {"type", "target"});
-    if (Reader::Has(j, "target")) ref->target = r.Array<2>(j["target"], p + "/target", number);
+    if (JsonReader::Has(j, "target")) ref->target = r.Array<2>(j["target"], p + "/target", number);
   } else {
     r.CheckObject(j, p, {"type", "offset", "amplitude", "omega"});
-    if (Reader::Has(j, "offset")) ref->offset = r.Array<2>(j["offset"], p + "/offset", number);
-    if (Reader::Has(j, "amplitude")) ref->amplitude = r.Array<2>(j["amplitude"], p + "/amplitude", number);
-    if (Reader::Has(j, "omega")) ref->omega = r.Positive(j["omega"], p + "/omega");
+    if (JsonReader::Has(j, "offset")) ref->offset = r.Array<2>(j["offset"], p + "/offset", number);
+    if (JsonReader::Has(j, "amplitude")) ref->amplitude = r.Array<2>(j["amplitude"], p + "/amplitude", number);
+    if (JsonReader::Has(j, "omega")) ref->omega = r.Positive(j["omega"], p + "/omega");
   }
 }
 
-void ReadScenario(const Reader& r, const json& j, const std::string& p, const Study& study, ScenarioOptions* s) {
+void ReadScenario(const JsonReader& r, const json& j, const std::string& p, const Study& study, ScenarioOptions* s) {
   r.CheckObject(j, p, {"name", "reference", "initial_state", "disturbances", "torque_limit", "sample_time", "plant"});
-  if (!Reader::Has(j, "name")) r.Fail(p + "/name", "missing; every scenario needs a name");
+  if (!JsonReader::Has(j, "name")) r.Fail(p + "/name", "missing; every scenario needs a name");
   s->name = r.Name(j["name"], p + "/name");
-  if (!Reader::Has(j, "reference")) r.Fail(p + "/reference", "missing; expected an object with a \"type\"");
+  if (!JsonReader::Has(j, "reference")) r.Fail(p + "/reference", "missing; expected an object with a \"type\"");
   ReadReference(r, j["reference"], p + "/reference", &s->reference);
-  if (Reader::Has(j, "initial_state")) {
+  if (JsonReader::Has(j, "initial_state")) {
     s->initial_state =
         r.Array<4>(j["initial_state"], p + "/initial_state", [&](const json& v, const std::string& q) { return r.Number(v, q); });
   }
-  if (Reader::Has(j, "disturbances")) {
+  if (JsonReader::Has(j, "disturbances")) {
     const json& list = j["disturbances"];
     const std::string lp = p + "/disturbances";
     if (!list.is_array()) r.Expected(lp, list, "an array of disturbances");
@@ -237,15 +132,15 @@ void ReadScenario(const Reader& r, const json& j, const std::string& p, const St
       const std::string dp = lp + "/" + std::to_string(i);
       r.CheckObject(d, dp, {"joint", "start", "end", "torque"});
       Disturbance dist;
-      if (!Reader::Has(d, "joint")) r.Fail(dp + "/joint", "missing; expected 1 or 2");
+      if (!JsonReader::Has(d, "joint")) r.Fail(dp + "/joint", "missing; expected 1 or 2");
       dist.joint = static_cast<int>(r.Integer(d["joint"], dp + "/joint", 1, 2)) - 1;
-      if (!Reader::Has(d, "start")) r.Fail(dp + "/start", "missing; expected a start time in seconds");
+      if (!JsonReader::Has(d, "start")) r.Fail(dp + "/start", "missing; expected a start time in seconds");
       dist.start = r.NonNegative(d["start"], dp + "/start");
-      if (Reader::Has(d, "end")) {
+      if (JsonReader::Has(d, "end")) {
         dist.end = r.Number(d["end"], dp + "/end");
         if (!(*dist.end > dist.start)) r.Expected(dp + "/end", d["end"], "an end time after start " + Shown(dist.start));
       }
-      if (!Reader::Has(d, "torque")) r.Fail(dp + "/torque", "missing; expected a torque in N·m");
+      if (!JsonReader::Has(d, "torque")) r.Fail(dp + "/torque", "missing; expected a torque in N·m");
       dist.torque = r.Number(d["torque"], dp + "/torque");
       if (dist.start >= study.simulation.duration) {
         r.Fail(dp + "/start", "start " + Shown(dist.start) + " is not before the end of the run " +
@@ -254,7 +149,7 @@ void ReadScenario(const Reader& r, const json& j, const std::string& p, const St
       s->disturbances.push_back(dist);
     }
   }
-  if (Reader::Has(j, "torque_limit")) {
+  if (JsonReader::Has(j, "torque_limit")) {
     const json& t = j["torque_limit"];
     const std::string tp = p + "/torque_limit";
     if (t.is_array()) {
@@ -265,39 +160,39 @@ void ReadScenario(const Reader& r, const json& j, const std::string& p, const St
       s->actuator.torque_limit = std::array<double, 2>{v, v};
     }
   }
-  if (Reader::Has(j, "sample_time")) {
+  if (JsonReader::Has(j, "sample_time")) {
     s->actuator.sample_time = r.Positive(j["sample_time"], p + "/sample_time");
     if (study.simulation.duration / *s->actuator.sample_time > 1e7) {
       r.Fail(p + "/sample_time", "sample_time " + Shown(*s->actuator.sample_time) + " gives more than 1e7 samples");
     }
   }
   s->plant = study.plant;
-  if (Reader::Has(j, "plant")) ReadPlant(r, j["plant"], p + "/plant", &s->plant);
+  if (JsonReader::Has(j, "plant")) ReadPlant(r, j["plant"], p + "/plant", &s->plant);
 }
 
-void ReadBackstepping(const Reader& r, const json& j, const std::string& p, BacksteppingGains<double>* g) {
+void ReadBackstepping(const JsonReader& r, const json& j, const std::string& p, BacksteppingGains<double>* g) {
   r.CheckObject(j, p, {"k1", "k2"});
-  if (Reader::Has(j, "k1")) {
+  if (JsonReader::Has(j, "k1")) {
     const auto v = r.Pair(j["k1"], p + "/k1", true);
     g->k1 << v[0], v[1];
   }
-  if (Reader::Has(j, "k2")) {
+  if (JsonReader::Has(j, "k2")) {
     const auto v = r.Pair(j["k2"], p + "/k2", true);
     g->k2 << v[0], v[1];
   }
 }
 
-void ReadPch(const Reader& r, const json& j, const std::string& p, PchGains<double>* g) {
+void ReadPch(const JsonReader& r, const json& j, const std::string& p, PchGains<double>* g) {
   r.CheckObject(j, p, {"KP", "KD", "a"});
-  if (Reader::Has(j, "KP")) {
+  if (JsonReader::Has(j, "KP")) {
     const auto v = r.Pair(j["KP"], p + "/KP", true);
     g->KP << v[0], v[1];
   }
-  if (Reader::Has(j, "KD")) {
+  if (JsonReader::Has(j, "KD")) {
     const auto v = r.Pair(j["KD"], p + "/KD", false);
     g->KD << v[0], v[1];
   }
-  if (Reader::Has(j, "a")) {
+  if (JsonReader::Has(j, "a")) {
     const auto v = r.Array<3>(j["a"], p + "/a", [&](const json& x, const std::string& q) { return r.Number(x, q); });
     g->a << v[0], v[1], v[2];
   }
@@ -309,9 +204,9 @@ void ReadPch(const Reader& r, const json& j, const std::string& p, PchGains<doub
   }
 }
 
-void ReadController(const Reader& r, const json& j, const std::string& p, ControllerSpec* c) {
+void ReadController(const JsonReader& r, const json& j, const std::string& p, ControllerSpec* c) {
   if (!j.is_object()) r.Expected(p, j, "an object");
-  if (!Reader::Has(j, "type")) r.Fail(p + "/type", "missing; expected \"backstepping\", \"pch\" or \"hybrid\"");
+  if (!JsonReader::Has(j, "type")) r.Fail(p + "/type", "missing; expected \"backstepping\", \"pch\" or \"hybrid\"");
   ControllerParams<double>& cp = c->params;
   cp.type = r.Choice<ControllerType>(j["type"], p + "/type", "\"backstepping\", \"pch\", \"hybrid\"");
   switch (cp.type) {
@@ -335,16 +230,16 @@ void ReadController(const Reader& r, const json& j, const std::string& p, Contro
     }
     case ControllerType::kHybrid:
       r.CheckObject(j, p, {"name", "type", "pch", "backstepping", "T_C", "t1", "beta"});
-      if (Reader::Has(j, "pch")) {
+      if (JsonReader::Has(j, "pch")) {
         ReadPch(r, j["pch"], p + "/pch", &cp.pch);
       }
-      if (Reader::Has(j, "backstepping")) ReadBackstepping(r, j["backstepping"], p + "/backstepping", &cp.backstepping);
-      if (Reader::Has(j, "T_C")) cp.T_C = r.Positive(j["T_C"], p + "/T_C");
-      if (Reader::Has(j, "t1")) cp.t1 = r.NonNegative(j["t1"], p + "/t1");
-      if (Reader::Has(j, "beta")) cp.beta = r.Positive(j["beta"], p + "/beta");
+      if (JsonReader::Has(j, "backstepping")) ReadBackstepping(r, j["backstepping"], p + "/backstepping", &cp.backstepping);
+      if (JsonReader::Has(j, "T_C")) cp.T_C = r.Positive(j["T_C"], p + "/T_C");
+      if (JsonReader::Has(j, "t1")) cp.t1 = r.NonNegative(j["t1"], p + "/t1");
+      if (JsonReader::Has(j, "beta")) cp.beta = r.Positive(j["beta"], p + "/beta");
       break;
   }
-  c->name = Reader::Has(j, "name") ? r.Name(j["name"], p + "/name") : std::string(ToString(cp.type));
+  c->name = JsonReader::Has(j, "name") ? r.Name(j["name"], p + "/name") : std::string(ToString(cp.type));
 }
 
 
@@ -360,21 +255,7 @@ bool IsTimeMetric(const std::string& m) {
   return m == "rise_time" || m == "settling_time" || m == "recovery_time";
 }
 
-bool IsKnownMetric(const std::string& m) {
-  if (m == "control_energy") return true;
-  for (const char* n : JointMetricNames()) {
-    if (m == n) return true;
-  }
-  return false;
-}
-
-std::string MetricList() {
-  std::string list;
-  for (const char* n : JointMetricNames()) list += std::string(list.empty() ? "" : ", ") + n;
-  return list + ", control_energy";
-}
-
-std::vector<std::size_t> ReadScenarioSelection(const Reader& r, const json& j, const std::string& p,
+std::vector<std::size_t> ReadScenarioSelection(const JsonReader& r, const json& j, const std::string& p,
                                                const Study& study) {
   std::vector<std::size_t> out;
   if (j.is_string() && j.get<std::string>() == "all") {
@@ -396,7 +277,7 @@ std::vector<std::size_t> ReadScenarioSelection(const Reader& r, const json& j, c
   return out;
 }
 
-MetricTerm ReadTerm(const Reader& r, const json& j, const std::string& p, const Study& study, bool constraint) {
+MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, const Study& study, bool constraint) {
   std::set<std::string> keys{"metric", "scenario", "controller", "joint", "aggregate", "weight", "scale", "penalty"};
   if (constraint) {
     keys.erase("weight");
@@ -405,22 +286,22 @@ MetricTerm ReadTerm(const Reader& r, const json& j, const std::string& p, const 
   }
   r.CheckObject(j, p, keys);
   MetricTerm t;
-  if (!Reader::Has(j, "metric")) r.Fail(p + "/metric", "missing; expected one of " + MetricList());
+  if (!JsonReader::Has(j, "metric")) r.Fail(p + "/metric", "missing; expected one of " + MetricNameList());
   t.metric = r.String(j["metric"], p + "/metric");
-  if (!IsKnownMetric(t.metric)) r.Expected(p + "/metric", j["metric"], "one of " + MetricList());
-  if (Reader::Has(j, "scenario")) {
+  if (!IsMetricName(t.metric)) r.Expected(p + "/metric", j["metric"], "one of " + MetricNameList());
+  if (JsonReader::Has(j, "scenario")) {
     t.scenarios = ReadScenarioSelection(r, j["scenario"], p + "/scenario", study);
   } else if (study.scenarios.size() == 1) {
     t.scenarios = {0};
   } else {
     r.Fail(p + "/scenario", "missing; the study has several scenarios: name one, a list, or \"all\"");
   }
-  if (Reader::Has(j, "controller")) {
+  if (JsonReader::Has(j, "controller")) {
     const int c = j["controller"].is_string() ? ControllerIndex(study, j["controller"].get<std::string>()) : -1;
     if (c < 0) r.Expected(p + "/controller", j["controller"], "the name of a controller of this study");
     t.controller = static_cast<std::size_t>(c);
   }
-  if (Reader::Has(j, "joint")) {
+  if (JsonReader::Has(j, "joint")) {
     const json& v = j["joint"];
     if (v.is_string() && v.get<std::string>() == "max") {
       t.joint = JointSelector::kMax;
@@ -432,14 +313,14 @@ MetricTerm ReadTerm(const Reader& r, const json& j, const std::string& p, const 
       r.Expected(p + "/joint", v, "1, 2, \"max\" or \"sum\"");
     }
   }
-  if (Reader::Has(j, "aggregate")) t.aggregate = r.Choice<Aggregate>(j["aggregate"], p + "/aggregate", "\"mean\", \"worst\"");
-  if (Reader::Has(j, "weight")) t.weight = r.NonNegative(j["weight"], p + "/weight");
-  if (Reader::Has(j, "scale")) t.scale = r.Positive(j["scale"], p + "/scale");
+  if (JsonReader::Has(j, "aggregate")) t.aggregate = r.Choice<Aggregate>(j["aggregate"], p + "/aggregate", "\"mean\", \"worst\"");
+  if (JsonReader::Has(j, "weight")) t.weight = r.NonNegative(j["weight"], p + "/weight");
+  if (JsonReader::Has(j, "scale")) t.scale = r.Positive(j["scale"], p + "/scale");
   t.penalty = IsTimeMetric(t.metric) ? 2.0 * study.simulation.duration : 0.0;
-  if (Reader::Has(j, "penalty")) t.penalty = r.NonNegative(j["penalty"], p + "/penalty");
+  if (JsonReader::Has(j, "penalty")) t.penalty = r.NonNegative(j["penalty"], p + "/penalty");
   if (constraint) {
-    if (Reader::Has(j, "max")) t.max = r.Number(j["max"], p + "/max");
-    if (Reader::Has(j, "min")) t.min = r.Number(j["min"], p + "/min");
+    if (JsonReader::Has(j, "max")) t.max = r.Number(j["max"], p + "/max");
+    if (JsonReader::Has(j, "min")) t.min = r.Number(j["min"], p + "/min");
     if (!t.max && !t.min) r.Fail(p, "a constraint needs \"max\" or \"min\"");
     if (t.max && t.min && *t.min > *t.max) r.Fail(p + "/min", "min " + Shown(*t.min) + " exceeds max " + Shown(*t.max));
   }
@@ -468,9 +349,9 @@ MetricTerm ReadTerm(const Reader& r, const json& j, const std::string& p, const 
   return t;
 }
 
-void ReadOptimizer(const Reader& r, const json& j, const std::string& p, const Study& study, OptimizerOptions* o) {
+void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, const Study& study, OptimizerOptions* o) {
   if (!j.is_object()) r.Expected(p, j, "an object");
-  if (Reader::Has(j, "library")) {
+  if (JsonReader::Has(j, "library")) {
     const std::string lib = r.String(j["library"], p + "/library");
     if (lib == "nlopt") {
       o->library = OptimizerLibrary::kNlopt;
@@ -483,7 +364,7 @@ void ReadOptimizer(const Reader& r, const json& j, const std::string& p, const S
   if (o->library == OptimizerLibrary::kNlopt) {
     r.CheckObject(j, p, {"library", "algorithm", "max_evaluations", "max_time", "xtol_rel", "ftol_rel", "ftol_abs",
                          "seed", "restarts", "local"});
-    if (Reader::Has(j, "algorithm")) {
+    if (JsonReader::Has(j, "algorithm")) {
       o->algorithm = r.String(j["algorithm"], p + "/algorithm");
       if (nlopt_algorithm_from_string(o->algorithm.c_str()) < 0) {
         r.Expected(p + "/algorithm", j["algorithm"], "an NLopt algorithm name such as \"GN_DIRECT_L\" or \"LN_BOBYQA\"");
@@ -493,44 +374,44 @@ void ReadOptimizer(const Reader& r, const json& j, const std::string& p, const S
         r.Fail(p + "/algorithm", "\"" + o->algorithm + "\" needs gradients; use a derivative-free (GN_/LN_) algorithm");
       }
     }
-    if (Reader::Has(j, "max_evaluations"))
+    if (JsonReader::Has(j, "max_evaluations"))
       o->max_evaluations = r.Integer(j["max_evaluations"], p + "/max_evaluations", 1, 100000000L);
-    if (Reader::Has(j, "max_time")) o->max_time_s = r.Positive(j["max_time"], p + "/max_time");
-    if (Reader::Has(j, "xtol_rel")) o->xtol_rel = r.Positive(j["xtol_rel"], p + "/xtol_rel");
-    if (Reader::Has(j, "ftol_rel")) o->ftol_rel = r.Positive(j["ftol_rel"], p + "/ftol_rel");
-    if (Reader::Has(j, "ftol_abs")) o->ftol_abs = r.Positive(j["ftol_abs"], p + "/ftol_abs");
-    if (Reader::Has(j, "seed")) o->seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", 0, 4294967295L));
-    if (Reader::Has(j, "restarts")) o->restarts = static_cast<int>(r.Integer(j["restarts"], p + "/restarts", 1, 1024));
-    if (Reader::Has(j, "local")) {
+    if (JsonReader::Has(j, "max_time")) o->max_time_s = r.Positive(j["max_time"], p + "/max_time");
+    if (JsonReader::Has(j, "xtol_rel")) o->xtol_rel = r.Positive(j["xtol_rel"], p + "/xtol_rel");
+    if (JsonReader::Has(j, "ftol_rel")) o->ftol_rel = r.Positive(j["ftol_rel"], p + "/ftol_rel");
+    if (JsonReader::Has(j, "ftol_abs")) o->ftol_abs = r.Positive(j["ftol_abs"], p + "/ftol_abs");
+    if (JsonReader::Has(j, "seed")) o->seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", 0, 4294967295L));
+    if (JsonReader::Has(j, "restarts")) o->restarts = static_cast<int>(r.Integer(j["restarts"], p + "/restarts", 1, 1024));
+    if (JsonReader::Has(j, "local")) {
       const json& l = j["local"];
       const std::string lp = p + "/local";
       r.CheckObject(l, lp, {"algorithm", "max_evaluations"});
       NloptLocalOptions local;
-      if (Reader::Has(l, "algorithm")) {
+      if (JsonReader::Has(l, "algorithm")) {
         local.algorithm = r.String(l["algorithm"], lp + "/algorithm");
         if (nlopt_algorithm_from_string(local.algorithm.c_str()) < 0 || local.algorithm.rfind("LN_", 0) != 0) {
           r.Expected(lp + "/algorithm", l["algorithm"], "a local derivative-free NLopt algorithm (LN_...)");
         }
       }
-      if (Reader::Has(l, "max_evaluations"))
+      if (JsonReader::Has(l, "max_evaluations"))
         local.max_evaluations = r.Integer(l["max_evaluations"], lp + "/max_evaluations", 1, 100000000L);
       o->local = local;
     }
   } else {
     r.CheckObject(j, p, {"library", "max_iterations", "sample_step", "torque_weight", "scenario", "controller"});
-    if (Reader::Has(j, "max_iterations"))
+    if (JsonReader::Has(j, "max_iterations"))
       o->max_iterations = r.Integer(j["max_iterations"], p + "/max_iterations", 1, 100000L);
-    if (Reader::Has(j, "sample_step")) o->sample_step = r.Positive(j["sample_step"], p + "/sample_step");
+    if (JsonReader::Has(j, "sample_step")) o->sample_step = r.Positive(j["sample_step"], p + "/sample_step");
     if (study.simulation.duration / o->sample_step > 1e6) {
       r.Fail(p + "/sample_step", "sample_step " + Shown(o->sample_step) + " gives more than 1e6 residual samples");
     }
-    if (Reader::Has(j, "torque_weight")) o->torque_weight = r.NonNegative(j["torque_weight"], p + "/torque_weight");
-    if (Reader::Has(j, "scenario")) {
+    if (JsonReader::Has(j, "torque_weight")) o->torque_weight = r.NonNegative(j["torque_weight"], p + "/torque_weight");
+    if (JsonReader::Has(j, "scenario")) {
       o->residual_scenarios = ReadScenarioSelection(r, j["scenario"], p + "/scenario", study);
     } else {
       for (std::size_t i = 0; i < study.scenarios.size(); ++i) o->residual_scenarios.push_back(i);
     }
-    if (Reader::Has(j, "controller")) {
+    if (JsonReader::Has(j, "controller")) {
       const int c = j["controller"].is_string() ? ControllerIndex(study, j["controller"].get<std::string>()) : -1;
       if (c < 0) r.Expected(p + "/controller", j["controller"], "the name of a controller of this study");
       o->residual_controller = static_cast<std::size_t>(c);
@@ -538,21 +419,21 @@ void ReadOptimizer(const Reader& r, const json& j, const std::string& p, const S
   }
 }
 
-void ReadPareto(const Reader& r, const json& j, const std::string& p, Study* study) {
+void ReadPareto(const JsonReader& r, const json& j, const std::string& p, Study* study) {
   r.CheckObject(j, p, {"objectives", "method", "points", "reference_point"});
   ParetoOptions o;
-  if (!Reader::Has(j, "objectives") || !j["objectives"].is_array() || j["objectives"].size() < 2 ||
+  if (!JsonReader::Has(j, "objectives") || !j["objectives"].is_array() || j["objectives"].size() < 2 ||
       j["objectives"].size() > 3) {
     r.Expected(p + "/objectives", j.value("objectives", json()), "an array of 2 or 3 objective terms");
   }
   for (std::size_t i = 0; i < j["objectives"].size(); ++i) {
     o.objectives.push_back(ReadTerm(r, j["objectives"][i], p + "/objectives/" + std::to_string(i), *study, false));
   }
-  if (Reader::Has(j, "method")) {
+  if (JsonReader::Has(j, "method")) {
     o.method = r.Choice<ParetoMethod>(j["method"], p + "/method", "\"epsilon_constraint\", \"weighted_sum\"");
   }
-  if (Reader::Has(j, "points")) o.points = static_cast<int>(r.Integer(j["points"], p + "/points", 2, 1000));
-  if (Reader::Has(j, "reference_point")) {
+  if (JsonReader::Has(j, "points")) o.points = static_cast<int>(r.Integer(j["points"], p + "/points", 2, 1000));
+  if (JsonReader::Has(j, "reference_point")) {
     const json& rp = j["reference_point"];
     if (!rp.is_array() || rp.size() != o.objectives.size()) {
       r.Expected(p + "/reference_point", rp, "an array of " + std::to_string(o.objectives.size()) + " numbers");
@@ -568,11 +449,11 @@ void ReadPareto(const Reader& r, const json& j, const std::string& p, Study* stu
   study->pareto = o;
 }
 
-void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* study, bool objective_optional) {
+void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study* study, bool objective_optional) {
   r.CheckObject(j, p, {"parameters", "objective", "constraints", "optimizer", "threads", "failure_cost"});
   TuningOptions t;
   const json resolved = ResolvedJson(*study);
-  if (!Reader::Has(j, "parameters") || !j["parameters"].is_array() || j["parameters"].empty()) {
+  if (!JsonReader::Has(j, "parameters") || !j["parameters"].is_array() || j["parameters"].empty()) {
     r.Expected(p + "/parameters", j.value("parameters", json()), "a non-empty array of parameters");
   }
   std::set<std::string> paths;
@@ -581,7 +462,7 @@ void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* stu
     const std::string pp = p + "/parameters/" + std::to_string(i);
     r.CheckObject(pj, pp, {"path", "lower", "upper", "scale"});
     ParameterOptions par;
-    if (!Reader::Has(pj, "path")) r.Fail(pp + "/path", "missing; expected a JSON pointer such as \"/controllers/0/T_C\"");
+    if (!JsonReader::Has(pj, "path")) r.Fail(pp + "/path", "missing; expected a JSON pointer such as \"/controllers/0/T_C\"");
     par.path = r.String(pj["path"], pp + "/path");
     json::json_pointer ptr;
     try {
@@ -594,14 +475,14 @@ void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* stu
     }
     if (!paths.insert(par.path).second) r.Fail(pp + "/path", "parameter \"" + par.path + "\" is listed twice");
     par.initial = resolved.at(ptr).get<double>();
-    if (!Reader::Has(pj, "lower")) r.Fail(pp + "/lower", "missing; expected the lower bound");
-    if (!Reader::Has(pj, "upper")) r.Fail(pp + "/upper", "missing; expected the upper bound");
+    if (!JsonReader::Has(pj, "lower")) r.Fail(pp + "/lower", "missing; expected the lower bound");
+    if (!JsonReader::Has(pj, "upper")) r.Fail(pp + "/upper", "missing; expected the upper bound");
     par.lower = r.Number(pj["lower"], pp + "/lower");
     par.upper = r.Number(pj["upper"], pp + "/upper");
     if (!(par.upper > par.lower)) {
       r.Fail(pp + "/upper", "upper " + Shown(par.upper) + " must exceed lower " + Shown(par.lower) + " (empty or inverted bounds)");
     }
-    if (Reader::Has(pj, "scale")) par.scale = r.Choice<ParameterScale>(pj["scale"], pp + "/scale", "\"linear\", \"log\"");
+    if (JsonReader::Has(pj, "scale")) par.scale = r.Choice<ParameterScale>(pj["scale"], pp + "/scale", "\"linear\", \"log\"");
     if (par.scale == ParameterScale::kLog && !(par.lower > 0.0)) {
       r.Fail(pp + "/lower", "a log-scale parameter needs lower > 0, got " + Shown(par.lower));
     }
@@ -611,20 +492,20 @@ void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* stu
     }
     t.parameters.push_back(par);
   }
-  if (!(objective_optional && !Reader::Has(j, "objective")) &&
-      (!Reader::Has(j, "objective") || !j["objective"].is_array() || j["objective"].empty())) {
+  if (!(objective_optional && !JsonReader::Has(j, "objective")) &&
+      (!JsonReader::Has(j, "objective") || !j["objective"].is_array() || j["objective"].empty())) {
     r.Expected(p + "/objective", j.value("objective", json()), "a non-empty array of objective terms");
   }
-  for (std::size_t i = 0; Reader::Has(j, "objective") && i < j["objective"].size(); ++i) {
+  for (std::size_t i = 0; JsonReader::Has(j, "objective") && i < j["objective"].size(); ++i) {
     t.objective.push_back(ReadTerm(r, j["objective"][i], p + "/objective/" + std::to_string(i), *study, false));
   }
-  if (Reader::Has(j, "constraints")) {
+  if (JsonReader::Has(j, "constraints")) {
     if (!j["constraints"].is_array()) r.Expected(p + "/constraints", j["constraints"], "an array of constraints");
     for (std::size_t i = 0; i < j["constraints"].size(); ++i) {
       t.constraints.push_back(ReadTerm(r, j["constraints"][i], p + "/constraints/" + std::to_string(i), *study, true));
     }
   }
-  if (Reader::Has(j, "optimizer")) ReadOptimizer(r, j["optimizer"], p + "/optimizer", *study, &t.optimizer);
+  if (JsonReader::Has(j, "optimizer")) ReadOptimizer(r, j["optimizer"], p + "/optimizer", *study, &t.optimizer);
   if (t.optimizer.library == OptimizerLibrary::kCeres) {
     if (!t.constraints.empty()) r.Fail(p + "/constraints", "the Ceres backend takes bounds only, no constraints");
     if (t.optimizer.residual_scenarios.empty()) {
@@ -641,40 +522,40 @@ void ReadTuning(const Reader& r, const json& j, const std::string& p, Study* stu
       }
     }
   }
-  if (Reader::Has(j, "threads")) t.threads = static_cast<int>(r.Integer(j["threads"], p + "/threads", 0, 256));
-  if (Reader::Has(j, "failure_cost")) t.failure_cost = r.Positive(j["failure_cost"], p + "/failure_cost");
+  if (JsonReader::Has(j, "threads")) t.threads = static_cast<int>(r.Integer(j["threads"], p + "/threads", 0, 256));
+  if (JsonReader::Has(j, "failure_cost")) t.failure_cost = r.Positive(j["failure_cost"], p + "/failure_cost");
   study->tuning = t;
 }
 
 }  // namespace
 
 Study ParseStudy(const json& doc, const std::string& file) {
-  const Reader r(file);
+  const JsonReader r(file);
   r.CheckObject(doc, "", {"version", "name", "description", "plant", "controller_model", "simulation", "metrics",
                           "scenarios", "controllers", "tuning", "pareto"});
   Study study;
   study.file = file;
   study.source = doc;
-  if (Reader::Has(doc, "version")) {
+  if (JsonReader::Has(doc, "version")) {
     study.version = static_cast<int>(r.Integer(doc["version"], "/version", 1, 1));
   }
-  if (Reader::Has(doc, "name")) {
+  if (JsonReader::Has(doc, "name")) {
     study.name = r.Name(doc["name"], "/name");
   } else {
     std::string stem = file.substr(file.find_last_of('/') + 1);
     stem = stem.substr(0, stem.find_last_of('.'));
     study.name = stem.empty() ? "study" : stem;
   }
-  if (Reader::Has(doc, "description")) r.String(doc["description"], "/description");
-  if (Reader::Has(doc, "plant")) ReadPlant(r, doc["plant"], "/plant", &study.plant);
+  if (JsonReader::Has(doc, "description")) r.String(doc["description"], "/description");
+  if (JsonReader::Has(doc, "plant")) ReadPlant(r, doc["plant"], "/plant", &study.plant);
   study.controller_model = study.plant.model;
-  if (Reader::Has(doc, "controller_model")) {
+  if (JsonReader::Has(doc, "controller_model")) {
     study.controller_model = r.Choice<ModelType>(doc["controller_model"], "/controller_model", "\"paper\", \"consistent\"");
   }
-  if (Reader::Has(doc, "simulation")) ReadSimulation(r, doc["simulation"], "/simulation", &study.simulation);
-  if (Reader::Has(doc, "metrics")) ReadMetrics(r, doc["metrics"], "/metrics", &study.metrics);
+  if (JsonReader::Has(doc, "simulation")) ReadSimulation(r, doc["simulation"], "/simulation", &study.simulation);
+  if (JsonReader::Has(doc, "metrics")) ReadMetrics(r, doc["metrics"], "/metrics", &study.metrics);
 
-  if (!Reader::Has(doc, "scenarios")) r.Fail("/scenarios", "missing; expected a non-empty array of scenarios");
+  if (!JsonReader::Has(doc, "scenarios")) r.Fail("/scenarios", "missing; expected a non-empty array of scenarios");
   const json& scenarios = doc["scenarios"];
   if (!scenarios.is_array() || scenarios.empty()) r.Expected("/scenarios", scenarios, "a non-empty array of scenarios");
   std::set<std::string> scenario_names;
@@ -686,7 +567,7 @@ Study ParseStudy(const json& doc, const std::string& file) {
     study.scenarios.push_back(s);
   }
 
-  if (!Reader::Has(doc, "controllers")) r.Fail("/controllers", "missing; expected a non-empty array of controllers");
+  if (!JsonReader::Has(doc, "controllers")) r.Fail("/controllers", "missing; expected a non-empty array of controllers");
   const json& controllers = doc["controllers"];
   if (!controllers.is_array() || controllers.empty())
     r.Expected("/controllers", controllers, "a non-empty array of controllers");
@@ -700,8 +581,8 @@ Study ParseStudy(const json& doc, const std::string& file) {
     }
     study.controllers.push_back(c);
   }
-  if (Reader::Has(doc, "tuning")) ReadTuning(r, doc["tuning"], "/tuning", &study, Reader::Has(doc, "pareto"));
-  if (Reader::Has(doc, "pareto")) ReadPareto(r, doc["pareto"], "/pareto", &study);
+  if (JsonReader::Has(doc, "tuning")) ReadTuning(r, doc["tuning"], "/tuning", &study, JsonReader::Has(doc, "pareto"));
+  if (JsonReader::Has(doc, "pareto")) ReadPareto(r, doc["pareto"], "/pareto", &study);
   return study;
 }
 
@@ -769,24 +650,7 @@ json ResolvedJson(const Study& study) {
   return doc;
 }
 
-Study LoadStudy(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw SpecError(path, "", "cannot open the file");
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::parse_error& e) {
-    std::string what = e.what();
-    const std::size_t pos = what.find("] ");
-    throw SpecError(path, "", "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
-  } catch (const json::out_of_range& e) {
-    std::string what = e.what();
-    const std::size_t pos = what.find("] ");
-    throw SpecError(path, "", "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)) +
-                                  " (numbers must be finite doubles)");
-  }
-  return ParseStudy(doc, path);
-}
+Study LoadStudy(const std::string& path) { return ParseStudy(ReadJsonFile(path), path); }
 
 namespace {
 json Optional(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }

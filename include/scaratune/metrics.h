@@ -56,6 +56,11 @@ struct RunMetrics {
 // Metric names in JSON order; per-joint ones first.
 const std::array<const char*, 12>& JointMetricNames();
 
+// A JointMetricNames() entry or "control_energy".
+bool IsMetricName(const std::string& name);
+// Those names, comma-separated (for messages).
+std::string MetricNameList();
+
 // A named metric of joint j (0-based), or of the run ("control_energy").
 std::optional<double> MetricValue(const RunMetrics& metrics, const std::string& name, int joint);
 

@@ -1,0 +1,84 @@
+// Strict reading of JSON input files (study files, regression files), internal
+// to the library. Every error is a SpecError naming the file, the JSON pointer
+// (RFC 6901) of the field, the value found and what was expected:
+//  - ReadJsonFile: syntax errors with line and column; duplicate keys and
+//    numbers that overflow a double (1e999) with their pointer;
+//  - JsonReader: typed field access, each read naming its pointer.
+#pragma once
+
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstddef>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "scaratune/spec.h"
+
+namespace scaratune {
+
+// RFC 6901: '~' becomes "~0" and '/' becomes "~1" inside a reference token.
+std::string PointerToken(const std::string& key);
+
+// A value as shown in a message: its JSON text, cut to 60 characters.
+std::string Shown(const nlohmann::json& value);
+
+// Reads and parses a JSON file. Rejects what nlohmann-json would accept
+// silently or report without a location: a key given twice in one object (it
+// keeps the last) and a number outside the range of a double.
+nlohmann::json ReadJsonFile(const std::string& path);
+
+class JsonReader {
+ public:
+  explicit JsonReader(std::string file) : file_(std::move(file)) {}
+  const std::string& file() const { return file_; }
+
+  [[noreturn]] void Fail(const std::string& pointer, const std::string& message) const {
+    throw SpecError(file_, pointer, message);
+  }
+  [[noreturn]] void Expected(const std::string& pointer, const nlohmann::json& value, const std::string& what) const {
+    Fail(pointer, "expected " + what + ", got " + Shown(value));
+  }
+
+  // `j` is an object with no key outside `allowed`.
+  void CheckObject(const nlohmann::json& j, const std::string& pointer, const std::set<std::string>& allowed) const;
+
+  // Present and not null (null means "not set").
+  static bool Has(const nlohmann::json& obj, const char* key) { return obj.contains(key) && !obj.at(key).is_null(); }
+
+  double Number(const nlohmann::json& j, const std::string& pointer) const;  // finite
+  double Positive(const nlohmann::json& j, const std::string& pointer) const;
+  double NonNegative(const nlohmann::json& j, const std::string& pointer) const;
+  // An integral number in [lo, hi]; 10.5, -1 or "100" are errors, never truncated.
+  long Integer(const nlohmann::json& j, const std::string& pointer, long lo, long hi) const;
+  std::string String(const nlohmann::json& j, const std::string& pointer) const;
+  // A name usable in file names: 1-64 of A-Za-z0-9_-. without a leading '.' or "__".
+  std::string Name(const nlohmann::json& j, const std::string& pointer) const;
+
+  template <std::size_t N, typename Check>
+  std::array<double, N> Array(const nlohmann::json& j, const std::string& pointer, const Check& check) const {
+    if (!j.is_array() || j.size() != N) Expected(pointer, j, "an array of " + std::to_string(N) + " numbers");
+    std::array<double, N> out{};
+    for (std::size_t i = 0; i < N; ++i) out[i] = check(j[i], pointer + "/" + std::to_string(i));
+    return out;
+  }
+  std::array<double, 2> Pair(const nlohmann::json& j, const std::string& pointer, bool positive) const {
+    return Array<2>(j, pointer, [&](const nlohmann::json& v, const std::string& p) {
+      return positive ? Positive(v, p) : NonNegative(v, p);
+    });
+  }
+  // An enumeration by its name, through the FromString(name, Enum*) of its header.
+  template <typename Enum>
+  Enum Choice(const nlohmann::json& j, const std::string& pointer, const std::string& options) const {
+    Enum e{};
+    if (!j.is_string() || !FromString(j.get<std::string>(), &e)) Expected(pointer, j, "one of " + options);
+    return e;
+  }
+
+ private:
+  std::string file_;
+};
+
+}  // namespace scaratune
