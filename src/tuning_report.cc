@@ -170,12 +170,24 @@ std::vector<Pair> MatchRuns(const Study& a, const Study& b, const std::vector<Ru
 }  // namespace
 
 json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs_a, std::vector<RunRecord>* runs_b) {
+  // Checked before simulating: runs pair up only where a scenario name is shared.
+  const auto names = [](const Study& s) {
+    json list = json::array();
+    for (const ScenarioOptions& sc : s.scenarios) list.push_back(sc.name);
+    return list;
+  };
+  bool shared = false;
+  for (const ScenarioOptions& sa : a.scenarios) {
+    for (const ScenarioOptions& sb : b.scenarios) shared = shared || sa.name == sb.name;
+  }
+  if (!shared) {
+    throw SpecError(b.file, "/scenarios",
+                    "shares no scenario name with " + a.file + ": expected one of " + names(a).dump() + ", got " +
+                        names(b).dump());
+  }
   *runs_a = SimulateStudy(a);
   *runs_b = SimulateStudy(b);
   const std::vector<Pair> pairs = MatchRuns(a, b, *runs_a, *runs_b);
-  if (pairs.empty()) {
-    throw SpecError(b.file, "/scenarios", "shares no scenario name with " + a.file);
-  }
   json out;
   out["a"] = {{"name", a.name}, {"file", a.file}};
   out["b"] = {{"name", b.name}, {"file", b.file}};

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <chrono>
 #include <csignal>
@@ -189,7 +190,9 @@ int Regress(const std::vector<std::string>& args) {
     } else if ((args[i] == "--rtol" || args[i] == "--atol") && i + 1 < args.size()) {
       char* end = nullptr;
       const double v = std::strtod(args[i + 1].c_str(), &end);
-      if (*end != '\0' || !(v >= 0.0)) return Usage(args[i] + " needs a non-negative number");
+      if (end == args[i + 1].c_str() || *end != '\0' || !std::isfinite(v) || !(v >= 0.0)) {
+        return Usage(args[i] + " needs a finite non-negative number, got \"" + args[i + 1] + "\"");
+      }
       (args[i] == "--rtol" ? rtol : atol) = v;
       ++i;
     } else {
