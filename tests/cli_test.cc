@@ -1,101 +1,31 @@
 // The scaratune command line (src/cli/main.cc), run as a separate process:
 // exit codes, error lines, and the files `simulate` writes.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
+
+#include "test_util.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
+using scaratune_test::CliResult;
+using scaratune_test::Lines;
+using scaratune_test::Quote;
+using scaratune_test::ReadText;
+using scaratune_test::Snapshot;
+using scaratune_test::Split;
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-std::vector<std::string> Split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, sep)) out.push_back(field);
-  if (!line.empty() && line.back() == sep) out.push_back("");
-  return out;
-}
-
-struct CliResult {
-  int code = -1;
-  std::string out, err;
-};
-
-class Cli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    std::string tmpl = ::testing::TempDir() + "scaratune_cli_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
-    dir_ = buf.data();
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  // Runs the CLI with `args` (already quoted as needed) from the temporary folder.
-  CliResult Run(const std::string& args) {
-    const std::string out = dir_ + "/.stdout", err = dir_ + "/.stderr";
-    const std::string cmd =
-        "cd " + Quote(dir_) + " && " + Quote(SCARATUNE_CLI) + " " + args + " >" + Quote(out) + " 2>" + Quote(err);
-    const int status = std::system(cmd.c_str());
-    CliResult r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-  }
-
-  std::string Write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
-    std::ofstream(path) << text;
-    return path;
-  }
-
-  std::string dir_;
-};
+class Cli : public scaratune_test::CliTest {};
 
 // A small study that runs in well under a second: a disturbed step and the
 // paper's tracking reference, the paper's hybrid controller and a soft
@@ -153,30 +83,308 @@ TEST_F(Cli, ValidateAcceptsAGoodStudy) {
   EXPECT_EQ(names, (std::set<std::string>{"good.json"}));
 }
 
-TEST_F(Cli, BadInputExitsTwoWithOneLineAndWritesNothing) {
-  json wrong_type = json::parse(kGoodStudy);
-  wrong_type["simulation"]["max_steps"] = "100";
-  json unknown_key = json::parse(kGoodStudy);
-  unknown_key["scenarios"][1]["reference"]["phase"] = 0.5;
-  json bad_md = json::parse(kGoodStudy);
-  bad_md["controllers"][0]["pch"] = {{"a", {1, 2, 1}}};
+// ---------------------------------------------------------------------------
+// Bad input, every failure mode through every command that reads it: exit 2,
+// one line on stderr naming the file, the exact JSON pointer (followed by
+// ": "), the value found and what was expected; nothing on stdout; nothing
+// written: a fresh --out is not created, an existing one keeps its files
+// byte for byte.
+
+// Valid for every command (it has a tuning and a pareto block) and quick to
+// run. Each bad input replaces one snippet of it, so the snippets are unique.
+const char* kBaseStudy = R"({
+  "version": 1,
+  "name": "base",
+  "simulation": {"duration": 0.05, "output_step": 0.01},
+  "scenarios": [
+    {"name": "step", "reference": {"type": "step", "target": [0, 1]}, "torque_limit": 50}
+  ],
+  "controllers": [
+    {"name": "bs", "type": "backstepping", "k1": [20, 20], "k2": [400, 400]},
+    {"name": "pch", "type": "pch", "a": [0.05, 0.0001, 0.0001]}
+  ],
+  "tuning": {
+    "parameters": [{"path": "/controllers/0/k1/1", "lower": 5, "upper": 100}],
+    "objective": [{"metric": "ise", "joint": 2, "controller": "bs"}],
+    "optimizer": {"algorithm": "LN_BOBYQA", "max_evaluations": 4}
+  },
+  "pareto": {"objectives": [{"metric": "ise", "joint": 2, "controller": "bs"},
+                            {"metric": "peak_torque", "joint": 2, "controller": "bs"}], "points": 2}
+}
+)";
+
+// A regression file of one case; `spec` relative to the file.
+std::string RegressionText(const std::string& spec) {
+  return R"({"version": 1, "command": "test",
+  "tolerances": {"rtol": 1e-6, "atol": 1e-9},
+  "cases": [{"spec": ")" + spec + R"(",
+             "expect": [{"scenario": "step", "controller": "bs", "metric": "iae", "joint": 2, "value": 0.5}]}]}
+)";
+}
+
+struct BadInput {
+  std::string name;
+  std::string find, replace;  // the edit of the good text
+  std::string pointer;  // "" for a syntax error
+  std::string shown;  // the value (or key, or position) the message must show
+  std::string expected;  // what the message says was expected
+};
+
+std::string Edited(const std::string& text, const BadInput& c) {
+  const std::size_t at = text.find(c.find);
+  EXPECT_NE(at, std::string::npos) << c.find;
+  EXPECT_EQ(text.find(c.find, at + 1), std::string::npos) << "not unique: " << c.find;
+  std::string out = text;
+  return at == std::string::npos ? out : out.replace(at, c.find.size(), c.replace);
+}
+
+void PrintTo(const BadInput& c, std::ostream* os) { *os << c.name; }
+
+// Checks the report of a rejected input: exit 2, one line, nothing on stdout.
+void ExpectRejected(const CliResult& r, const std::string& file, const BadInput& c) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  const std::vector<std::string> lines = Lines(r.err);
+  ASSERT_EQ(lines.size(), 1u) << "stderr:\n" << r.err;
+  const std::string& line = lines[0];
+  const std::string where = c.pointer.empty() ? file + ": invalid JSON: " : file + ": " + c.pointer + ": ";
+  EXPECT_EQ(line.find("error: " + where), 0u) << "expected \"error: " << where << "...\", got: " << line;
+  EXPECT_NE(line.find(c.shown), std::string::npos) << "no " << c.shown << " in: " << line;
+  EXPECT_NE(line.find(c.expected), std::string::npos) << "no " << c.expected << " in: " << line;
+}
+
+const std::vector<BadInput>& BadStudies() {
+  static const std::vector<BadInput> cases = {
+      // Malformed JSON: no pointer, the position instead. The missing comma
+      // shows at the next key, line 4 column 3.
+      {"MalformedJson", R"("name": "base",)", R"("name": "base")", "", "line 4, column 14", "expected '}'"},
+      {"NanLiteral", R"("duration": 0.05)", R"("duration": NaN)", "", "line 4, column", "invalid literal"},
+      {"InfinityLiteral", R"("duration": 0.05)", R"("duration": -Infinity)", "", "line 4, column", "syntax error"},
+      {"OverflowingNumber", R"("duration": 0.05)", R"("duration": 1e999)", "/simulation/duration", "1e999",
+       "expected a finite number"},
+      {"OverflowingNumberInArray", R"("k1": [20, 20])", R"("k1": [20, -1e999])", "/controllers/0/k1/1", "-1e999",
+       "expected a finite number"},
+      // Integers are never truncated.
+      {"StringForInteger", R"("max_evaluations": 4)", R"("max_evaluations": "100")", "/tuning/optimizer/max_evaluations",
+       "\"100\"", "expected an integer"},
+      {"FractionForInteger", R"("max_evaluations": 4)", R"("max_evaluations": 10.5)",
+       "/tuning/optimizer/max_evaluations", "10.5", "expected an integer"},
+      {"NegativeInteger", R"("max_evaluations": 4)", R"("max_evaluations": -1)", "/tuning/optimizer/max_evaluations",
+       "-1", "expected an integer in [1, "},
+      {"StringForNumber", R"("duration": 0.05)", R"("duration": "0.05")", "/simulation/duration", "\"0.05\"",
+       "expected a number"},
+      {"UnknownKey", R"("target": [0, 1]})", R"("target": [0, 1], "phase": 0.5})", "/scenarios/0/reference/phase",
+       "\"phase\"", "allowed here: target, type"},
+      {"MisspeltKey", R"("output_step": 0.01)", R"("output_stp": 0.01)", "/simulation/output_stp", "\"output_stp\"",
+       "allowed here: "},
+      {"DuplicateKey", R"("output_step": 0.01)", R"("output_step": 0.01, "output_step": 0.02)",
+       "/simulation/output_step", "\"output_step\"", "at most once"},
+      {"DuplicateKeyInArrayElement", R"({"name": "pch", )", R"({"name": "pch", "name": "pch2", )",
+       "/controllers/1/name", "\"name\"", "at most once"},
+      {"NegativeDuration", R"("duration": 0.05)", R"("duration": -0.05)", "/simulation/duration", "-0.05",
+       "expected a positive number"},
+      {"ZeroAtol", R"("output_step": 0.01})", R"("output_step": 0.01, "atol": 0})", "/simulation/atol", "got 0",
+       "expected a positive number"},
+      {"NegativeRtol", R"("output_step": 0.01})", R"("output_step": 0.01, "rtol": -1e-6})", "/simulation/rtol",
+       "-1e-06", "expected a number in [1e-13, 1)"},
+      {"MdNotPositiveDefinite", R"("a": [0.05, 0.0001, 0.0001])", R"("a": [1, 2, 1])", "/controllers/1/a",
+       "[[1, 2], [2, 1]]", "need a1 > 0 and a1*a3 - a2^2 > 0"},
+      {"ZeroTorqueLimit", R"("torque_limit": 50)", R"("torque_limit": 0)", "/scenarios/0/torque_limit", "got 0",
+       "expected a positive number"},
+      {"NegativeTorqueLimitOfAJoint", R"("torque_limit": 50)", R"("torque_limit": [50, -1])",
+       "/scenarios/0/torque_limit/1", "-1", "expected a positive number"},
+      {"ParameterPointsToANonNumber", R"("path": "/controllers/0/k1/1")", R"("path": "/controllers/0/name")",
+       "/tuning/parameters/0/path", "\"/controllers/0/name\"", "a pointer to a numeric field"},
+      {"ParameterPointsNowhere", R"("path": "/controllers/0/k1/1")", R"("path": "/controllers/0/k3/1")",
+       "/tuning/parameters/0/path", "\"/controllers/0/k3/1\"", "a pointer to a numeric field"},
+      {"InvertedBounds", R"("lower": 5, "upper": 100)", R"("lower": 100, "upper": 5)", "/tuning/parameters/0/upper",
+       "upper 5", "must exceed lower 100"},
+      {"InitialPointOutsideBounds", R"("lower": 5,)", R"("lower": 25,)", "/tuning/parameters/0/path",
+       "initial value 20.0", "outside [25.0, 100.0]"},
+  };
+  return cases;
+}
+
+class BadStudy : public scaratune_test::CliTest, public ::testing::WithParamInterface<BadInput> {};
+
+// Every command that reads a study file, on the bad study: with an existing
+// --out (holding files) and with a fresh one. `bad` and `good` are file names
+// in the test folder; `reg` is a regression file naming `bad`.
+std::vector<std::string> CommandsOn(const std::string& bad, const std::string& good, const std::string& reg) {
+  return {
+      "validate " + bad,
+      "simulate " + bad + " --out existing",
+      "simulate " + bad + " --out fresh",
+      "tune " + bad + " --out existing",
+      "tune " + bad + " --out fresh/nested",
+      "pareto " + bad + " --out existing",
+      "pareto " + bad + " --out fresh",
+      "compare " + good + " " + bad + " --out existing",
+      "compare " + bad + " " + good + " --out fresh",
+      "compare " + good + " " + bad,
+      "regress --record " + bad + " --out existing/record.json",
+      "regress --record " + bad + " --out fresh.json",
+      "regress " + reg,
+  };
+}
+
+// Files a folder of earlier results holds.
+void WriteExistingResults(const std::string& dir) {
+  fs::create_directories(dir + "/existing/sub");
+  scaratune_test::WriteText(dir + "/existing/summary.json", "{\"earlier\": true}\n");
+  scaratune_test::WriteText(dir + "/existing/step__bs.csv", "t,q1\n0,0\n");
+  scaratune_test::WriteText(dir + "/existing/record.json", "{\"cases\": []}\n");
+  scaratune_test::WriteText(dir + "/existing/sub/keep.txt", "keep\n");
+}
+
+TEST_P(BadStudy, EveryCommandExitsTwoNamesFilePointerValueAndWritesNothing) {
+  const BadInput& c = GetParam();
+  const std::string bad = Write("bad.json", Edited(kBaseStudy, c));
+  Write("good.json", kBaseStudy);
+  Write("bad_regression.json", RegressionText("bad.json"));
+  WriteExistingResults(dir_);
+  for (const std::string& command : CommandsOn("bad.json", "good.json", "bad_regression.json")) {
+    SCOPED_TRACE(command);
+    const std::map<std::string, std::string> before = Snapshot(dir_);
+    ExpectRejected(Run(command), bad.substr(dir_.size() + 1), c);
+    EXPECT_EQ(Snapshot(dir_), before) << "the test folder changed";
+  }
+  // An absolute path is named as given.
+  ExpectRejected(Run("validate " + Quote(bad)), bad, c);
+}
+
+INSTANTIATE_TEST_SUITE_P(FailureModes, BadStudy, ::testing::ValuesIn(BadStudies()),
+                         [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
+
+// The controls of the tests above: the good study passes every command, and
+// the commands with --out do write into the existing folder.
+TEST_F(Cli, TheGoodStudyPassesEveryCommandAndWrites) {
+  Write("good.json", kBaseStudy);
+  Write("good_regression.json", RegressionText("good.json"));
+  WriteExistingResults(dir_);
+  for (const std::string& command : CommandsOn("good.json", "good.json", "good_regression.json")) {
+    SCOPED_TRACE(command);
+    const std::map<std::string, std::string> before = Snapshot(dir_);
+    const CliResult r = Run(command);
+    const bool regress = command.rfind("regress good", 0) == 0;
+    EXPECT_EQ(r.code, regress ? 1 : 0) << r.err;  // the stored iae 0.5 is a miss
+    const bool writes = command.find("--out") != std::string::npos;
+    EXPECT_EQ(Snapshot(dir_) != before, writes);
+  }
+  for (const char* fresh : {"fresh", "fresh/nested", "fresh.json"}) EXPECT_TRUE(fs::exists(dir_ + "/" + fresh)) << fresh;
+}
+
+// Bad regression files (`regress FILE`): the same report, naming the
+// regression file, before any simulation.
+const std::vector<BadInput>& BadRegressionFiles() {
+  static const std::vector<BadInput> cases = {
+      {"MalformedJson", R"("command": "test",)", R"("command": "test")", "", "line 2, column 14", "expected '}'"},
+      {"NanLiteral", R"("value": 0.5)", R"("value": NaN)", "", "line 4, column 104", "invalid literal"},
+      {"OverflowingNumber", R"("value": 0.5)", R"("value": 1e999)", "/cases/0/expect/0/value", "1e999",
+       "expected a finite number"},
+      {"StringForNumber", R"("value": 0.5)", R"("value": "0.5")", "/cases/0/expect/0/value", "\"0.5\"",
+       "expected a number"},
+      {"UnknownKey", R"("command": "test")", R"("comand": "test")", "/comand", "\"comand\"", "allowed here: "},
+      {"DuplicateKey", R"("rtol": 1e-6,)", R"("rtol": 1e-6, "rtol": 1e-3,)", "/tolerances/rtol", "\"rtol\"",
+       "at most once"},
+      {"NegativeTolerance", R"("atol": 1e-9})", R"("atol": -1e-9})", "/tolerances/atol", "-1e-09",
+       "expected a non-negative number"},
+      {"JointOutOfRange", R"("joint": 2)", R"("joint": 3)", "/cases/0/expect/0/joint", "got 3", "expected 1, 2 or null"},
+      {"FractionalJoint", R"("joint": 2)", R"("joint": 1.5)", "/cases/0/expect/0/joint", "1.5", "expected 1, 2 or null"},
+      {"MissingJoint", R"("joint": 2, )", "", "/cases/0/expect/0/joint", "missing", "joint 1 or 2"},
+      {"VersionTwo", R"("version": 1)", R"("version": 2)", "/version", "got 2", "expected an integer in [1, 1]"},
+      {"UnknownScenario", R"("scenario": "step")", R"("scenario": "stpe")", "/cases/0/expect/0/scenario", "\"stpe\"",
+       "expected a scenario of good.json"},
+      {"UnknownController", R"("controller": "bs")", R"("controller": "sb")", "/cases/0/expect/0/controller",
+       "\"sb\"", "expected a controller of good.json"},
+      {"UnknownMetric", R"("metric": "iae")", R"("metric": "iea")", "/cases/0/expect/0/metric", "\"iea\"",
+       "expected one of rise_time, "},
+      {"MissingSpecFile", R"("spec": "good.json")", R"("spec": "nowhere.json")", "/cases/0/spec", "\"nowhere.json\"",
+       "expected a study file"},
+      {"SpecNotAString", R"("spec": "good.json")", R"("spec": ["good.json"])", "/cases/0/spec", "[\"good.json\"]",
+       "expected a string"},
+  };
+  return cases;
+}
+
+class BadRegressionFile : public scaratune_test::CliTest, public ::testing::WithParamInterface<BadInput> {};
+
+TEST_P(BadRegressionFile, RegressExitsTwoNamesFilePointerValue) {
+  const BadInput& c = GetParam();
+  Write("good.json", kBaseStudy);
+  Write("bad_regression.json", Edited(RegressionText("good.json"), c));
+  const std::map<std::string, std::string> before = Snapshot(dir_);
+  ExpectRejected(Run("regress bad_regression.json"), "bad_regression.json", c);
+  EXPECT_EQ(Snapshot(dir_), before) << "the test folder changed";
+}
+
+INSTANTIATE_TEST_SUITE_P(FailureModes, BadRegressionFile, ::testing::ValuesIn(BadRegressionFiles()),
+                         [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
+
+// `regress` checks every case before simulating any: an error in the last case
+// is reported at once, not after the simulations of the cases before it. The
+// first case here takes 10^7 RK4 steps (about 20 s of CPU on the development
+// machine, more under load); the report must come well before that.
+TEST_F(Cli, RegressChecksEveryCaseBeforeSimulatingAny) {
+  Write("slow.json", R"({"simulation": {"duration": 1, "output_step": 0.01, "integrator": "rk4", "step": 1e-7},
+    "scenarios": [{"name": "step", "reference": {"type": "step"}}],
+    "controllers": [{"name": "bs", "type": "backstepping", "k1": [20, 20], "k2": [400, 400]}]})");
+  Write("bad.json", Edited(kBaseStudy, BadStudies()[3]));  // 1e999
+  const std::string slow_case =
+      R"({"spec": "slow.json", "expect": [{"scenario": "step", "controller": "bs", "metric": "iae", "joint": 1, "value": 1}]})";
   const struct {
-    std::string name, text, pointer;
+    std::string name, second_case, file, pointer;
   } cases[] = {
-      {"wrong_type.json", wrong_type.dump(2), "/simulation/max_steps"},
-      {"unknown_key.json", unknown_key.dump(2), "/scenarios/1/reference/phase"},
-      {"bad_md.json", bad_md.dump(2), "/controllers/0/pch/a"},
-      // Malformed JSON has no pointer; the line names the position instead.
-      {"malformed.json", "{\n  \"name\": \"x\",\n  \"scenarios\": [\n}\n", "line 4"},
-      {"overflow.json", "{\"simulation\": {\"duration\": 1e999}}", "1e999"},
+      {"bad spec", R"({"spec": "bad.json", "expect": []})", "bad.json", "/simulation/duration"},
+      {"unknown scenario",
+       R"({"spec": "slow.json", "expect": [{"scenario": "nope", "controller": "bs", "metric": "iae", "joint": 1, "value": 1}]})",
+       "reg.json", "/cases/1/expect/0/scenario"},
+      {"unknown metric",
+       R"({"spec": "slow.json", "expect": [{"scenario": "step", "controller": "bs", "metric": "iea", "joint": 1, "value": 1}]})",
+       "reg.json", "/cases/1/expect/0/metric"},
+      {"missing spec", R"({"spec": "gone.json", "expect": []})", "reg.json", "/cases/1/spec"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);
-    const std::string spec = Write(c.name, c.text);
-    ExpectOneErrorLine(Run("validate " + Quote(spec)), spec, c.pointer);
-    const std::string out = dir_ + "/out_" + c.name;
-    ExpectOneErrorLine(Run("simulate " + Quote(spec) + " --out " + Quote(out)), spec, c.pointer);
-    EXPECT_FALSE(fs::exists(out)) << "the output folder was created for a rejected study";
+    Write("reg.json", R"({"cases": [)" + slow_case + ", " + c.second_case + "]}");
+    const auto start = std::chrono::steady_clock::now();
+    const CliResult r = Run("regress reg.json");
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(r.err.find("error: " + c.file + ": " + c.pointer + ": "), 0u) << r.err;
+    EXPECT_LT(seconds, 5.0) << "the first case was simulated before the second was checked";
+  }
+}
+
+// `compare` checks that the studies share a scenario before simulating them.
+TEST_F(Cli, CompareChecksForASharedScenarioBeforeSimulating) {
+  Write("slow.json", R"({"simulation": {"duration": 1, "output_step": 0.01, "integrator": "rk4", "step": 1e-7},
+    "scenarios": [{"name": "step", "reference": {"type": "step"}}],
+    "controllers": [{"name": "bs", "type": "backstepping", "k1": [20, 20], "k2": [400, 400]}]})");
+  json other = json::parse(kBaseStudy);
+  other["scenarios"][0]["name"] = "other";
+  Write("other.json", other.dump(2));
+  WriteExistingResults(dir_);
+  const std::map<std::string, std::string> before = Snapshot(dir_);
+  const auto start = std::chrono::steady_clock::now();
+  const CliResult r = Run("compare slow.json other.json --out existing");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.err, "error: other.json: /scenarios: shares no scenario name with slow.json: expected one of "
+                   "[\"step\"], got [\"other\"]\n");
+  EXPECT_LT(seconds, 5.0) << "the studies were simulated before the check";
+  EXPECT_EQ(Snapshot(dir_), before);
+}
+
+// Options of `regress --record` that take numbers reject what is not one.
+TEST_F(Cli, RegressRecordRejectsNonFiniteTolerances) {
+  Write("good.json", kBaseStudy);
+  for (const char* value : {"inf", "nan", "-1", "''", "1e999", "0.1x"}) {
+    SCOPED_TRACE(value);
+    const CliResult r = Run(std::string("regress --record good.json --out r.json --rtol ") + value);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--rtol needs a finite non-negative number"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ + "/r.json"));
   }
 }
 

@@ -3,17 +3,17 @@
 #include "scaratune/spec.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "test_util.h"
 
 namespace scaratune {
 namespace {
@@ -456,26 +456,7 @@ TEST(SpecErrors, Rk4NeedsAStepAndOnlyRk4TakesOne) {
 // ---------------------------------------------------------------------------
 // Files.
 
-class SpecFiles : public ::testing::Test {
- protected:
-  void SetUp() override {
-    std::string tmpl = ::testing::TempDir() + "scaratune_spec_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
-    dir_ = buf.data();
-  }
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-  std::string Write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
-    std::ofstream(path) << text;
-    return path;
-  }
-  std::string dir_;
-};
+class SpecFiles : public scaratune_test::TempDirTest {};
 
 TEST_F(SpecFiles, LoadsAFile) {
   const std::string path = Write("file_study.json", Minimal().dump(2));
@@ -499,17 +480,81 @@ TEST_F(SpecFiles, MalformedJsonNamesLineAndColumn) {
   }
 }
 
-TEST_F(SpecFiles, OverflowingNumberIsAnError) {
-  json doc = Minimal();
-  const std::string text = "{\"simulation\": {\"duration\": 1e999}, " + doc.dump().substr(1);
-  const std::string path = Write("huge.json", text);
-  try {
-    LoadStudy(path);
-    FAIL() << "no error for 1e999";
-  } catch (const SpecError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find("1e999"), std::string::npos) << what;
+// A number beyond the range of a double is rejected by nlohmann-json's lexer
+// before the document exists; the error still names its pointer.
+TEST_F(SpecFiles, OverflowingNumberIsAnErrorAtItsPointer) {
+  const std::string body = Minimal().dump().substr(1);
+  for (const auto& [text, pointer, shown] : std::vector<std::array<std::string, 3>>{
+           {"{\"simulation\": {\"duration\": 1e999}, " + body, "/simulation/duration", "1e999"},
+           {"{\"simulation\": {\"rtol\": -1e999}, " + body, "/simulation/rtol", "-1e999"},
+           {"{\"plant\": {\"viscous_friction\": [0, 2e400]}, " + body, "/plant/viscous_friction/1", "2e400"},
+           {"{\"scenarios\": [{\"name\": \"s\", \"reference\": {\"type\": \"step\"}}, "
+            "{\"name\": \"t\", \"reference\": {\"type\": \"step\", \"target\": [[], 1e999]}}], "
+            "\"controllers\": [{\"type\": \"hybrid\"}]}",
+            "/scenarios/1/reference/target/1", "1e999"},
+       }) {
+    SCOPED_TRACE(text);
+    const std::string path = Write("huge.json", text);
+    try {
+      LoadStudy(path);
+      ADD_FAILURE() << "no error for " << shown;
+    } catch (const SpecError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(e.file(), path);
+      EXPECT_EQ(e.pointer(), pointer) << what;
+      EXPECT_EQ(what.find(path + ": " + pointer + ": expected a finite number, got " + shown), 0u) << what;
+    }
+  }
+}
+
+// nlohmann-json keeps the last of two equal keys; a study file must not
+// depend on that: the duplicate is an error at its pointer.
+TEST_F(SpecFiles, DuplicateKeyIsAnErrorAtItsPointer) {
+  for (const auto& [text, pointer] : std::vector<std::array<std::string, 2>>{
+           {R"({"name": "a", "name": "a", "scenarios": [], "controllers": []})", "/name"},
+           {R"({"simulation": {"duration": 1, "duration": 1}, "scenarios": [], "controllers": []})",
+            "/simulation/duration"},
+           {R"({"scenarios": [{"name": "s", "reference": {"type": "step"}},
+                              {"name": "t", "reference": {"type": "step", "type": "step"}}],
+                "controllers": [{"type": "hybrid"}]})",
+            "/scenarios/1/reference/type"},
+           {R"({"scenarios": [[1, {"a/b": 1, "a/b": 2}]], "controllers": []})", "/scenarios/0/1/a~1b"},
+           // Equal keys in different objects are fine; only the second "x" in one object is not.
+           {R"({"x": {"x": 1}, "y": [{"x": 1}, {"x": 2}], "x": 3})", "/x"},
+       }) {
+    SCOPED_TRACE(text);
+    const std::string path = Write("dup.json", text);
+    try {
+      LoadStudy(path);
+      ADD_FAILURE() << "no error";
+    } catch (const SpecError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(e.pointer(), pointer) << what;
+      EXPECT_NE(what.find(path + ": " + pointer + ": duplicate key"), std::string::npos) << what;
+    }
+  }
+  // The same keys in sibling objects are not duplicates.
+  const std::string ok = Write("ok.json", R"({"scenarios": [{"name": "s", "reference": {"type": "step"}},
+                                                           {"name": "t", "reference": {"type": "step"}}],
+                                              "controllers": [{"type": "hybrid", "pch": {"a": [1, 0, 1]}},
+                                                              {"type": "pch", "name": "p", "a": [1, 0, 1]}]})");
+  EXPECT_NO_THROW(LoadStudy(ok));
+}
+
+// NaN and Infinity are not JSON: a syntax error with line and column.
+TEST_F(SpecFiles, NanAndInfinityLiteralsAreSyntaxErrors) {
+  for (const std::string literal : {"NaN", "Infinity", "-Infinity", "nan", "inf"}) {
+    SCOPED_TRACE(literal);
+    const std::string path = Write("literal.json", "{\n  \"simulation\":\n    {\"duration\": " + literal + "}}");
+    try {
+      LoadStudy(path);
+      ADD_FAILURE() << "no error";
+    } catch (const SpecError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(e.pointer(), "");
+      EXPECT_NE(what.find(path + ": invalid JSON: "), std::string::npos) << what;
+      EXPECT_NE(what.find("line 3, column"), std::string::npos) << what;
+    }
   }
 }
 

@@ -7,21 +7,20 @@
 // A = −(1 + c), B = c, c = k1/(k2 − k1), and the joint-2 torque peaks at
 // t = 0 at M22 k1 k2 (M22 = 0.02934, paper Eq. (1)).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "test_util.h"
 
 namespace {
 
@@ -30,33 +29,11 @@ using nlohmann::json;
 
 constexpr double kM22 = 0.02934;  // paper Eq. (1)
 
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-std::vector<std::string> Split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, sep)) out.push_back(field);
-  return out;
-}
+using scaratune_test::CliResult;
+using scaratune_test::Lines;
+using scaratune_test::Quote;
+using scaratune_test::ReadText;
+using scaratune_test::Split;
 
 // ISE of joint 2 over [0, T] for a unit step, closed form.
 double ClosedFormIse(double k1, double k2, double T) {
@@ -66,46 +43,9 @@ double ClosedFormIse(double k1, double k2, double T) {
   return A * A * I(2 * k1) + B * B * I(2 * k2) + 2 * A * B * I(k1 + k2);
 }
 
-struct CliResult {
-  int code = -1;
-  std::string out, err;
-};
-
-class TuneCli : public ::testing::Test {
+class TuneCli : public scaratune_test::CliTest {
  protected:
-  void SetUp() override {
-    std::string tmpl = ::testing::TempDir() + "scaratune_tune_cli_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
-    dir_ = buf.data();
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  CliResult Run(const std::string& args) {
-    const std::string out = dir_ + "/.stdout", err = dir_ + "/.stderr";
-    const std::string cmd =
-        "cd " + Quote(dir_) + " && " + Quote(SCARATUNE_CLI) + " " + args + " >" + Quote(out) + " 2>" + Quote(err);
-    const int status = std::system(cmd.c_str());
-    CliResult r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-  }
-
-  std::string Write(const std::string& name, const json& doc) {
-    const std::string path = dir_ + "/" + name;
-    std::ofstream(path) << doc.dump(2);
-    return path;
-  }
-
-  std::string dir_;
+  std::string Write(const std::string& name, const json& doc) { return CliTest::Write(name, doc.dump(2)); }
 };
 
 constexpr double kK2 = 2000.0;
@@ -301,18 +241,25 @@ std::vector<ErrorCase> TuningErrorCases() {
 }
 
 TEST_F(TuneCli, EveryTuningInputErrorExitsTwoNamesThePointerAndWritesNothing) {
+  // Earlier results in an existing --out folder stay as they are.
+  fs::create_directories(dir_ + "/existing");
+  scaratune_test::WriteText(dir_ + "/existing/result.json", "{\"earlier\": true}\n");
+  scaratune_test::WriteText(dir_ + "/existing/history.csv", "evaluation,cost\n1,2\n");
   for (const ErrorCase& c : TuningErrorCases()) {
     SCOPED_TRACE(c.name);
     const std::string spec = Write(c.name + ".json", TuneStudy().patch(c.patch));
     const std::string out = dir_ + "/out_" + c.name;
-    for (const std::string& command : {"tune " + Quote(spec) + " --out " + Quote(out), "validate " + Quote(spec)}) {
+    for (const std::string& command : {"tune " + Quote(spec) + " --out " + Quote(out), "tune " + Quote(spec) + " --out existing",
+                                       "validate " + Quote(spec)}) {
+      SCOPED_TRACE(command);
+      const std::map<std::string, std::string> before = scaratune_test::Snapshot(dir_);
       const CliResult r = Run(command);
       EXPECT_EQ(r.code, 2) << command << "\n" << r.err;
       const std::vector<std::string> lines = Lines(r.err);
       ASSERT_EQ(lines.size(), 1u) << r.err;
-      EXPECT_NE(lines[0].find(spec), std::string::npos) << lines[0];
-      EXPECT_NE(lines[0].find(c.pointer + ":"), std::string::npos) << "expected " << c.pointer << " in: " << lines[0];
+      EXPECT_EQ(lines[0].find("error: " + spec + ": " + c.pointer + ": "), 0u) << "expected " << c.pointer << " in: " << lines[0];
       EXPECT_TRUE(r.out.empty()) << r.out;
+      EXPECT_EQ(scaratune_test::Snapshot(dir_), before) << "the test folder changed";
     }
     EXPECT_FALSE(fs::exists(out)) << "the output folder was created for a rejected study";
   }
