@@ -17,6 +17,8 @@
 #include <sstream>
 #include <thread>
 
+#include "test_util.h"
+
 namespace scaratune {
 namespace {
 
@@ -147,34 +149,16 @@ TEST(JournalJson, MalformedResultIsAJournalError) {
   EXPECT_THROW(CostResultFromJournal(j), JournalError);
 }
 
-class JournalFile : public ::testing::Test {
+class JournalFile : public scaratune_test::TempDirTest {
  protected:
   void SetUp() override {
-    std::string tmpl = ::testing::TempDir() + "scaratune_journal_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
-    dir_ = buf.data();
+    TempDirTest::SetUp();
     path_ = dir_ + "/journal.jsonl";
   }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
 
-  std::string Text() const {
-    std::ifstream in(path_, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
-  std::vector<std::string> Lines() const {
-    std::vector<std::string> lines;
-    std::istringstream in(Text());
-    for (std::string line; std::getline(in, line);) lines.push_back(line);
-    return lines;
-  }
-  void WriteText(const std::string& text) const { std::ofstream(path_, std::ios::binary | std::ios::trunc) << text; }
+  std::string Text() const { return scaratune_test::ReadText(path_); }
+  std::vector<std::string> Lines() const { return scaratune_test::Lines(Text()); }
+  void WriteText(const std::string& text) const { scaratune_test::WriteText(path_, text); }
 
   // A fresh journal with `n` entries "k/<i>" of values {i, i/3} and cost i/7.
   void WriteEntries(int n) {
@@ -189,7 +173,7 @@ class JournalFile : public ::testing::Test {
     return r;
   }
 
-  std::string dir_, path_;
+  std::string path_;
 };
 
 TEST_F(JournalFile, ResumeReplaysEntriesWithTheSameValuesOnly) {

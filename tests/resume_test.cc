@@ -25,6 +25,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "test_util.h"
+
 extern char** environ;
 
 namespace {
@@ -32,19 +34,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
+using scaratune_test::Lines;
+using scaratune_test::ReadText;
+using scaratune_test::Snapshot;
 
 long LineCount(const std::string& path) {
   const std::string text = ReadText(path);
@@ -118,25 +110,9 @@ json ParetoStudy() {
   return d;
 }
 
-class Resume : public ::testing::Test {
+class Resume : public scaratune_test::TempDirTest {
  protected:
-  void SetUp() override {
-    std::string tmpl = ::testing::TempDir() + "scaratune_resume_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
-    dir_ = buf.data();
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  std::string Write(const std::string& name, const json& doc) {
-    const std::string path = dir_ + "/" + name;
-    std::ofstream(path) << doc.dump(2);
-    return path;
-  }
+  std::string Write(const std::string& name, const json& doc) { return TempDirTest::Write(name, doc.dump(2)); }
 
   struct Process {
     pid_t pid = -1;
@@ -208,7 +184,6 @@ class Resume : public ::testing::Test {
     for (const std::string& f : text_files) EXPECT_EQ(ReadText(a + "/" + f), ReadText(b + "/" + f)) << f;
   }
 
-  std::string dir_;
 };
 
 TEST_F(Resume, TuneKilledAtSeveralPointsResumesToTheUninterruptedResults) {
@@ -323,13 +298,11 @@ TEST_F(Resume, CorruptJournalLineIsRefusedAndChangesNothing) {
   std::string text;
   for (const std::string& l : lines) text += l + "\n";
   std::ofstream(journal, std::ios::binary | std::ios::trunc) << text;
-  const std::set<fs::path> before{fs::directory_iterator(out), fs::directory_iterator()};
+  const auto before = Snapshot(out);
   std::string err;
   EXPECT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 2);
   EXPECT_NE(err.find(journal + " line 4: not valid JSON"), std::string::npos) << err;
-  EXPECT_EQ(ReadText(journal), text);
-  const std::set<fs::path> after{fs::directory_iterator(out), fs::directory_iterator()};
-  EXPECT_EQ(before, after);
+  EXPECT_EQ(Snapshot(out), before);
 }
 
 TEST_F(Resume, ResultsAreTheSameOnOneAndTwoThreadsRunTwiceEach) {
