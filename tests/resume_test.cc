@@ -270,6 +270,20 @@ TEST_F(Resume, ParetoKilledAndResumedGivesTheUninterruptedFront) {
   EXPECT_EQ(JournalKeys(out + "/journal.jsonl"), JournalKeys(ref + "/journal.jsonl"));
 }
 
+TEST_F(Resume, ParetoStopsOnSigtermWithPartialResultsAndResumes) {
+  const std::string spec = Write("pareto.json", ParetoStudy());
+  const std::string ref = dir_ + "/reference", out = dir_ + "/out";
+  ASSERT_EQ(RunToEnd({"pareto", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  std::string err;
+  EXPECT_EQ(SignalAt({"pareto", spec, "--out", out}, out + "/journal.jsonl", total / 3, SIGTERM, &err), 143);
+  EXPECT_NE(err.find("resume with: scaratune pareto " + spec + " --out " + out + " --resume"), std::string::npos) << err;
+  const json partial = json::parse(ReadText(out + "/pareto.json"));
+  EXPECT_EQ(partial["status"], "interrupted");
+  ASSERT_EQ(RunToEnd({"pareto", spec, "--out", out, "--resume"}, &err), 0) << err;
+  ExpectSameFiles(ref, out, {"pareto.json"}, {"front.csv"});
+}
+
 TEST_F(Resume, ResumeOfAnotherStudyIsRefusedAndChangesNothing) {
   const std::string spec = Write("tune.json", TuneStudy(2));
   const std::string out = dir_ + "/out";
