@@ -236,7 +236,9 @@ Journal::Journal(const std::string& path, const std::string& command, const std:
     if (!complete) break;
     begin = end + 1;
   }
-  if (line_number == 0) throw JournalError(path + " is empty: nothing to resume");
+  if (line_number == 0 && warnings) {
+    *warnings += "warning: " + path + " is empty (the study was killed as it started); starting afresh\n";
+  }
   fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
   if (fd_ < 0) throw JournalError("cannot open " + path + ": " + std::strerror(errno));
   if (good_length < text.size() && ::ftruncate(fd_, static_cast<off_t>(good_length)) != 0) {

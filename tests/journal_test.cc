@@ -243,6 +243,23 @@ TEST_F(JournalFile, CompleteLastLineWithoutNewlineIsKept) {
   for (const std::string& line : lines) EXPECT_NO_THROW(json::parse(line)) << line;
 }
 
+TEST_F(JournalFile, EmptyOrTornHeaderStartsAfresh) {
+  for (const std::string& text : {std::string(), std::string("{\"scaratune_jou")}) {
+    WriteText(text);
+    std::string warnings;
+    {
+      Journal journal(path_, "tune", "abc", /*resume=*/true, &warnings);
+      EXPECT_NE(warnings, "");
+      EXPECT_EQ(journal.entries_read(), 0);
+      journal.Append("k/0", Values(0), Result(0));
+    }
+    const std::vector<std::string> lines = Lines();
+    ASSERT_EQ(lines.size(), 2u);
+    EXPECT_EQ(json::parse(lines[0]).at("study"), "abc");
+    EXPECT_NO_THROW(Journal(path_, "tune", "abc", /*resume=*/true, nullptr));
+  }
+}
+
 TEST_F(JournalFile, CorruptMiddleLineIsAnErrorNamingTheLine) {
   WriteEntries(4);
   std::vector<std::string> lines = Lines();

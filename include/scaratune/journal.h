@@ -18,7 +18,8 @@
 //
 // Reading: a last line without its newline that does not parse (torn by a
 // kill) is dropped with a warning and cut from the file; any other line that
-// does not parse is a JournalError naming the line.
+// does not parse is a JournalError naming the line. An empty journal (killed
+// before its header was written) resumes as a fresh one.
 #pragma once
 
 #include <atomic>
