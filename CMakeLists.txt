@@ -48,6 +48,13 @@ target_compile_definitions(scaratune
           SCARATUNE_GIT_REVISION="${SCARATUNE_GIT_REVISION}")
 # -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
 target_compile_options(scaratune PRIVATE -Wall -Wextra -Wno-array-bounds -Wno-stringop-overflow)
+# Eigen's EIGEN_STRONG_INLINE is a plain `inline` on GCC and Clang, and GCC then
+# leaves Eigen's small fixed-size copies out of line, among them the copy of every
+# ceres::Jet's derivative vector: forcing them inline makes a Jet<double, 12>
+# simulation about 2x faster and a double one about 15 % (results unchanged bit for
+# bit). PUBLIC, so that every translation unit that sees Eigen agrees on it.
+target_compile_definitions(scaratune PUBLIC
+  "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
 target_link_libraries(scaratune PUBLIC
   Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 

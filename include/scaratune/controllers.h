@@ -80,12 +80,16 @@ struct ControllerInput {
 };
 
 // paper Eq. (21); `terms` = EvaluateModel(model, in.q, in.dq) of the controller's model.
-template <typename T>
-Vec2<T> BacksteppingTorque(const ModelTerms<T>& terms, const BacksteppingGains<T>& g, const ControllerInput<T>& in) {
+// The state scalar T and the gain scalar G may differ (double state, Jet gains:
+// the torque's derivatives with respect to the gains at a fixed state).
+template <typename T, typename G>
+Vec2<Promoted<T, G>> BacksteppingTorque(const ModelTerms<T>& terms, const BacksteppingGains<G>& g,
+                                        const ControllerInput<T>& in) {
+  using R = Promoted<T, G>;
   const Vec2<T> e1 = in.q - in.ref.qd.template cast<T>();
-  const Vec2<T> x2d = -g.k1.cwiseProduct(e1) + in.ref.dqd.template cast<T>();
-  const Vec2<T> e2 = in.dq - x2d;
-  const Vec2<T> dx2d = -g.k1.cwiseProduct(in.dq - in.ref.dqd.template cast<T>()) + in.ref.ddqd.template cast<T>();
+  const Vec2<R> x2d = -g.k1.cwiseProduct(e1) + in.ref.dqd.template cast<T>();
+  const Vec2<R> e2 = in.dq - x2d;
+  const Vec2<R> dx2d = -g.k1.cwiseProduct(in.dq - in.ref.dqd.template cast<T>()) + in.ref.ddqd.template cast<T>();
   return terms.M * (-g.k2.cwiseProduct(e2) + dx2d) + terms.C * in.dq;
 }
 
@@ -94,14 +98,15 @@ Vec2<T> BacksteppingTorque(ModelType model, const BacksteppingGains<T>& g, const
   return BacksteppingTorque<T>(EvaluateModel(model, in.q, in.dq), g, in);
 }
 
-// paper Eq. (10), matrix form; `terms` as for BacksteppingTorque.
-template <typename T>
-Vec2<T> PchTorque(const ModelTerms<T>& terms, const PchGains<T>& g, const ControllerInput<T>& in) {
-  const Mat2<T> Md = g.Md();
+// paper Eq. (10), matrix form; `terms` and the scalars as for BacksteppingTorque.
+template <typename T, typename G>
+Vec2<Promoted<T, G>> PchTorque(const ModelTerms<T>& terms, const PchGains<G>& g, const ControllerInput<T>& in) {
+  using R = Promoted<T, G>;
+  const Mat2<G> Md = g.Md();
   const Vec2<T> e = in.q - in.ref.qd.template cast<T>();
   const Vec2<T> de = in.dq - in.ref.dqd.template cast<T>();
-  const Vec2<T> p_term = Md * (Inverse2<T>(terms.M) * g.KP.cwiseProduct(e));
-  const Vec2<T> d_term = g.KD.cwiseProduct(Inverse2<T>(Md) * (terms.M * de));
+  const Vec2<R> p_term = Md * (Inverse2<T>(terms.M) * g.KP.cwiseProduct(e));
+  const Vec2<R> d_term = g.KD.cwiseProduct(Inverse2<G>(Md) * (terms.M * de));
   return -p_term - d_term + terms.dHdq;
 }
 
@@ -120,10 +125,11 @@ T BacksteppingWeight(const T& T_C, double t, double t1) {
 
 // The controller law at time t; `t1` is the blend start in force (paper
 // Eq. (25), possibly re-triggered by β).
-// `terms` = EvaluateModel(model, in.q, in.dq) of the controller's model.
-template <typename T>
-Vec2<T> ControllerTorque(const ModelTerms<T>& terms, const ControllerParams<T>& c, double t, double t1,
-                         const ControllerInput<T>& in) {
+// `terms` = EvaluateModel(model, in.q, in.dq) of the controller's model; the
+// scalars as for BacksteppingTorque.
+template <typename T, typename G>
+Vec2<Promoted<T, G>> ControllerTorque(const ModelTerms<T>& terms, const ControllerParams<G>& c, double t, double t1,
+                                      const ControllerInput<T>& in) {
   switch (c.type) {
     case ControllerType::kBackstepping:
       return BacksteppingTorque(terms, c.backstepping, in);
@@ -134,8 +140,8 @@ Vec2<T> ControllerTorque(const ModelTerms<T>& terms, const ControllerParams<T>& 
   }
   // paper Eq. (26); before t1 the PCH term has zero weight and is not evaluated.
   if (t < t1) return BacksteppingTorque(terms, c.backstepping, in);
-  const T c_bs = BacksteppingWeight(c.T_C, t, t1);
-  return c_bs * BacksteppingTorque(terms, c.backstepping, in) + (T(1.0) - c_bs) * PchTorque(terms, c.pch, in);
+  const G c_bs = BacksteppingWeight(c.T_C, t, t1);
+  return c_bs * BacksteppingTorque(terms, c.backstepping, in) + (G(1.0) - c_bs) * PchTorque(terms, c.pch, in);
 }
 
 template <typename T>

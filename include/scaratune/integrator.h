@@ -20,10 +20,11 @@
 //
 // With T = Jet the step sequence and Newton matrix are steered by values: the
 // stage equations are solved on values in double (so the values and the step
-// sequence are exactly those of the double run), then the derivative parts by
-// at least two iterations of the same simplified Newton map (as many as the
-// values took) with the values held: the derivatives of the collocation
-// solution for that step sequence, up to the Newton iteration's convergence.
+// sequence are exactly those of the double run); the derivative parts are the
+// forward sensitivities of that discrete solution: after each accepted step
+// the linear stage equations for them (with ∂f/∂x exact at every stage) are
+// solved directly, so the Jet run's derivatives are those of the double run's
+// collocation solution for its step sequence.
 #pragma once
 
 #include <algorithm>
@@ -188,6 +189,9 @@ void ValueJacobian(const System& system, double t, const Eigen::Matrix<T, N, 1>&
 //                        Eigen::Matrix<double, N, 1>* dx) const;   // f on values
 //   void ValueJacobian(double t, const Eigen::Matrix<double, N, 1>& x,
 //                      Eigen::Matrix<double, N, N>* jac) const;    // ∂f/∂x on values
+//   void ParameterDerivative(double t, const Eigen::Matrix<double, N, 1>& x,
+//                            Eigen::Matrix<T, N, 1>* dx) const;   // f at a state without
+//                                                                  // derivative parts: ∂f/∂p
 // A system whose Derivative is a template also serves double states directly.
 // Without either, Radau runs its Newton iteration in T and differences f for J.
 namespace internal {
@@ -212,6 +216,14 @@ struct HasValueJacobian<System, N,
                         std::void_t<decltype(std::declval<const System&>().ValueJacobian(
                             0.0, std::declval<const Eigen::Matrix<double, N, 1>&>(),
                             std::declval<Eigen::Matrix<double, N, N>*>()))>> : std::true_type {};
+
+template <typename System, int N, typename T, typename = void>
+struct HasParameterDerivative : std::false_type {};
+template <typename System, int N, typename T>
+struct HasParameterDerivative<System, N, T,
+                              std::void_t<decltype(std::declval<const System&>().ParameterDerivative(
+                                  0.0, std::declval<const Eigen::Matrix<double, N, 1>&>(),
+                                  std::declval<Eigen::Matrix<T, N, 1>*>()))>> : std::true_type {};
 
 template <typename System, int N>
 constexpr bool kHasValues = HasValueDerivative<System, N>::value || DerivativeTakesDouble<System, N>::value;
@@ -278,11 +290,6 @@ class Radau5Integrator {
   AdvanceResult Advance(const System& system, double t_a, double t_b, int mode, Vec* x,
                         DenseSolution<T, N>* solution, SolverStats* stats, const Event& event = Event());
 
-  // Newton iterations on the derivative parts per step when T is a Jet and the
-  // system gives values (the values are solved in double first): as many as the
-  // values needed, at least this many (one alone can diverge over many steps).
-  static constexpr int kMinDerivativeIterations = 2;
-
  private:
   static constexpr int kMaxNewton = 7;  // RADAU5's NIT
   static constexpr double kThet = 0.001;  // reuse J after a step whose Newton rate was below this
@@ -303,6 +310,7 @@ class Radau5Integrator {
   IntegratorOptions options_;
   FixedLU<N> e1_;
   FixedComplexLU<N> e2_;
+  FixedLU<3 * N> sensitivity_lu_;  // I − h (A ⊗ I) diag(J_1, J_2, J_3), Jet runs only
   double h_next_ = 0.0;  // carried across intervals
 };
 
@@ -407,9 +415,9 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
                                               const Event& event) {
   static const Eigen::Matrix3d kDense = radau5::DenseOutputMatrix();
   // With values available the Newton iteration runs in double; for a Jet T the
-  // derivative parts then follow by iterations of the same
-  // simplified Newton map with the values held at the converged solution, so the
-  // value parts (and the step sequence) are exactly those of a double run.
+  // derivative parts then follow from the linear sensitivity equations of the
+  // accepted step, so the value parts (and the step sequence) are exactly those
+  // of a double run.
   constexpr bool kValues = internal::kHasValues<System, N>;
   constexpr bool kIsDouble = std::is_same<T, double>::value;
   using S = std::conditional_t<kValues, double, T>;  // scalar of the Newton iteration
@@ -431,6 +439,28 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
       }
     }
     return out;
+  };
+
+  // ∂f/∂x on values at (tt, xv), where fv = f(tt, xv): the system's own, else
+  // forward differences.
+  const auto value_jacobian = [&system, stats](double tt, const auto& xv, const VecD& fv, const VecD& sc, MatD* jj) {
+    if constexpr (internal::HasValueJacobian<System, N>::value) {
+      (void)fv;
+      (void)sc;
+      system.ValueJacobian(tt, xv, jj);
+    } else {
+      const double sqrt_eps = std::sqrt(std::numeric_limits<double>::epsilon());
+      VecD xp = xv, fp;
+      for (int j = 0; j < N; ++j) {
+        const double delta = sqrt_eps * std::max(std::abs(xv(j)), sc(j) * 1e3);
+        xp(j) = xv(j) + delta;
+        internal::EvaluateValues<System, N>(system, tt, xp, &fp);
+        ++stats->rhs_evaluations;
+        for (int i = 0; i < N; ++i) (*jj)(i, j) = (fp(i) - fv(i)) / delta;
+        xp(j) = xv(j);
+      }
+    }
+    ++stats->jacobian_evaluations;
   };
 
   AdvanceResult result;
@@ -471,7 +501,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
   double h_old = -1.0;
   double err_old = -1.0;
   bool have_previous = false;
-  Eigen::Matrix<T, N, 3> previous_coeff;  // p_1..p_3 of the last accepted step
+  Eigen::Matrix<S, N, 3> previous_coeff;  // p_1..p_3 of the last accepted step (values if kValues)
   double previous_h = 0.0;
   bool rejected = false;
 
@@ -514,25 +544,13 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
     VecD scale;
     for (int i = 0; i < N; ++i) scale(i) = options_.atol + options_.rtol * std::abs(Value(xs(i)));
     if (!jac_valid) {
-      VecD xv;
-      for (int i = 0; i < N; ++i) xv(i) = Value(xs(i));
-      if constexpr (internal::HasValueJacobian<System, N>::value) {
-        system.ValueJacobian(t, xv, &jac);
-        ++stats->jacobian_evaluations;
-      } else if constexpr (kValues) {
-        VecD fv;
-        for (int i = 0; i < N; ++i) fv(i) = Value(fx(i));
-        const double sqrt_eps = std::sqrt(eps);
-        VecD xp = xv, fp;
-        for (int j = 0; j < N; ++j) {
-          const double delta = sqrt_eps * std::max(std::abs(xv(j)), scale(j) * 1e3);
-          xp(j) = xv(j) + delta;
-          internal::EvaluateValues<System, N>(system, t, xp, &fp);
-          ++stats->rhs_evaluations;
-          for (int i = 0; i < N; ++i) jac(i, j) = (fp(i) - fv(i)) / delta;
-          xp(j) = xv(j);
-        }
-        ++stats->jacobian_evaluations;
+      VecD xv, fv;
+      for (int i = 0; i < N; ++i) {
+        xv(i) = Value(xs(i));
+        fv(i) = Value(fx(i));
+      }
+      if constexpr (kValues) {
+        value_jacobian(t, xv, fv, scale, &jac);
       } else {
         internal::ValueJacobian<T, N>(system, t, *x, fx, scale, &jac, stats);
       }
@@ -553,18 +571,17 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
       // Start Newton from the previous collocation polynomial, extrapolated.
       for (int i = 0; i < 3; ++i) {
         const double theta = 1.0 + radau5::kC[i] * h_step / previous_h;
-        Vec u = Vec::Zero();
-        Vec u1 = Vec::Zero();
+        VecS u = VecS::Zero();
+        VecS u1 = VecS::Zero();
         for (int k = 2; k >= 0; --k) {
           u = (u + previous_coeff.col(k)) * theta;
           u1 += previous_coeff.col(k);
         }
-        Z.col(i) = u - u1;
+        Zs.col(i) = u - u1;
       }
     } else {
-      Z.setZero();
+      Zs.setZero();
     }
-    for (int i = 0; i < 3; ++i) Zs.col(i) = values_of(Vec(Z.col(i)));
 
     newton.fresh_jacobian = jac_fresh;
     const bool converged = factored && SolveStages<S>(eval_s, t, xs, h_step, scale, &Zs, &newton, stats);
@@ -620,37 +637,54 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
       continue;
     }
 
-    // Accepted. For a Jet T, the derivative parts of the stages.
+    // Accepted. For a Jet T, the derivative parts of the stages: the forward
+    // sensitivities of the collocation solution. Differentiating the stage
+    // equations Z_i = h Σ_j a_ij f(t + c_j h, x0 + Z_j) with respect to the
+    // parameters p at the converged values gives the linear system
+    //   Z_i' − h Σ_j a_ij J_j Z_j' = h Σ_j a_ij (J_j x0' + f_p,j),
+    // J_j = ∂f/∂x and f_p,j = ∂f/∂p at stage j, solved directly (3N×3N LU, all
+    // derivative components at once): the exact derivative of this step's
+    // discrete solution, not an iteration towards it.
     if constexpr (kValues && !kIsDouble) {
-      const double fac1 = radau5::kGamma / h_step, alphn = radau5::kAlpha / h_step, betan = radau5::kBeta / h_step;
-      for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < N; ++j) Z(j, i).a = Zs(j, i);
+      constexpr int kN3 = 3 * N;
+      Eigen::Matrix<double, kN3, kN3> k_mat;
+      Eigen::Matrix<T, kN3, 1> rhs;
+      Vec g[3];
+      MatD stage_jac[3];
+      for (int j = 0; j < 3; ++j) {
+        const double tj = t + radau5::kC[j] * h_step;
+        const VecD xj = xs + Zs.col(j);
+        Vec fj;
+        if constexpr (internal::HasParameterDerivative<System, N, T>::value) {
+          system.ParameterDerivative(tj, xj, &fj);
+        } else {
+          system.Derivative(tj, xj.template cast<T>().eval(), &fj);
+        }
+        VecD fv;
+        for (int i = 0; i < N; ++i) fv(i) = Value(fj(i));
+        value_jacobian(tj, xj, fv, scale, &stage_jac[j]);
+        g[j] = stage_jac[j] * (*x) + fj;  // derivative parts J_j x0' + f_p,j (values unused)
       }
-      Vec stage, F[3], r1, r2, r3;
-      const int iterations = std::max(kMinDerivativeIterations, newton.iterations);
-      for (int k = 0; k < iterations; ++k) {
-        for (int i = 0; i < 3; ++i) {
-          stage = *x + Z.col(i);
-          system.Derivative(t + radau5::kC[i] * h_step, stage, &F[i]);
+      stats->rhs_evaluations += 3;
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+          k_mat.template block<N, N>(i * N, j * N) = (-h_step * radau5::kA[i][j]) * stage_jac[j];
         }
-        stats->rhs_evaluations += 3;
+        rhs.template segment<N>(i * N) =
+            h_step * (radau5::kA[i][0] * g[0] + radau5::kA[i][1] * g[1] + radau5::kA[i][2] * g[2]);
+      }
+      k_mat.diagonal().array() += 1.0;
+      if (!sensitivity_lu_.Factor(k_mat)) {
+        result.status = SolverStatus::kDiverged;
+        result.t = t;
+        result.message = "singular sensitivity matrix";
+        return result;
+      }
+      sensitivity_lu_.SolveInPlace(rhs);
+      for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < N; ++j) {
-          const T w1 = radau5::kTI[0][0] * Z(j, 0) + radau5::kTI[0][1] * Z(j, 1) + radau5::kTI[0][2] * Z(j, 2);
-          const T w2 = radau5::kTI[1][0] * Z(j, 0) + radau5::kTI[1][1] * Z(j, 1) + radau5::kTI[1][2] * Z(j, 2);
-          const T w3 = radau5::kTI[2][0] * Z(j, 0) + radau5::kTI[2][1] * Z(j, 1) + radau5::kTI[2][2] * Z(j, 2);
-          const T a1 = radau5::kTI[0][0] * F[0](j) + radau5::kTI[0][1] * F[1](j) + radau5::kTI[0][2] * F[2](j);
-          const T a2 = radau5::kTI[1][0] * F[0](j) + radau5::kTI[1][1] * F[1](j) + radau5::kTI[1][2] * F[2](j);
-          const T a3 = radau5::kTI[2][0] * F[0](j) + radau5::kTI[2][1] * F[1](j) + radau5::kTI[2][2] * F[2](j);
-          r1(j) = a1 - fac1 * w1;
-          r2(j) = a2 - alphn * w2 + betan * w3;
-          r3(j) = a3 - alphn * w3 - betan * w2;
-        }
-        e1_.SolveInPlace(r1);
-        e2_.SolveInPlace(r2, r3);
-        for (int i = 0; i < 3; ++i) {
-          for (int j = 0; j < N; ++j) {
-            Z(j, i).v += radau5::kT[i][0] * r1(j).v + radau5::kT[i][1] * r2(j).v + radau5::kT[i][2] * r3(j).v;
-          }
+          Z(j, i) = rhs(i * N + j);
+          Z(j, i).a = Zs(j, i);
         }
       }
     } else {
@@ -712,7 +746,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
     g_old = g_new;
     solution->segments.push_back(seg);
 
-    previous_coeff = seg.coeff.template rightCols<3>();
+    for (int k = 0; k < 3; ++k) previous_coeff.col(k) = values_of(Vec(seg.coeff.col(k + 1)));
     previous_h = h_step;
     have_previous = true;
     t = seg.t_end;

@@ -33,11 +33,13 @@ class FixedLU {
       if (pivot != k) lu_.row(k).swap(lu_.row(pivot));
       const double inv = 1.0 / lu_(k, k);
       inv_diag_[k] = inv;
-      for (int i = k + 1; i < N; ++i) {
-        const double l = lu_(i, k) * inv;
-        lu_(i, k) = l;
-        if (l != 0.0) {
-          for (int j = k + 1; j < N; ++j) lu_(i, j) -= l * lu_(k, j);
+      for (int i = k + 1; i < N; ++i) lu_(i, k) *= inv;
+      // Column by column (contiguous in the column-major storage); each entry
+      // receives the same updates in the same order as row by row.
+      for (int j = k + 1; j < N; ++j) {
+        const double u = lu_(k, j);
+        if (u != 0.0) {
+          for (int i = k + 1; i < N; ++i) lu_(i, j) -= lu_(i, k) * u;
         }
       }
     }

@@ -102,10 +102,12 @@ struct PlantOptions {
 };
 
 // Plant acceleration: M ddq = tau + tau_disturbance − C dq − friction(dq).
-// `terms` = EvaluateModel(plant.model, q, dq).
-template <typename T>
-Vec2<T> PlantAcceleration(const PlantOptions& plant, const ModelTerms<T>& terms, const Vec2<T>& dq,
-                          const Vec2<T>& tau_total) {
+// `terms` = EvaluateModel(plant.model, q, dq). The torque's scalar U may differ
+// from the state's T (double state, Jet torque: the acceleration's derivatives
+// with respect to what the torque depends on, at a fixed state).
+template <typename T, typename U>
+Vec2<Promoted<T, U>> PlantAcceleration(const PlantOptions& plant, const ModelTerms<T>& terms, const Vec2<T>& dq,
+                                       const Vec2<U>& tau_total) {
   using std::tanh;
   Vec2<T> friction;
   for (int j = 0; j < 2; ++j) {
@@ -114,7 +116,7 @@ Vec2<T> PlantAcceleration(const PlantOptions& plant, const ModelTerms<T>& terms,
       friction(j) += plant.coulomb_friction[j] * tanh(dq(j) / plant.coulomb_velocity);
     }
   }
-  const Vec2<T> rhs = tau_total - plant.inertia_scale * (terms.C * dq) - friction;
+  const Vec2<Promoted<T, U>> rhs = tau_total - plant.inertia_scale * (terms.C * dq) - friction;
   return Inverse2<T>(terms.M) * rhs / plant.inertia_scale;
 }
 

@@ -16,6 +16,13 @@ using Mat2 = Eigen::Matrix<T, 2, 2>;
 template <typename T>
 using Vec4 = Eigen::Matrix<T, 4, 1>;
 
+// The scalar of an expression mixing a state scalar X with a gain scalar G:
+// X itself when both are the same; the Jet when one is double and the other a
+// ceres::Jet (ceres defines these Eigen traits), so that derivatives with
+// respect to the gains can be formed on a double state without lifting it.
+template <typename X, typename G>
+using Promoted = typename Eigen::ScalarBinaryOpTraits<X, G>::ReturnType;
+
 // The value part of a scalar: step-size control, error norms and
 // comparisons that steer the algorithm are done on values only.
 inline double Value(double x) { return x; }

@@ -112,6 +112,14 @@ class ClosedLoop {
   // dx/dt in the mode set by SetMode.
   void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const { Rhs<T>(controller_, mode_->held_tau, t, x, dx); }
 
+  // dx/dt with the state held at values x: its derivative parts are ∂f/∂p,
+  // the derivatives through the gains and the held torque only (for a Jet T;
+  // the integrator's forward sensitivities). The state's own terms (sin q2,
+  // the model, friction) are evaluated in double.
+  void ParameterDerivative(double t, const Vec4<double>& x, Vec4<T>* dx) const {
+    Rhs<double>(controller_, mode_->held_tau, t, x, dx);
+  }
+
   // The same on values only (gains and held torque without derivative parts):
   // for T = double exactly Derivative; the integrator solves its stage
   // equations with it and carries derivative parts separately.
@@ -145,31 +153,35 @@ class ClosedLoop {
     return held;
   }
 
-  template <typename S>
-  void Rhs(const ControllerParams<S>& gains, const Vec2<S>& held, double t, const Vec4<S>& x, Vec4<S>* dx) const {
+  // The right-hand side for a state of scalar X and gains (and held torque) of
+  // scalar G; dx has the promoted scalar (G when X is double).
+  template <typename X, typename G>
+  void Rhs(const ControllerParams<G>& gains, const Vec2<G>& held, double t, const Vec4<X>& x,
+           Vec4<Promoted<X, G>>* dx) const {
     using std::cos;
     using std::sin;
-    const Vec2<S> q = x.template head<2>();
-    const Vec2<S> dq = x.template tail<2>();
+    using R = Promoted<X, G>;
+    const Vec2<X> q = x.template head<2>();
+    const Vec2<X> dq = x.template tail<2>();
     // sin q2 and cos q2 once for the controller's model and the plant's.
-    const S s2 = sin(q(1)), c2 = cos(q(1));
-    const ModelTerms<S> plant_terms = EvaluateModelAt<S>(scenario_.plant.model, s2, c2, dq);
-    Vec2<S> tau;
+    const X s2 = sin(q(1)), c2 = cos(q(1));
+    const ModelTerms<X> plant_terms = EvaluateModelAt<X>(scenario_.plant.model, s2, c2, dq);
+    Vec2<R> tau;
     if (mode_->holding) {
-      tau = held;
+      tau = held.template cast<R>();
     } else {
-      ControllerInput<S> in;
+      ControllerInput<X> in;
       in.q = q;
       in.dq = dq;
       in.ref = EvaluateReference(scenario_.reference, t);
-      const ModelTerms<S> terms = controller_model_ == scenario_.plant.model
+      const ModelTerms<X> terms = controller_model_ == scenario_.plant.model
                                       ? plant_terms
-                                      : EvaluateModelAt<S>(controller_model_, s2, c2, dq);
-      tau = Saturate(scenario_.actuator, ControllerTorque<S>(terms, gains, t, mode_->t1, in));
+                                      : EvaluateModelAt<X>(controller_model_, s2, c2, dq);
+      tau = Saturate(scenario_.actuator, ControllerTorque<X>(terms, gains, t, mode_->t1, in));
     }
-    tau += mode_->disturbance.template cast<S>();
-    dx->template head<2>() = dq;
-    dx->template tail<2>() = PlantAcceleration<S>(scenario_.plant, plant_terms, dq, tau);
+    tau += mode_->disturbance.template cast<R>();
+    dx->template head<2>() = dq.template cast<R>();
+    dx->template tail<2>() = PlantAcceleration<X>(scenario_.plant, plant_terms, dq, tau);
   }
 
   ModelType controller_model_;
