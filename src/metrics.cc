@@ -27,31 +27,6 @@ double Gauss(const F& f, double a, double b) {
 
 double SampleTime(double a, double b, int i) { return i == kSamples ? b : a + (b - a) * i / kSamples; }
 
-// Root of f on [a, b] with f(a), f(b) of opposite sign (Illinois).
-template <typename F>
-double Root(const F& f, double a, double fa, double b, double fb) {
-  if (fa == 0.0) return a;
-  if (fb == 0.0) return b;
-  int side = 0;
-  for (int it = 0; it < 200; ++it) {
-    const double c = (a * fb - b * fa) / (fb - fa);
-    const double fc = f(c);
-    if (fc == 0.0 || b - a < 1e-15 * std::max(1.0, std::abs(b))) return c;
-    if ((fc > 0.0) == (fb > 0.0)) {
-      b = c;
-      fb = fc;
-      if (side == -1) fa *= 0.5;
-      side = -1;
-    } else {
-      a = c;
-      fa = fc;
-      if (side == 1) fb *= 0.5;
-      side = 1;
-    }
-  }
-  return 0.5 * (a + b);
-}
-
 // max of f on [a, b]: scan, then golden-section refinement around the best sample.
 template <typename F>
 double Maximum(const F& f, double a, double b) {
@@ -97,7 +72,7 @@ double IntegralOfAbs(const F& f, const W& weight, double a, double b) {
     const double t = SampleTime(a, b, i);
     const double fv = f(t);
     if ((f_prev < 0.0 && fv > 0.0) || (f_prev > 0.0 && fv < 0.0)) {
-      const double root = Root(f, SampleTime(a, b, i - 1), f_prev, t, fv);
+      const double root = internal::LocateRoot(f, SampleTime(a, b, i - 1), f_prev, t, fv);
       sum += Gauss([&](double s) { return std::abs(f(s)) * weight(s); }, left, root);
       left = root;
     }
@@ -135,7 +110,7 @@ std::optional<double> FirstCrossing(const std::vector<Seg>& segs, double t_from,
       const double t = SampleTime(a, s.t_end, i);
       const double fv = f(s, t);
       if (fv >= 0.0) {
-        return Root([&](double u) { return f(s, u); }, t_prev, f_prev, t, fv);
+        return internal::LocateRoot([&](double u) { return f(s, u); }, t_prev, f_prev, t, fv);
       }
       t_prev = t;
       f_prev = fv;
@@ -158,7 +133,7 @@ std::optional<double> LastExit(const std::vector<Seg>& segs, double t_from,
     for (int i = kSamples - 1; i >= 0; --i) {
       const double t = SampleTime(a, s.t_end, i);
       const double fv = f(s, t);
-      if (fv > 0.0) return Root([&](double u) { return f(s, u); }, t, fv, next_t, next_f);
+      if (fv > 0.0) return internal::LocateRoot([&](double u) { return f(s, u); }, t, fv, next_t, next_f);
       next_t = t;
       next_f = fv;
     }

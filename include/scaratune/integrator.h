@@ -139,16 +139,23 @@ bool WithinBound(const Eigen::Matrix<T, N, 1>& x, double bound) {
   return true;
 }
 
-// Illinois (modified regula falsi) root of g on [a, b], g(a) <= 0 < g(b).
+// Illinois (modified regula falsi) for a sign change of g on [a, b] (a < b):
+// g(b) != 0 and g(a) zero or of the other sign. Returns a point of the final
+// bracket, within 4 eps max(1, |b|) of the sign change, at which g has the sign
+// of g(b): for g(a) <= 0 < g(b) (an event, a first crossing) the first point
+// found past the root. g(b) == 0 returns b. Shared by the integrators' event
+// location and the metrics' crossing times.
 template <typename G>
 double LocateRoot(const G& g, double a, double ga, double b, double gb) {
+  if (gb == 0.0) return b;
+  const bool b_positive = gb > 0.0;
   int side = 0;
   for (int it = 0; it < 100 && b - a > 4 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(b)); ++it) {
     double c = (a * gb - b * ga) / (gb - ga);
     // A secant point on the bracket's end (g(a) == 0 exactly) would stall it.
     if (!(c > a && c < b)) c = 0.5 * (a + b);
     const double gc = g(c);
-    if (gc > 0.0) {
+    if (gc != 0.0 && (gc > 0.0) == b_positive) {
       b = c;
       gb = gc;
       if (side == -1) ga *= 0.5;
