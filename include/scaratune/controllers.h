@@ -105,7 +105,7 @@ Vec2<Promoted<T, G>> PchTorque(const ModelTerms<T>& terms, const PchGains<G>& g,
   const Mat2<G> Md = g.Md();
   const Vec2<T> e = in.q - in.ref.qd.template cast<T>();
   const Vec2<T> de = in.dq - in.ref.dqd.template cast<T>();
-  const Vec2<R> p_term = Md * (Inverse2<T>(terms.M) * g.KP.cwiseProduct(e));
+  const Vec2<R> p_term = Md * (terms.Minv * g.KP.cwiseProduct(e));
   const Vec2<R> d_term = g.KD.cwiseProduct(Inverse2<G>(Md) * (terms.M * de));
   return -p_term - d_term + terms.dHdq;
 }

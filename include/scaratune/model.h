@@ -22,8 +22,20 @@ const char* ToString(ModelType type);
 bool FromString(const std::string& name, ModelType* type);
 
 template <typename T>
+Mat2<T> Inverse2(const Mat2<T>& m) {
+  const T inv_det = 1.0 / (m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0));
+  Mat2<T> inv;
+  inv(0, 0) = m(1, 1) * inv_det;
+  inv(0, 1) = -m(0, 1) * inv_det;
+  inv(1, 0) = -m(1, 0) * inv_det;
+  inv(1, 1) = m(0, 0) * inv_det;
+  return inv;
+}
+
+template <typename T>
 struct ModelTerms {
   Mat2<T> M;     // inertia, kg·m²
+  Mat2<T> Minv;  // M⁻¹ (for the PCH law and the plant)
   Mat2<T> C;     // Coriolis/centripetal, so that C dq is the torque, N·m
   Vec2<T> dHdq;  // velocity-dependent term of paper Eq. (10), N·m
 };
@@ -38,6 +50,7 @@ ModelTerms<T> EvaluateModelAt(ModelType type, const T& s2, const T& c2, const Ve
   terms.M(0, 1) = 0.003006 * c2 - 0.002535 * s2 + 0.02934;
   terms.M(1, 0) = terms.M(0, 1);
   terms.M(1, 1) = T(0.02934);
+  terms.Minv = Inverse2<T>(terms.M);
   const T velocity_product = dq(0) * dq(0) + dq(0) * dq(1);
   terms.dHdq(0) = T(0.0);
   if (type == ModelType::kPaper) {
@@ -78,17 +91,6 @@ Mat2<T> InertiaRate(const Vec2<T>& q, const Vec2<T>& dq) {
   return dM;
 }
 
-template <typename T>
-Mat2<T> Inverse2(const Mat2<T>& m) {
-  const T det = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
-  Mat2<T> inv;
-  inv(0, 0) = m(1, 1) / det;
-  inv(0, 1) = -m(0, 1) / det;
-  inv(1, 0) = -m(1, 0) / det;
-  inv(1, 1) = m(0, 0) / det;
-  return inv;
-}
-
 // The physical robot being simulated (which may differ from the model the
 // controller believes in).
 struct PlantOptions {
@@ -116,8 +118,9 @@ Vec2<Promoted<T, U>> PlantAcceleration(const PlantOptions& plant, const ModelTer
       friction(j) += plant.coulomb_friction[j] * tanh(dq(j) / plant.coulomb_velocity);
     }
   }
+  if (plant.inertia_scale == 1.0) return terms.Minv * (tau_total - terms.C * dq - friction);
   const Vec2<Promoted<T, U>> rhs = tau_total - plant.inertia_scale * (terms.C * dq) - friction;
-  return Inverse2<T>(terms.M) * rhs / plant.inertia_scale;
+  return terms.Minv * rhs / plant.inertia_scale;
 }
 
 template <typename T>
