@@ -1,5 +1,7 @@
 #include "scaratune/journal.h"
 
+#include "scaratune/report.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -104,19 +106,6 @@ bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
-std::string Folder(const std::string& path) {
-  const std::size_t slash = path.find_last_of('/');
-  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-}
-
-void FsyncFolder(const std::string& path) {
-  const int fd = ::open(Folder(path).c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
-}
-
 }  // namespace
 
 json JournalJson(const CostResult& r) {
@@ -177,7 +166,7 @@ Journal::Journal(const std::string& path, const std::string& command, const std:
     if (fd_ < 0) throw JournalError("cannot create " + path + ": " + std::strerror(errno));
     WriteLine(header.dump());
     if (!error_.empty() || ::fsync(fd_) != 0) throw JournalError("cannot write " + path + ": " + std::strerror(errno));
-    FsyncFolder(path);
+    FsyncFolderOf(path);
     syncer_ = std::thread(&Journal::SyncLoop, this);
     return;
   }

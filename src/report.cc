@@ -44,6 +44,12 @@ void FsyncDirectory(const std::string& dir) {
   }
 }
 
+}  // namespace
+
+void FsyncFolderOf(const std::string& path) { FsyncDirectory(Dirname(path)); }
+
+namespace {
+
 bool HaveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 }  // namespace

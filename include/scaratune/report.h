@@ -16,6 +16,10 @@ namespace scaratune {
 // of the folder). Throws std::runtime_error on failure.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
+// Fsyncs the folder holding `path`, so that a file created or renamed in it
+// survives a crash. Errors are ignored (best effort).
+void FsyncFolderOf(const std::string& path);
+
 // Creates the folder (and parents) if missing. Throws on failure.
 void EnsureDirectory(const std::string& path);
 
