@@ -9,6 +9,28 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(SCARATUNE_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Hardening builds (scripts/test makes one in build-asan/; README "Sanitizers and fuzzing").
+option(SCARATUNE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SCARATUNE_BUILD_FUZZERS "Build the libFuzzer targets (clang only; implies SCARATUNE_SANITIZE)" OFF)
+if(SCARATUNE_BUILD_FUZZERS)
+  set(SCARATUNE_SANITIZE ON)
+endif()
+if(SCARATUNE_SANITIZE)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SCARATUNE_SANITIZE / SCARATUNE_BUILD_FUZZERS need clang (configure with -DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # Every error aborts the test that met it (no recovery), so ctest sees it fail.
+  set(SCARATUNE_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  if(SCARATUNE_BUILD_FUZZERS)
+    # Coverage instrumentation in the library too, so the fuzzer sees the loader's branches.
+    list(APPEND SCARATUNE_SANITIZE_FLAGS -fsanitize=fuzzer-no-link)
+  endif()
+  add_compile_options(${SCARATUNE_SANITIZE_FLAGS})
+  add_link_options(${SCARATUNE_SANITIZE_FLAGS})
+  # -O1 with line tables: readable sanitizer stacks, half the build time of -O2 -g;
+  # no NDEBUG, so Eigen's index and size assertions are on as well.
+  set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -gline-tables-only" CACHE STRING "Flags of the Sanitize build type" FORCE)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
@@ -49,7 +71,7 @@ target_compile_definitions(scaratune
   PRIVATE SCARATUNE_VERSION="${PROJECT_VERSION}"
           SCARATUNE_GIT_REVISION="${SCARATUNE_GIT_REVISION}")
 # -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
-target_compile_options(scaratune PRIVATE -Wall -Wextra -Wno-array-bounds -Wno-stringop-overflow)
+target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds;-Wno-stringop-overflow>")
 # Eigen's EIGEN_STRONG_INLINE is a plain `inline` on GCC and Clang, and GCC then
 # leaves Eigen's small fixed-size copies out of line, among them the copy of every
 # ceres::Jet's derivative vector: forcing them inline makes a Jet<double, 12>
@@ -80,6 +102,13 @@ if(SCARATUNE_BUILD_BENCH)
   else()
     message(STATUS "SUNDIALS CVODE not found: scaratune_bench without the CVODE cases")
   endif()
+endif()
+
+if(SCARATUNE_BUILD_FUZZERS)
+  # tests/fuzz/spec_fuzzer.cc; run it as scripts/test does (README "Sanitizers and fuzzing").
+  add_executable(spec_fuzzer tests/fuzz/spec_fuzzer.cc)
+  target_link_libraries(spec_fuzzer PRIVATE scaratune::scaratune)
+  target_link_options(spec_fuzzer PRIVATE -fsanitize=fuzzer)
 endif()
 
 if(SCARATUNE_BUILD_TESTS)

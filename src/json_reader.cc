@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <vector>
 
 namespace scaratune {
@@ -75,8 +76,15 @@ class ParsePosition {
 json ReadJsonFile(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw SpecError(path, "", "is a folder; expected a JSON file");
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw SpecError(path, "", "cannot open the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw SpecError(path, "", "cannot read the file");
+  return ParseJsonText(text.str(), path);
+}
+
+json ParseJsonText(const std::string& text, const std::string& path) {
   ParsePosition at;
   const json::parser_callback_t track = [&](int /*depth*/, json::parse_event_t event, json& parsed) {
     switch (event) {
@@ -103,7 +111,7 @@ json ReadJsonFile(const std::string& path) {
     return true;
   };
   try {
-    return json::parse(in, track);
+    return json::parse(text, track);
   } catch (const json::parse_error& e) {
     throw SpecError(path, "", "invalid JSON: " + WithoutPrefix(e.what()));
   } catch (const json::out_of_range& e) {

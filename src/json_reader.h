@@ -1,7 +1,7 @@
 // Strict reading of JSON input files (study files, regression files), internal
 // to the library. Every error is a SpecError naming the file, the JSON pointer
 // (RFC 6901) of the field, the value found and what was expected:
-//  - ReadJsonFile: syntax errors with line and column; duplicate keys and
+//  - ReadJsonFile / ParseJsonText: syntax errors with line and column; duplicate keys and
 //    numbers that overflow a double (1e999) with their pointer;
 //  - JsonReader: typed field access, each read naming its pointer.
 #pragma once
@@ -29,6 +29,9 @@ std::string Shown(const nlohmann::json& value);
 // silently or report without a location: a key given twice in one object (it
 // keeps the last) and a number outside the range of a double.
 nlohmann::json ReadJsonFile(const std::string& path);
+
+// The same checks on JSON text already in memory; `file` is used in messages only.
+nlohmann::json ParseJsonText(const std::string& text, const std::string& file);
 
 class JsonReader {
  public:

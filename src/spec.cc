@@ -2,6 +2,7 @@
 
 #include "json_reader.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <set>
@@ -470,11 +471,17 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
     } catch (const json::exception&) {
       r.Expected(pp + "/path", pj["path"], "a JSON pointer (RFC 6901) such as \"/controllers/0/T_C\"");
     }
-    if (par.path.empty() || !resolved.contains(ptr) || !resolved.at(ptr).is_number()) {
+    const json* target = nullptr;
+    try {
+      if (!par.path.empty() && resolved.contains(ptr)) target = &resolved.at(ptr);
+    } catch (const json::exception&) {
+      // An array index beyond the range of std::size_t ("/scenarios/99999999999999999999").
+    }
+    if (target == nullptr || !target->is_number()) {
       r.Expected(pp + "/path", pj["path"], "a pointer to a numeric field of the study (with defaults filled in)");
     }
     if (!paths.insert(par.path).second) r.Fail(pp + "/path", "parameter \"" + par.path + "\" is listed twice");
-    par.initial = resolved.at(ptr).get<double>();
+    par.initial = target->get<double>();
     if (!JsonReader::Has(pj, "lower")) r.Fail(pp + "/lower", "missing; expected the lower bound");
     if (!JsonReader::Has(pj, "upper")) r.Fail(pp + "/upper", "missing; expected the upper bound");
     par.lower = r.Number(pj["lower"], pp + "/lower");
@@ -529,6 +536,22 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
 
 }  // namespace
 
+std::string NameFromFileStem(const std::string& file) {
+  std::string stem = file.substr(file.find_last_of('/') + 1);
+  stem = stem.substr(0, stem.find_last_of('.'));
+  // The rules of JsonReader::Name: the name becomes part of output file names.
+  std::string name;
+  for (char c : stem) {
+    const bool allowed = std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.' || c == '_';
+    const char out = allowed ? c : '_';
+    if (out == '_' && !name.empty() && name.back() == '_') continue;
+    if (out == '.' && name.empty()) continue;
+    name += out;
+  }
+  if (name.size() > 64) name.resize(64);
+  return name.empty() ? "study" : name;
+}
+
 Study ParseStudy(const json& doc, const std::string& file) {
   const JsonReader r(file);
   r.CheckObject(doc, "", {"version", "name", "description", "plant", "controller_model", "simulation", "metrics",
@@ -542,9 +565,7 @@ Study ParseStudy(const json& doc, const std::string& file) {
   if (JsonReader::Has(doc, "name")) {
     study.name = r.Name(doc["name"], "/name");
   } else {
-    std::string stem = file.substr(file.find_last_of('/') + 1);
-    stem = stem.substr(0, stem.find_last_of('.'));
-    study.name = stem.empty() ? "study" : stem;
+    study.name = NameFromFileStem(file);
   }
   if (JsonReader::Has(doc, "description")) r.String(doc["description"], "/description");
   if (JsonReader::Has(doc, "plant")) ReadPlant(r, doc["plant"], "/plant", &study.plant);

@@ -240,7 +240,7 @@ TEST_F(JournalFile, CompleteLastLineWithoutNewlineIsKept) {
   }
   const std::vector<std::string> lines = Lines();
   ASSERT_EQ(lines.size(), 4u);
-  for (const std::string& line : lines) EXPECT_NO_THROW(json::parse(line)) << line;
+  for (const std::string& line : lines) EXPECT_TRUE(json::accept(line)) << line;
 }
 
 TEST_F(JournalFile, EmptyOrTornHeaderStartsAfresh) {

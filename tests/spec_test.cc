@@ -201,6 +201,28 @@ TEST(SpecDefaults, NameFromFileStemAndSourceKept) {
   EXPECT_EQ(ParseStudy(With([](json& d) { d["name"] = "named"; }), kFile).name, "named");
 }
 
+// A stem that is not a valid name would otherwise reach output file names.
+TEST(SpecDefaults, NameFromFileStemFollowsTheNameRules) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"dir/my study (v2).json", "my_study_v2_"},
+      {"dir/.hidden.json", "hidden"},
+      {"a__b.json", "a_b"},
+      {"dir/!!!.json", "_"},
+      {"dir/.json", "study"},
+      {"", "study"},
+      {"dir/" + std::string(100, 'x') + ".json", std::string(64, 'x')},
+      {"dir/" + std::string(63, 'x') + "__y.json", std::string(63, 'x') + "_"},
+  };
+  for (const auto& [file, name] : cases) {
+    const std::string expected = name;  // a copy the lambda below can capture (C++17)
+    EXPECT_EQ(NameFromFileStem(file), expected) << file;
+    const Study s = ParseStudy(Minimal(), file);
+    EXPECT_EQ(s.name, expected) << file;
+    // The derived name passes the check an explicit "name" gets.
+    EXPECT_NO_THROW(ParseStudy(With([&](json& d) { d["name"] = expected; }), kFile)) << expected;
+  }
+}
+
 TEST(SpecDefaults, ExplicitValuesAreRead) {
   const Study s = ParseStudy(
       With([](json& d) {
@@ -437,6 +459,25 @@ TEST(SpecErrors, Actuator) {
   EXPECT_TRUE(FailsAt(limit(json::array({1})), "/scenarios/0/torque_limit", "[1]"));
   EXPECT_TRUE(FailsAt(limit("big"), "/scenarios/0/torque_limit", "\"big\""));
   EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d)["sample_time"] = 0; }), "/scenarios/0/sample_time", "0"));
+}
+
+// A parameter path is a JSON pointer into the resolved study; one whose array
+// index does not fit std::size_t made nlohmann-json throw out_of_range (found
+// by tests/fuzz/spec_fuzzer.cc), which escaped ParseStudy as a non-SpecError.
+TEST(SpecErrors, TuningParameterPathMustNameANumber) {
+  for (const std::string path : {"/controllers/99999999999999999999999/T_C", "/controllers/0/k1/18446744073709551616",
+                                 "/scenarios/-", "/controllers/00/T_C", "/controllers/0/name", "", "/"}) {
+    const json doc = With([&](json& d) {
+      d["tuning"] = {{"parameters", {{{"path", path}, {"lower", 0.01}, {"upper", 1.0}}}},
+                     {"objective", {{{"metric", "ise"}, {"joint", "sum"}}}}};
+    });
+    EXPECT_TRUE(FailsAt(doc, "/tuning/parameters/0/path", json(path).dump())) << path;
+  }
+  const json good = With([](json& d) {
+    d["tuning"] = {{"parameters", {{{"path", "/controllers/0/T_C"}, {"lower", 0.01}, {"upper", 1.0}}}},
+                   {"objective", {{{"metric", "ise"}, {"joint", "sum"}}}}};
+  });
+  EXPECT_EQ(ParseStudy(good, kFile).tuning->parameters.at(0).initial, 0.3);  // the paper's T_C (READING.md)
 }
 
 TEST(SpecErrors, Rk4NeedsAStepAndOnlyRk4TakesOne) {

@@ -61,6 +61,11 @@ Study LoadStudy(const std::string& path);
 // Validates a parsed document; `file` is used in messages only.
 Study ParseStudy(const nlohmann::json& document, const std::string& file);
 
+// The study name used when the file has no "name": the file's stem with every
+// character outside A-Za-z0-9_-. replaced by '_' (no "__", no leading '.', at
+// most 64 characters), or "study" if nothing is left.
+std::string NameFromFileStem(const std::string& file);
+
 // JSON of results, beside the structs they come from.
 nlohmann::json ToJson(const JointMetrics& m);
 nlohmann::json ToJson(const RunMetrics& m);

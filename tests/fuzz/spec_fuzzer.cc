@@ -1,0 +1,94 @@
+// libFuzzer target for the study loader: JSON text -> ParseJsonText -> ParseStudy.
+//
+// Oracle: any input either parses into a Study or is rejected by a SpecError
+// whose file is ours and, when the text parsed as JSON, whose pointer names a
+// place of the document. Any other exception, crash, sanitizer report or
+// failed invariant is a finding (abort). For every accepted study, the resolved
+// document (all defaults written out, plus the source's tuning and pareto
+// blocks, whose pointers refer to it) must parse again to the same study:
+// ResolvedJson is a fixed point.
+//
+// Built by -DSCARATUNE_BUILD_FUZZERS=ON with clang; run by scripts/test on a
+// seed corpus of the project's study files (README "Sanitizers and fuzzing").
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "../../src/json_reader.h"
+#include "scaratune/spec.h"
+
+namespace {
+
+constexpr const char* kFile = "fuzz/input.json";
+
+[[noreturn]] void Finding(const std::string& what, const std::string& detail) {
+  std::fprintf(stderr, "spec_fuzzer finding: %s\n%s\n", what.c_str(), detail.c_str());
+  std::abort();
+}
+
+void CheckPointer(const nlohmann::json* document, const scaratune::SpecError& e) {
+  if (e.file() != kFile) Finding("SpecError names another file", e.what());
+  if (document == nullptr || e.pointer().empty()) return;
+  // The pointer names the offending field or, for a missing field, a place
+  // below an existing object: its parent must exist.
+  nlohmann::json::json_pointer pointer;
+  try {
+    pointer = nlohmann::json::json_pointer(e.pointer());
+  } catch (const nlohmann::json::exception&) {
+    Finding("SpecError pointer is not an RFC 6901 pointer", e.what());
+  }
+  try {
+    if (!document->contains(pointer) && !document->contains(pointer.parent_pointer())) {
+      Finding("SpecError pointer names no place of the document", e.what());
+    }
+  } catch (const nlohmann::json::exception&) {
+    Finding("SpecError pointer cannot be looked up", e.what());
+  }
+}
+
+nlohmann::json Resolved(const scaratune::Study& study) {
+  nlohmann::json doc = scaratune::ResolvedJson(study);
+  for (const char* key : {"tuning", "pareto"}) {
+    if (study.source.contains(key)) doc[key] = study.source[key];
+  }
+  return doc;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  nlohmann::json document;
+  try {
+    document = scaratune::ParseJsonText(text, kFile);
+  } catch (const scaratune::SpecError& e) {
+    CheckPointer(nullptr, e);
+    return 0;
+  } catch (const std::exception& e) {
+    Finding("ParseJsonText threw a non-SpecError", e.what());
+  }
+  scaratune::Study study;
+  try {
+    study = scaratune::ParseStudy(document, kFile);
+  } catch (const scaratune::SpecError& e) {
+    CheckPointer(&document, e);
+    return 0;
+  } catch (const std::exception& e) {
+    Finding("ParseStudy threw a non-SpecError", e.what());
+  }
+  const nlohmann::json resolved = Resolved(study);
+  try {
+    const scaratune::Study again = scaratune::ParseStudy(resolved, kFile);
+    if (Resolved(again) != resolved) {
+      Finding("ResolvedJson is not a fixed point", resolved.dump() + "\n" + Resolved(again).dump());
+    }
+  } catch (const std::exception& e) {
+    Finding("the resolved document of an accepted study is rejected", std::string(e.what()) + "\n" + resolved.dump());
+  }
+  return 0;
+}
