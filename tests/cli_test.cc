@@ -147,6 +147,8 @@ void ExpectRejected(const CliResult& r, const std::string& file, const BadInput&
   const std::vector<std::string> lines = Lines(r.err);
   ASSERT_EQ(lines.size(), 1u) << "stderr:\n" << r.err;
   const std::string& line = lines[0];
+  // In --gtest_output=xml, for the record of what each bad input is told.
+  ::testing::Test::RecordProperty("message", line);
   const std::string where = c.pointer.empty() ? file + ": invalid JSON: " : file + ": " + c.pointer + ": ";
   EXPECT_EQ(line.find("error: " + where), 0u) << "expected \"error: " << where << "...\", got: " << line;
   EXPECT_NE(line.find(c.shown), std::string::npos) << "no " << c.shown << " in: " << line;
@@ -199,6 +201,9 @@ const std::vector<BadInput>& BadStudies() {
        "/tuning/parameters/0/path", "\"/controllers/0/k3/1\"", "a pointer to a numeric field"},
       {"InvertedBounds", R"("lower": 5, "upper": 100)", R"("lower": 100, "upper": 5)", "/tuning/parameters/0/upper",
        "upper 5", "must exceed lower 100"},
+      // An array index beyond std::size_t: nlohmann-json's out_of_range must not escape.
+      {"ParameterIndexOverflows", R"("path": "/controllers/0/k1/1")", R"("path": "/controllers/99999999999999999999/k1/1")",
+       "/tuning/parameters/0/path", "\"/controllers/99999999999999999999/k1/1\"", "a pointer to a numeric field"},
       {"InitialPointOutsideBounds", R"("lower": 5,)", R"("lower": 25,)", "/tuning/parameters/0/path",
        "initial value 20.0", "outside [25.0, 100.0]"},
   };
