@@ -9,11 +9,14 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(SCARATUNE_BUILD_TESTS "Build the GoogleTest suite" ON)
-# Hardening builds (scripts/test makes one in build-asan/; README "Sanitizers and fuzzing").
+# Hardening builds (scripts/test makes one in build-asan/; README "Testing").
 option(SCARATUNE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SCARATUNE_BUILD_FUZZERS "Build the libFuzzer targets (clang only; implies SCARATUNE_SANITIZE)" OFF)
-if(SCARATUNE_BUILD_FUZZERS)
-  set(SCARATUNE_SANITIZE ON)
+if(SCARATUNE_BUILD_FUZZERS AND NOT SCARATUNE_SANITIZE)
+  set(SCARATUNE_SANITIZE ON CACHE BOOL "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" FORCE)
+endif()
+if(CMAKE_BUILD_TYPE STREQUAL "Sanitize" AND NOT SCARATUNE_SANITIZE)
+  message(FATAL_ERROR "CMAKE_BUILD_TYPE=Sanitize needs -DSCARATUNE_SANITIZE=ON")
 endif()
 if(SCARATUNE_SANITIZE)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -22,14 +25,16 @@ if(SCARATUNE_SANITIZE)
   # Every error aborts the test that met it (no recovery), so ctest sees it fail.
   set(SCARATUNE_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   if(SCARATUNE_BUILD_FUZZERS)
-    # Coverage instrumentation in the library too, so the fuzzer sees the loader's branches.
+    # Coverage instrumentation in every translation unit, not only the loader's:
+    # nlohmann-json's parser is inline header code, and the linker keeps one copy
+    # of it from whichever object comes first, instrumented or not.
     list(APPEND SCARATUNE_SANITIZE_FLAGS -fsanitize=fuzzer-no-link)
   endif()
   add_compile_options(${SCARATUNE_SANITIZE_FLAGS})
   add_link_options(${SCARATUNE_SANITIZE_FLAGS})
   # -O1 with line tables: readable sanitizer stacks, half the build time of -O2 -g;
   # no NDEBUG, so Eigen's index and size assertions are on as well.
-  set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -gline-tables-only" CACHE STRING "Flags of the Sanitize build type" FORCE)
+  set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -gline-tables-only" CACHE STRING "Flags of the Sanitize build type")
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -105,7 +110,7 @@ if(SCARATUNE_BUILD_BENCH)
 endif()
 
 if(SCARATUNE_BUILD_FUZZERS)
-  # tests/fuzz/spec_fuzzer.cc; run it as scripts/test does (README "Sanitizers and fuzzing").
+  # tests/fuzz/spec_fuzzer.cc; run it as scripts/test does (README "Testing").
   add_executable(spec_fuzzer tests/fuzz/spec_fuzzer.cc)
   target_link_libraries(spec_fuzzer PRIVATE scaratune::scaratune)
   target_link_options(spec_fuzzer PRIVATE -fsanitize=fuzzer)

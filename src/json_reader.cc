@@ -79,8 +79,7 @@ json ReadJsonFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SpecError(path, "", "cannot open the file");
   std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw SpecError(path, "", "cannot read the file");
+  text << in.rdbuf();  // sets failbit on `text` for an empty file, which the parser then reports
   return ParseJsonText(text.str(), path);
 }
 

@@ -141,14 +141,14 @@ std::string Edited(const std::string& text, const BadInput& c) {
 void PrintTo(const BadInput& c, std::ostream* os) { *os << c.name; }
 
 // Checks the report of a rejected input: exit 2, one line, nothing on stdout.
-void ExpectRejected(const CliResult& r, const std::string& file, const BadInput& c) {
+void ExpectRejected(const CliResult& r, const std::string& file, const BadInput& c, const std::string& command) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
   const std::vector<std::string> lines = Lines(r.err);
   ASSERT_EQ(lines.size(), 1u) << "stderr:\n" << r.err;
   const std::string& line = lines[0];
-  // In --gtest_output=xml, for the record of what each bad input is told.
-  ::testing::Test::RecordProperty("message", line);
+  // In --gtest_output=xml, for the record of what each command told each bad input.
+  ::testing::Test::RecordProperty(command, line);
   const std::string where = c.pointer.empty() ? file + ": invalid JSON: " : file + ": " + c.pointer + ": ";
   EXPECT_EQ(line.find("error: " + where), 0u) << "expected \"error: " << where << "...\", got: " << line;
   EXPECT_NE(line.find(c.shown), std::string::npos) << "no " << c.shown << " in: " << line;
@@ -251,11 +251,11 @@ TEST_P(BadStudy, EveryCommandExitsTwoNamesFilePointerValueAndWritesNothing) {
   for (const std::string& command : CommandsOn("bad.json", "good.json", "bad_regression.json")) {
     SCOPED_TRACE(command);
     const std::map<std::string, std::string> before = Snapshot(dir_);
-    ExpectRejected(Run(command), bad.substr(dir_.size() + 1), c);
+    ExpectRejected(Run(command), bad.substr(dir_.size() + 1), c, command);
     EXPECT_EQ(Snapshot(dir_), before) << "the test folder changed";
   }
   // An absolute path is named as given.
-  ExpectRejected(Run("validate " + Quote(bad)), bad, c);
+  ExpectRejected(Run("validate " + Quote(bad)), bad, c, "validate ABSOLUTE_PATH");
 }
 
 INSTANTIATE_TEST_SUITE_P(FailureModes, BadStudy, ::testing::ValuesIn(BadStudies()),
@@ -319,7 +319,7 @@ TEST_P(BadRegressionFile, RegressExitsTwoNamesFilePointerValue) {
   Write("good.json", kBaseStudy);
   Write("bad_regression.json", Edited(RegressionText("good.json"), c));
   const std::map<std::string, std::string> before = Snapshot(dir_);
-  ExpectRejected(Run("regress bad_regression.json"), "bad_regression.json", c);
+  ExpectRejected(Run("regress bad_regression.json"), "bad_regression.json", c, "regress bad_regression.json");
   EXPECT_EQ(Snapshot(dir_), before) << "the test folder changed";
 }
 

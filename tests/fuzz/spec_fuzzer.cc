@@ -1,15 +1,16 @@
 // libFuzzer target for the study loader: JSON text -> ParseJsonText -> ParseStudy.
 //
 // Oracle: any input either parses into a Study or is rejected by a SpecError
-// whose file is ours and, when the text parsed as JSON, whose pointer names a
-// place of the document. Any other exception, crash, sanitizer report or
-// failed invariant is a finding (abort). For every accepted study, the resolved
-// document (all defaults written out, plus the source's tuning and pareto
-// blocks, whose pointers refer to it) must parse again to the same study:
-// ResolvedJson is a fixed point.
+// whose file is ours and whose pointer names a field of the document or a
+// missing key of one of its objects. Any other exception, crash, sanitizer
+// report or failed invariant is a finding (abort). For every accepted study,
+// the resolved document (all defaults written out, plus the source's tuning and
+// pareto blocks, whose pointers refer to it), saved as text and read again,
+// must give the same study: ResolvedJson is a fixed point and the tuning
+// parameters are unchanged.
 //
 // Built by -DSCARATUNE_BUILD_FUZZERS=ON with clang; run by scripts/test on a
-// seed corpus of the project's study files (README "Sanitizers and fuzzing").
+// seed corpus of the project's study files (README "Testing").
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -43,8 +44,9 @@ void CheckPointer(const nlohmann::json* document, const scaratune::SpecError& e)
     Finding("SpecError pointer is not an RFC 6901 pointer", e.what());
   }
   try {
-    if (!document->contains(pointer) && !document->contains(pointer.parent_pointer())) {
-      Finding("SpecError pointer names no place of the document", e.what());
+    if (!document->contains(pointer) &&
+        !(document->contains(pointer.parent_pointer()) && document->at(pointer.parent_pointer()).is_object())) {
+      Finding("SpecError pointer names neither a field nor a missing key of an object", e.what());
     }
   } catch (const nlohmann::json::exception&) {
     Finding("SpecError pointer cannot be looked up", e.what());
@@ -67,7 +69,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     document = scaratune::ParseJsonText(text, kFile);
   } catch (const scaratune::SpecError& e) {
-    CheckPointer(nullptr, e);
+    // A duplicate key's pointer must name the key in the document nlohmann-json
+    // itself would read (it keeps the last); an overflowing number has no such
+    // document (nlohmann-json rejects it).
+    const nlohmann::json lenient = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+    CheckPointer(lenient.is_discarded() ? nullptr : &lenient, e);
     return 0;
   } catch (const std::exception& e) {
     Finding("ParseJsonText threw a non-SpecError", e.what());
@@ -81,11 +87,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::exception& e) {
     Finding("ParseStudy threw a non-SpecError", e.what());
   }
+  // Through text, as a user would save and reload it: dump() writes doubles
+  // with round-trip precision.
   const nlohmann::json resolved = Resolved(study);
   try {
-    const scaratune::Study again = scaratune::ParseStudy(resolved, kFile);
+    const scaratune::Study again = scaratune::ParseStudy(scaratune::ParseJsonText(resolved.dump(), kFile), kFile);
     if (Resolved(again) != resolved) {
       Finding("ResolvedJson is not a fixed point", resolved.dump() + "\n" + Resolved(again).dump());
+    }
+    if (study.tuning.has_value() != again.tuning.has_value()) Finding("tuning block lost", resolved.dump());
+    if (study.tuning) {
+      const auto& a = study.tuning->parameters;
+      const auto& b = again.tuning->parameters;
+      bool same = a.size() == b.size();
+      for (std::size_t i = 0; same && i < a.size(); ++i) {
+        same = a[i].path == b[i].path && a[i].lower == b[i].lower && a[i].upper == b[i].upper &&
+               a[i].scale == b[i].scale && a[i].initial == b[i].initial;
+      }
+      if (!same) Finding("tuning parameters differ after the round trip", resolved.dump());
     }
   } catch (const std::exception& e) {
     Finding("the resolved document of an accepted study is rejected", std::string(e.what()) + "\n" + resolved.dump());
