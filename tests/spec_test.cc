@@ -461,12 +461,14 @@ TEST(SpecErrors, Actuator) {
   EXPECT_TRUE(FailsAt(With([](json& d) { Scenario(d)["sample_time"] = 0; }), "/scenarios/0/sample_time", "0"));
 }
 
-// A parameter path is a JSON pointer into the resolved study; one whose array
-// index does not fit std::size_t made nlohmann-json throw out_of_range (found
-// by tests/fuzz/spec_fuzzer.cc), which escaped ParseStudy as a non-SpecError.
+// A parameter path is a JSON pointer into the resolved study; an array index
+// that does not fit std::size_t, or an empty one ("/controllers//T_C"), made
+// nlohmann-json throw out_of_range (found by tests/fuzz/spec_fuzzer.cc), which
+// escaped ParseStudy as a non-SpecError.
 TEST(SpecErrors, TuningParameterPathMustNameANumber) {
   for (const std::string path : {"/controllers/99999999999999999999999/T_C", "/controllers/0/k1/18446744073709551616",
-                                 "/scenarios/-", "/controllers/00/T_C", "/controllers/0/name", "", "/"}) {
+                                 "/controllers//T_C", "/controllers/0/k1/", "/scenarios/-", "/controllers/00/T_C",
+                                 "/controllers/0/name", "", "/"}) {
     const json doc = With([&](json& d) {
       d["tuning"] = {{"parameters", {{{"path", path}, {"lower", 0.01}, {"upper", 1.0}}}},
                      {"objective", {{{"metric", "ise"}, {"joint", "sum"}}}}};
