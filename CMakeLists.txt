@@ -34,7 +34,10 @@ if(SCARATUNE_SANITIZE)
   add_link_options(${SCARATUNE_SANITIZE_FLAGS})
   # -O1 with line tables: readable sanitizer stacks, half the build time of -O2 -g;
   # no NDEBUG, so Eigen's index and size assertions are on as well.
-  set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -gline-tables-only" CACHE STRING "Flags of the Sanitize build type")
+  # CMake creates this cache entry empty for a custom build type: fill it unless the user has.
+  if(NOT CMAKE_CXX_FLAGS_SANITIZE)
+    set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -gline-tables-only" CACHE STRING "Flags of the Sanitize build type" FORCE)
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
