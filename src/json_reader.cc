@@ -172,7 +172,7 @@ std::string JsonReader::String(const json& j, const std::string& pointer) const 
 std::string JsonReader::Name(const json& j, const std::string& pointer) const {
   const std::string s = String(j, pointer);
   bool ok = !s.empty() && s.size() <= 64 && s.find("__") == std::string::npos;
-  for (char c : s) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.');
+  for (char c : s) ok = ok && IsNameChar(c);
   if (!ok || s[0] == '.') {
     Expected(pointer, j,
              "a name of 1-64 letters, digits, '_', '-' or '.', not starting with '.' and without \"__\" (the CSV file "

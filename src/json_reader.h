@@ -22,6 +22,11 @@ namespace scaratune {
 // RFC 6901: '~' becomes "~0" and '/' becomes "~1" inside a reference token.
 std::string PointerToken(const std::string& key);
 
+// A character a name may hold (see JsonReader::Name): names become parts of file names.
+inline bool IsNameChar(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+}
+
 // A value as shown in a message: its JSON text, cut to 60 characters.
 std::string Shown(const nlohmann::json& value);
 

@@ -2,7 +2,6 @@
 
 #include "json_reader.h"
 
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <set>
@@ -542,8 +541,7 @@ std::string NameFromFileStem(const std::string& file) {
   // The rules of JsonReader::Name: the name becomes part of output file names.
   std::string name;
   for (char c : stem) {
-    const bool allowed = std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.' || c == '_';
-    const char out = allowed ? c : '_';
+    const char out = IsNameChar(c) ? c : '_';
     if (out == '_' && !name.empty() && name.back() == '_') continue;
     if (out == '.' && name.empty()) continue;
     name += out;

@@ -35,8 +35,8 @@ constexpr const char* kFile = "fuzz/input.json";
 void CheckPointer(const nlohmann::json* document, const scaratune::SpecError& e) {
   if (e.file() != kFile) Finding("SpecError names another file", e.what());
   if (document == nullptr || e.pointer().empty()) return;
-  // The pointer names the offending field or, for a missing field, a place
-  // below an existing object: its parent must exist.
+  // The pointer names the offending field or, for a missing field, a key of
+  // an existing object: its parent must be an object.
   nlohmann::json::json_pointer pointer;
   try {
     pointer = nlohmann::json::json_pointer(e.pointer());
