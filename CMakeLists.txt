@@ -74,10 +74,11 @@ add_library(scaratune
 add_library(scaratune::scaratune ALIAS scaratune)
 target_include_directories(scaratune PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(scaratune PUBLIC cxx_std_17)
-target_compile_definitions(scaratune
-  PUBLIC JSON_DIAGNOSTICS=1
-  PRIVATE SCARATUNE_VERSION="${PROJECT_VERSION}"
-          SCARATUNE_GIT_REVISION="${SCARATUNE_GIT_REVISION}")
+target_compile_definitions(scaratune PUBLIC JSON_DIAGNOSTICS=1)
+# Only the files that print them see the version and revision, so a new commit
+# recompiles two files, not the library (and ccache keeps the rest).
+set_source_files_properties(src/report.cc src/journal.cc PROPERTIES COMPILE_DEFINITIONS
+  "SCARATUNE_VERSION=\"${PROJECT_VERSION}\";SCARATUNE_GIT_REVISION=\"${SCARATUNE_GIT_REVISION}\"")
 # -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
 target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds;-Wno-stringop-overflow>")
 # Eigen's EIGEN_STRONG_INLINE is a plain `inline` on GCC and Clang, and GCC then
