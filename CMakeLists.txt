@@ -141,4 +141,16 @@ if(SCARATUNE_BUILD_TESTS)
     get_filename_component(regression_name ${regression_file} NAME_WE)
     add_test(NAME regress.${regression_name} COMMAND scaratune_cli regress ${regression_file})
   endforeach()
+  # scripts/study on every study file, with a small evaluation budget, so a
+  # shipped study that scripts/study cannot run fails CI.
+  file(GLOB_RECURSE SCARATUNE_STUDY_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/studies/*.json)
+  foreach(study_file ${SCARATUNE_STUDY_FILES})
+    file(RELATIVE_PATH study_rel ${CMAKE_CURRENT_SOURCE_DIR}/studies ${study_file})
+    string(REGEX REPLACE "\\.json$" "" study_id ${study_rel})
+    string(REPLACE "/" "." study_id ${study_id})
+    add_test(NAME study_script.${study_id}
+             COMMAND ${CMAKE_COMMAND} -E env SCARATUNE_SKIP_SETUP=1 SCARATUNE_BIN=$<TARGET_FILE:scaratune_cli>
+                     SCARATUNE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/study_script/${study_id} SCARATUNE_MAX_EVALUATIONS=5
+                     bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/study ${study_file})
+  endforeach()
 endif()

@@ -69,6 +69,8 @@ json JointJson(const JointMetrics& m) {
           {"ise", Exact(m.ise)},
           {"itae", Exact(m.itae)},
           {"peak_torque", Exact(m.peak_torque)},
+          {"saturation_fraction", Exact(m.saturation_fraction)},
+          {"torque_reversals", Exact(m.torque_reversals)},
           {"peak_deviation", ExactOptional(m.peak_deviation)},
           {"recovery_time", ExactOptional(m.recovery_time)},
           {"iae_after", ExactOptional(m.iae_after)}};
@@ -85,6 +87,8 @@ JointMetrics JointFrom(const json& j) {
   m.ise = ExactFrom(j.at("ise"));
   m.itae = ExactFrom(j.at("itae"));
   m.peak_torque = ExactFrom(j.at("peak_torque"));
+  m.saturation_fraction = ExactFrom(j.at("saturation_fraction"));
+  m.torque_reversals = ExactFrom(j.at("torque_reversals"));
   m.peak_deviation = ExactOptionalFrom(j.at("peak_deviation"));
   m.recovery_time = ExactOptionalFrom(j.at("recovery_time"));
   m.iae_after = ExactOptionalFrom(j.at("iae_after"));

@@ -1,5 +1,6 @@
 #include "json_reader.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -179,6 +180,81 @@ std::string JsonReader::Name(const json& j, const std::string& pointer) const {
              "separator)");
   }
   return s;
+}
+
+namespace {
+
+std::vector<std::string> PointerTokens(const std::string& pointer) {
+  std::vector<std::string> tokens;
+  std::size_t pos = 0;
+  while (pos < pointer.size() && pointer[pos] == '/') {
+    const std::size_t next = pointer.find('/', pos + 1);
+    tokens.push_back(pointer.substr(pos + 1, next == std::string::npos ? std::string::npos : next - pos - 1));
+    pos = next == std::string::npos ? pointer.size() : next;
+  }
+  return tokens;
+}
+
+// Edit distance between two sequences: insertions and deletions cost 1, a
+// substitution sub(x, y).
+template <typename Seq, typename Sub>
+double EditDistance(const Seq& a, const Seq& b, const Sub& sub) {
+  std::vector<double> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<double>(j);
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    double diag = row[0];
+    row[0] = static_cast<double>(i);
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const double up = row[j];
+      row[j] = std::min({row[j] + 1.0, row[j - 1] + 1.0, diag + sub(a[i - 1], b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+double Levenshtein(const std::string& a, const std::string& b) {
+  return EditDistance(a, b, [](char x, char y) { return x == y ? 0.0 : 1.0; });
+}
+
+// Tokens: a substitution costs 2·(spelling distance)/(longer length).
+double TokenDistance(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  return EditDistance(a, b, [](const std::string& x, const std::string& y) {
+    const std::size_t len = std::max(x.size(), y.size());
+    return len == 0 ? 0.0 : 2.0 * Levenshtein(x, y) / static_cast<double>(len);
+  });
+}
+
+void NumericLeaves(const nlohmann::json& j, const std::string& prefix, std::vector<std::string>* out) {
+  if (j.is_number()) {
+    out->push_back(prefix);
+  } else if (j.is_object()) {
+    for (const auto& item : j.items()) {
+      NumericLeaves(item.value(), prefix + "/" + PointerToken(item.key()), out);
+    }
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) NumericLeaves(j[i], prefix + "/" + std::to_string(i), out);
+  }
+}
+
+}  // namespace
+
+std::string NearestNumericPointer(const nlohmann::json& doc, const std::string& pointer) {
+  std::vector<std::string> leaves;
+  NumericLeaves(doc, "", &leaves);
+  const std::vector<std::string> want = PointerTokens(pointer);
+  std::string best;
+  double best_d = 0.0, best_chars = 0.0;
+  for (const std::string& leaf : leaves) {
+    const double d = TokenDistance(want, PointerTokens(leaf));
+    const double chars = Levenshtein(pointer, leaf);
+    if (best.empty() || d < best_d || (d == best_d && chars < best_chars)) {
+      best = leaf;
+      best_d = d;
+      best_chars = chars;
+    }
+  }
+  return best;
 }
 
 }  // namespace scaratune

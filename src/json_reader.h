@@ -72,10 +72,20 @@ class JsonReader {
     for (std::size_t i = 0; i < N; ++i) out[i] = check(j[i], pointer + "/" + std::to_string(i));
     return out;
   }
+  // A per-joint pair: [j1, j2], or one number for both joints.
   std::array<double, 2> Pair(const nlohmann::json& j, const std::string& pointer, bool positive) const {
-    return Array<2>(j, pointer, [&](const nlohmann::json& v, const std::string& p) {
+    const auto check = [&](const nlohmann::json& v, const std::string& p) {
       return positive ? Positive(v, p) : NonNegative(v, p);
-    });
+    };
+    if (j.is_number()) {
+      const double v = check(j, pointer);
+      return {v, v};
+    }
+    if (!j.is_array() || j.size() != 2) {
+      Expected(pointer, j, std::string("a ") + (positive ? "positive" : "non-negative") +
+                               " number or an array of 2 (one per joint)");
+    }
+    return Array<2>(j, pointer, check);
   }
   // An enumeration by its name, through the FromString(name, Enum*) of its header.
   template <typename Enum>
@@ -88,5 +98,11 @@ class JsonReader {
  private:
   std::string file_;
 };
+
+// The numeric leaf of `doc` whose pointer is nearest to `pointer` (token-wise
+// edit distance, a substitution weighted by the spelling difference), e.g.
+// "/controllers/0/backstepping/k1/0" for "/controllers/0/k1/0" on a hybrid;
+// "" if `doc` has no numeric leaf.
+std::string NearestNumericPointer(const nlohmann::json& doc, const std::string& pointer);
 
 }  // namespace scaratune

@@ -143,6 +143,45 @@ std::optional<double> LastExit(const std::vector<Seg>& segs, double t_from,
 
 }  // namespace
 
+namespace internal {
+
+void TorqueActivity::AddStep(const std::function<double(double)>& tau, double a, double b) {
+  const double threshold = limit_ ? *limit_ * (1.0 - 1e-9) : 0.0;
+  const auto at_limit = [&](double t) { return std::abs(tau(t)) >= threshold; };
+  double t_prev = a, v_prev = tau(a);
+  bool in_prev = limit_ && std::abs(v_prev) >= threshold;
+  Sign(v_prev);
+  for (int i = 1; i <= kSamples; ++i) {
+    const double t = i == kSamples ? b : a + (b - a) * i / kSamples;
+    const double v = tau(t);
+    const bool in = limit_ && std::abs(v) >= threshold;
+    Sign(v);
+    if (in_prev && in) {
+      time_at_limit_ += t - t_prev;
+    } else if (in_prev != in) {
+      // Bisection: at the limit the clamped torque is flat, which stalls regula falsi.
+      double lo = t_prev, hi = t;
+      for (int it = 0; it < 48; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (at_limit(mid) == in_prev ? lo : hi) = mid;
+      }
+      const double edge = 0.5 * (lo + hi);
+      time_at_limit_ += in_prev ? edge - t_prev : t - edge;
+    }
+    t_prev = t;
+    in_prev = in;
+  }
+}
+
+void TorqueActivity::Sign(double v) {
+  if (v == 0.0) return;
+  const int s = v > 0.0 ? 1 : -1;
+  if (last_sign_ != 0 && s != last_sign_) ++sign_changes_;
+  last_sign_ = s;
+}
+
+}  // namespace internal
+
 bool MetricsOptions::IsValid(std::string* error) const {
   if (!(settling_band > 0.0 && settling_band < 1.0)) {
     *error = "settling_band must be in (0, 1)";
@@ -155,10 +194,11 @@ bool MetricsOptions::IsValid(std::string* error) const {
   return true;
 }
 
-const std::array<const char*, 12>& JointMetricNames() {
-  static const std::array<const char*, 12> names = {
-      "rise_time", "settling_time", "overshoot", "steady_state_error", "max_abs_error", "iae",
-      "ise",       "itae",          "peak_torque", "peak_deviation",   "recovery_time", "iae_after"};
+const std::array<const char*, 14>& JointMetricNames() {
+  static const std::array<const char*, 14> names = {
+      "rise_time",   "settling_time",       "overshoot",        "steady_state_error", "max_abs_error",
+      "iae",         "ise",                 "itae",             "peak_torque",        "saturation_fraction",
+      "torque_reversals", "peak_deviation", "recovery_time",    "iae_after"};
   return names;
 }
 
@@ -176,6 +216,19 @@ std::string MetricNameList() {
   return list + ", control_energy";
 }
 
+const char* MetricUnit(const std::string& name) {
+  if (name == "rise_time" || name == "settling_time" || name == "recovery_time") return "s";
+  if (name == "overshoot") return "%";
+  if (name == "steady_state_error" || name == "max_abs_error" || name == "peak_deviation") return "rad";
+  if (name == "iae" || name == "iae_after") return "rad·s";
+  if (name == "ise") return "rad²·s";
+  if (name == "itae") return "rad·s²";
+  if (name == "peak_torque") return "N·m";
+  if (name == "torque_reversals") return "1/s";
+  if (name == "control_energy") return "N²·m²·s";
+  return "";
+}
+
 std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, int joint) {
   if (name == "control_energy") return m.control_energy;
   const JointMetrics& j = m.joints[joint];
@@ -188,6 +241,8 @@ std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, 
   if (name == "ise") return j.ise;
   if (name == "itae") return j.itae;
   if (name == "peak_torque") return j.peak_torque;
+  if (name == "saturation_fraction") return j.saturation_fraction;
+  if (name == "torque_reversals") return j.torque_reversals;
   if (name == "peak_deviation") return j.peak_deviation;
   if (name == "recovery_time") return j.recovery_time;
   if (name == "iae_after") return j.iae_after;
@@ -231,6 +286,16 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
       }
     }
     jm.steady_state_error = std::abs(err(segs.back(), segs.back().t_end));
+    {
+      const auto& limit = scenario.actuator.torque_limit;
+      internal::TorqueActivity activity(limit ? std::optional<double>((*limit)[j]) : std::nullopt);
+      for (const Seg& s : segs) activity.AddStep([&](double t) { return probe.Torque(s, t)(j); }, s.t0, s.t_end);
+      const double horizon = segs.back().t_end - segs.front().t0;
+      if (horizon > 0.0) {
+        jm.saturation_fraction = activity.time_at_limit() / horizon;
+        jm.torque_reversals = static_cast<double>(activity.sign_changes()) / horizon;
+      }
+    }
 
     if (t_d) {
       if (!jm.iae_after) {  // disturbance at or after the horizon

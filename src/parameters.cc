@@ -6,6 +6,10 @@ namespace scaratune {
 
 using nlohmann::json;
 
+ParameterSpace::ParameterSpace(std::vector<ParameterOptions> parameters) : parameters_(std::move(parameters)) {
+  for (std::size_t i = 0; i < parameters_.size(); ++i) initial_unit_.push_back(ToUnit(i, parameters_[i].initial));
+}
+
 double ParameterSpace::ToUnit(std::size_t i, double value) const {
   const ParameterOptions& p = parameters_[i];
   const double u = p.scale == ParameterScale::kLog ? std::log(value / p.lower) / std::log(p.upper / p.lower)
@@ -17,7 +21,11 @@ std::vector<double> ParameterSpace::Values(const std::vector<double>& unit) cons
   std::vector<double> v(unit.size());
   for (std::size_t i = 0; i < unit.size(); ++i) {
     // Ends map exactly onto the bounds (no rounding outside them).
-    v[i] = unit[i] <= 0.0 ? parameters_[i].lower : unit[i] >= 1.0 ? parameters_[i].upper : ToValue(i, unit[i]);
+    if (unit[i] == initial_unit_[i]) {
+      v[i] = parameters_[i].initial;
+    } else {
+      v[i] = unit[i] <= 0.0 ? parameters_[i].lower : unit[i] >= 1.0 ? parameters_[i].upper : ToValue(i, unit[i]);
+    }
   }
   return v;
 }
@@ -26,6 +34,13 @@ std::vector<double> ParameterSpace::Units(const std::vector<double>& values) con
   std::vector<double> u(values.size());
   for (std::size_t i = 0; i < values.size(); ++i) u[i] = ToUnit(i, values[i]);
   return u;
+}
+
+int ParameterSpace::NearBound(std::size_t i, double value, double fraction) const {
+  const double u = ToUnit(i, value);
+  if (u <= fraction) return -1;
+  if (u >= 1.0 - fraction) return 1;
+  return 0;
 }
 
 std::vector<double> ParameterSpace::InitialValues() const {

@@ -192,11 +192,20 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   const auto objective_k = [failure_cost](std::size_t k) {
     return [k, failure_cost](const CostResult& r) { return r.failed ? failure_cost : r.objective_terms[k]; };
   };
+  // Sub-runs the study may take (the interior ones only if an anchor found a feasible point).
+  const std::size_t interior = pareto.method == ParetoMethod::kEpsilonConstraint
+                                   ? (m == 2 ? pareto.points : pareto.points * pareto.points)
+                                   : WeightLattice(m, std::max(1, pareto.points - 1)).size();
+  const std::size_t planned = m + interior;
+  const long budget = static_cast<long>(planned) * NloptEvaluationBudget(tuning);
   const auto sub_run = [&](const std::string& label, const ScalarProblem& problem) {
     const std::size_t before = records.size();
     const std::string key = "sub-run " + std::to_string(result.sub_runs.size() + 1);
-    const NloptRun run =
-        MinimizeWithNlopt(evaluator, tuning, problem, evaluator.space().InitialValues(), control, key, &records);
+    ProgressScope scope;
+    scope.phase = key + " of " + std::to_string(planned) + " (" + label + ")";
+    scope.budget = budget;
+    const NloptRun run = MinimizeWithNlopt(evaluator, tuning, problem, evaluator.space().InitialValues(), control,
+                                           key, &records, scope);
     absorb();
     result.sub_runs.push_back({{"run", label}, {"evaluations", records.size() - before}, {"reason", run.reason}});
   };

@@ -79,6 +79,7 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
               {"reference_point", result.reference_point},
               {"reference_point_source", result.reference_given ? "given" : "derived from the baseline and the front"},
               {"hypervolume", result.hypervolume},
+              {"feasible_found", !result.front.empty()},
               {"front", front},
               {"knee", result.knee},
               {"evaluations", result.evaluations},

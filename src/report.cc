@@ -1,6 +1,7 @@
 #include "scaratune/report.h"
 
 #include "scaratune/cost.h"
+#include "scaratune/tuner.h"
 #include "scaratune/tuning_report.h"
 
 #include <fcntl.h>
@@ -12,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -58,6 +60,14 @@ std::string FormatNumber(double value, const char* format) {
   char buf[48];
   std::snprintf(buf, sizeof(buf), format, value);
   return buf;
+}
+
+std::string PadTo(const std::string& text, std::size_t width, bool right) {
+  std::size_t columns = 0;
+  for (unsigned char c : text) columns += (c & 0xC0) != 0x80;  // not a continuation byte
+  if (columns >= width) return text;
+  const std::string pad(width - columns, ' ');
+  return right ? pad + text : text + pad;
 }
 
 std::string CsvName(const Study& study, const RunRecord& run) {
@@ -128,6 +138,8 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   }
   FsyncDirectory(dir);
 }
+
+std::string VersionString() { return std::string(SCARATUNE_VERSION) + " (git " + SCARATUNE_GIT_REVISION + ")"; }
 
 json Provenance(const Study& study) {
   return json{{"scaratune_version", SCARATUNE_VERSION},
@@ -204,48 +216,84 @@ std::string RunCsv(const Study& study, const RunRecord& run) {
 
 namespace {
 
-// One PNG per scenario and joint: the angle of every controller against the
-// reference; for time-varying references also the tracking error.
+std::string TimeAxis(const Study& study, bool step) {
+  if (!step) return "set xlabel 't [s]'\n";
+  return "set xlabel 't [s] (log scale: the backstepping transient lasts milliseconds)'\nset logscale x\nset xrange [" +
+         FormatNumber(study.simulation.output_step, kCsvFormat) + ":" +
+         FormatNumber(study.simulation.duration, kCsvFormat) + "]\n";
+}
+
+}  // namespace
+
+// Figures of every scenario: for tracking references the errors first, then
+// the angles against the reference (drawn first, wide and light, so it shows
+// around the curves), then the applied torques with the limit.
+std::vector<Figure> SimulationFigures(const Study& study, const std::vector<RunRecord>& runs, const std::string& dir) {
+  std::vector<Figure> figures;
+  for (std::size_t s = 0; s < study.scenarios.size(); ++s) {
+    const ScenarioOptions& scenario = study.scenarios[s];
+    const bool step = scenario.reference.type == ReferenceType::kStep;
+    std::vector<const RunRecord*> shown;
+    for (const RunRecord& r : runs) {
+      if (r.scenario == s && !r.result.solution.segments.empty()) shown.push_back(&r);
+    }
+    if (shown.empty()) continue;
+    std::vector<std::pair<char, int>> kinds;  // ('e' | 'q' | 't', joint)
+    if (!step) kinds = {{'e', 1}, {'e', 2}};
+    for (int j = 1; j <= 2; ++j) kinds.push_back({'q', j});
+    for (int j = 1; j <= 2; ++j) kinds.push_back({'t', j});
+    for (const auto& [kind, j] : kinds) {
+      const std::string js = std::to_string(j);
+      const std::string file = scenario.name + (kind == 'e' ? "_e" : kind == 'q' ? "_q" : "_tau") + js + ".png";
+      std::ostringstream gp;
+      gp << "set datafile separator ','\nset key below\nset grid\n" << TimeAxis(study, step) << "set title '"
+         << study.name << ": " << scenario.name << ", joint " << j << "' noenhanced\n";
+      std::string plots;
+      if (kind == 'e') {
+        gp << "set ylabel 'e" << js << " = q" << js << " - q" << js << "d [rad]'\n";
+      } else if (kind == 'q') {
+        gp << "set ylabel 'q" << js << " [rad]'\n";
+        plots += "'" + dir + "/" + CsvName(study, *shown[0]) + "' using 1:" + std::to_string(5 + j) +
+                 " with lines lw 7 lc rgb '#bbbbbb' title 'reference q" + js + "d', ";
+      } else {
+        gp << "set ylabel 'applied torque tau" << js << " [N m]'\n";
+        gp << "set offsets graph 0, 0, 0.06, 0.06\n";  // the limit lines off the frame
+      }
+      for (const RunRecord* r : shown) {
+        const std::string csv = "'" + dir + "/" + CsvName(study, *r) + "'";
+        const std::string label = " title '" + study.controllers[r->controller].name + "' noenhanced, ";
+        if (kind == 'e') {
+          plots += csv + " using 1:($" + std::to_string(1 + j) + "-$" + std::to_string(5 + j) + ") with lines lw 1.5" + label;
+        } else if (kind == 'q') {
+          plots += csv + " using 1:" + std::to_string(1 + j) + " with lines lw 1.5" + label;
+        } else {
+          // The peak may lie between output rows or before the first one on a log axis.
+          const std::string peak =
+              r->metrics ? " (peak |tau| " + FormatNumber(r->metrics->joints[j - 1].peak_torque, "%.4g") + " N m)" : "";
+          plots += csv + " using 1:" + std::to_string(7 + j) + " with lines lw 1.5 title '" +
+                   study.controllers[r->controller].name + peak + "' noenhanced, ";
+        }
+      }
+      if (kind == 't' && scenario.actuator.torque_limit) {
+        const std::string limit = FormatNumber((*scenario.actuator.torque_limit)[j - 1], kCsvFormat);
+        plots += limit + " with lines dt 2 lw 1.5 lc rgb '#d62728' title 'torque limit +-" + limit + " N m', -" + limit +
+                 " with lines dt 2 lw 1.5 lc rgb '#d62728' notitle, ";
+      }
+      plots.resize(plots.size() - 2);
+      gp << "plot " << plots << "\n";
+      figures.push_back({file, gp.str()});
+    }
+  }
+  return figures;
+}
+
+namespace {
+
 std::vector<std::string> WriteFigures(const Study& study, const std::vector<RunRecord>& runs, const std::string& dir,
                                       std::string* warnings) {
   std::vector<std::string> written;
-  for (std::size_t s = 0; s < study.scenarios.size(); ++s) {
-    const ScenarioOptions& scenario = study.scenarios[s];
-    const bool tracking = scenario.reference.type != ReferenceType::kStep;
-    for (int j = 1; j <= 2; ++j) {
-      for (int kind = 0; kind < (tracking ? 2 : 1); ++kind) {
-        const std::string png = scenario.name + (kind == 0 ? "_q" : "_e") + std::to_string(j) + ".png";
-        std::ostringstream gp;
-        gp << "set datafile separator ','\nset key top right\nset grid\n"
-           << (tracking ? "set xlabel 't [s]'\n"
-                        : "set xlabel 't [s] (log scale: the backstepping transient lasts milliseconds)'\n"
-                          "set logscale x\nset xrange [" + FormatNumber(study.simulation.output_step, kCsvFormat) + ":" +
-                              FormatNumber(study.simulation.duration, kCsvFormat) + "]\n")
-           << "set title '" << study.name << ": " << scenario.name << ", joint " << j << "' noenhanced\n";
-        gp << (kind == 0 ? "set ylabel 'q" + std::to_string(j) + " [rad]'\n"
-                         : "set ylabel 'e" + std::to_string(j) + " = q" + std::to_string(j) + " - q" +
-                               std::to_string(j) + "d [rad]'\n");
-        std::string plots;
-        bool first = true;
-        for (const RunRecord& r : runs) {
-          if (r.scenario != s || r.result.solution.segments.empty()) continue;
-          const std::string csv = dir + "/" + CsvName(study, r);
-          const std::string label = study.controllers[r.controller].name;
-          if (kind == 0) {
-            if (first) plots += "'" + csv + "' using 1:" + std::to_string(5 + j) + " with lines dt 2 lc 'black' title 'reference', ";
-            plots += "'" + csv + "' using 1:" + std::to_string(1 + j) + " with lines lw 1.5 title '" + label + "' noenhanced, ";
-          } else {
-            plots += "'" + csv + "' using 1:($" + std::to_string(1 + j) + "-$" + std::to_string(5 + j) +
-                     ") with lines lw 1.5 title '" + label + "' noenhanced, ";
-          }
-          first = false;
-        }
-        if (plots.empty()) continue;
-        plots.resize(plots.size() - 2);
-        gp << "plot " << plots << "\n";
-        if (RenderPng(gp.str(), dir + "/" + png, warnings)) written.push_back(dir + "/" + png);
-      }
-    }
+  for (const Figure& f : SimulationFigures(study, runs, dir)) {
+    if (RenderPng(f.commands, dir + "/" + f.file, warnings)) written.push_back(dir + "/" + f.file);
   }
   return written;
 }
@@ -268,33 +316,187 @@ std::vector<std::string> WriteSimulationOutputs(const Study& study, const std::v
   return written;
 }
 
+namespace {
+
+std::string Opt(const std::optional<double>& v, const char* fmt = "%.4g") {
+  return v ? FormatNumber(*v, fmt) : std::string("-");
+}
+
+struct Column {
+  const char* header;
+  std::function<std::string(const RunMetrics&, int joint)> value;  // joint 0-based
+};
+
+// The columns that apply to a scenario's reference (and disturbances).
+std::vector<Column> ColumnsFor(const ScenarioOptions& scenario) {
+  std::vector<Column> c;
+  const auto joint = [](double JointMetrics::*field, const char* fmt) {
+    return [field, fmt](const RunMetrics& m, int j) { return FormatNumber(m.joints[j].*field, fmt); };
+  };
+  const auto joint_opt = [](std::optional<double> JointMetrics::*field, const char* fmt) {
+    return [field, fmt](const RunMetrics& m, int j) { return Opt(m.joints[j].*field, fmt); };
+  };
+  if (scenario.reference.type == ReferenceType::kStep) {
+    c.push_back({"rise [s]", joint_opt(&JointMetrics::rise_time, "%.4g")});
+    c.push_back({"settle [s]", joint_opt(&JointMetrics::settling_time, "%.4g")});
+    c.push_back({"over [%]", joint_opt(&JointMetrics::overshoot, "%.3g")});
+    c.push_back({"e(T) [rad]", joint(&JointMetrics::steady_state_error, "%.3g")});
+    c.push_back({"IAE [rad s]", joint(&JointMetrics::iae, "%.4g")});
+  } else {
+    c.push_back({"max|e| [rad]", joint(&JointMetrics::max_abs_error, "%.3g")});
+    c.push_back({"IAE [rad s]", joint(&JointMetrics::iae, "%.4g")});
+    c.push_back({"ISE [rad2 s]", joint(&JointMetrics::ise, "%.4g")});
+    c.push_back({"e(T) [rad]", joint(&JointMetrics::steady_state_error, "%.3g")});
+  }
+  if (!scenario.disturbances.empty()) {
+    c.push_back({"peak dev [rad]", joint_opt(&JointMetrics::peak_deviation, "%.3g")});
+    c.push_back({"recov [s]", joint_opt(&JointMetrics::recovery_time, "%.4g")});
+  }
+  c.push_back({"peak tau [N m]", joint(&JointMetrics::peak_torque, "%.4g")});
+  if (scenario.actuator.torque_limit) {
+    c.push_back({"at limit [%]", [](const RunMetrics& m, int j) {
+                   return FormatNumber(100.0 * m.joints[j].saturation_fraction, "%.3g");
+                 }});
+  }
+  c.push_back({"reversals [1/s]", joint(&JointMetrics::torque_reversals, "%.4g")});
+  c.push_back({"energy [N2 m2 s]", [](const RunMetrics& m, int j) {
+                 return j == 0 ? FormatNumber(m.control_energy, "%.4g") : std::string("");
+               }});
+  return c;
+}
+
+std::string Pad(const std::string& text, std::size_t width, bool left = false) { return PadTo(text, width, !left); }
+
+}  // namespace
+
+std::string DescribeReference(const ReferenceOptions& r) {
+  const auto pair = [](const std::array<double, 2>& v) { return "[" + FormatNumber(v[0]) + ", " + FormatNumber(v[1]) + "]"; };
+  if (r.type == ReferenceType::kStep) return "step to " + pair(r.target) + " rad";
+  return "cosine qd = " + pair(r.offset) + " - " + pair(r.amplitude) + " cos(" + FormatNumber(r.omega) + " t) rad";
+}
+
+std::string DescribeScenario(const ScenarioOptions& sc) {
+  std::string out = DescribeReference(sc.reference);
+  if (sc.actuator.torque_limit) {
+    out += ", torque limit [" + FormatNumber((*sc.actuator.torque_limit)[0]) + ", " +
+           FormatNumber((*sc.actuator.torque_limit)[1]) + "] N m";
+  }
+  if (sc.actuator.sample_time) out += ", hold " + FormatNumber(*sc.actuator.sample_time) + " s";
+  if (!sc.disturbances.empty()) out += ", " + std::to_string(sc.disturbances.size()) + " disturbance(s)";
+  if (sc.plant.inertia_scale != 1.0) out += ", inertia x" + FormatNumber(sc.plant.inertia_scale);
+  const auto nonzero = [](const std::array<double, 2>& v) { return v[0] != 0.0 || v[1] != 0.0; };
+  if (nonzero(sc.plant.coulomb_friction)) {
+    out += ", Coulomb friction [" + FormatNumber(sc.plant.coulomb_friction[0]) + ", " +
+           FormatNumber(sc.plant.coulomb_friction[1]) + "] N m";
+  }
+  if (nonzero(sc.plant.viscous_friction)) {
+    out += ", viscous friction [" + FormatNumber(sc.plant.viscous_friction[0]) + ", " +
+           FormatNumber(sc.plant.viscous_friction[1]) + "] N m s";
+  }
+  return out;
+}
+
 std::string MetricsTable(const Study& study, const std::vector<RunRecord>& runs) {
   std::ostringstream out;
-  char line[512];
-  std::snprintf(line, sizeof(line), "%-12s %-14s %-9s %4s %10s %10s %9s %10s %10s %10s %10s %8s\n", "scenario",
-                "controller", "status", "jnt", "rise[s]", "settle[s]", "over[%]", "sse[rad]", "iae", "peak_tau",
-                "recov[s]", "steps");
-  out << line;
-  const auto opt = [](const std::optional<double>& v, const char* fmt) {
-    char b[32];
-    if (!v) return std::string("-");
-    std::snprintf(b, sizeof(b), fmt, *v);
-    return std::string(b);
-  };
-  for (const RunRecord& r : runs) {
-    for (int j = 0; j < 2; ++j) {
-      const JointMetrics* m = r.metrics ? &r.metrics->joints[j] : nullptr;
-      std::snprintf(line, sizeof(line), "%-12s %-14s %-9s %4d %10s %10s %9s %10s %10s %10s %10s %8ld\n",
-                    study.scenarios[r.scenario].name.c_str(), study.controllers[r.controller].name.c_str(),
-                    ToString(r.result.status), j + 1, m ? opt(m->rise_time, "%.4g").c_str() : "-",
-                    m ? opt(m->settling_time, "%.4g").c_str() : "-", m ? opt(m->overshoot, "%.3g").c_str() : "-",
-                    m ? opt(m->steady_state_error, "%.3g").c_str() : "-", m ? opt(m->iae, "%.4g").c_str() : "-",
-                    m ? opt(m->peak_torque, "%.4g").c_str() : "-", m ? opt(m->recovery_time, "%.4g").c_str() : "-",
-                    r.result.stats.accepted_steps);
-      out << line;
+  for (std::size_t s = 0; s < study.scenarios.size(); ++s) {
+    const ScenarioOptions& scenario = study.scenarios[s];
+    const std::vector<Column> columns = ColumnsFor(scenario);
+    std::size_t name_width = 10;
+    for (const RunRecord& r : runs) {
+      if (r.scenario == s) name_width = std::max(name_width, study.controllers[r.controller].name.size());
     }
+    out << "scenario " << scenario.name << ": " << DescribeScenario(scenario) << "\n";
+    out << Pad("controller", name_width, true) << "  " << Pad("status", 9, true) << " jnt";
+    for (const Column& c : columns) out << " " << Pad(c.header, std::max<std::size_t>(10, std::strlen(c.header)));
+    out << " " << Pad("steps", 8) << "\n";
+    for (const RunRecord& r : runs) {
+      if (r.scenario != s) continue;
+      for (int j = 0; j < 2; ++j) {
+        out << Pad(j == 0 ? study.controllers[r.controller].name : "", name_width, true) << "  "
+            << Pad(j == 0 ? ToString(r.result.status) : "", 9, true) << " " << Pad(std::to_string(j + 1), 3);
+        for (const Column& c : columns) {
+          out << " " << Pad(r.metrics ? c.value(*r.metrics, j) : std::string("-"),
+                            std::max<std::size_t>(10, std::strlen(c.header)));
+        }
+        out << " " << Pad(j == 0 ? std::to_string(r.result.stats.accepted_steps) : "", 8) << "\n";
+      }
+    }
+    if (s + 1 < study.scenarios.size()) out << "\n";
   }
   return out.str();
+}
+
+std::string StudySummary(const Study& study) {
+  std::ostringstream out;
+  const SimulationOptions& sim = study.simulation;
+  out << "  name " << study.name << "; horizon " << FormatNumber(sim.duration) << " s, " << ToString(sim.integrator.type)
+      << " integrator, rtol " << FormatNumber(sim.integrator.rtol) << ", atol " << FormatNumber(sim.integrator.atol)
+      << "; plant model " << ToString(study.plant.model) << ", controller model " << ToString(study.controller_model)
+      << "\n";
+  for (const ScenarioOptions& sc : study.scenarios) {
+    out << "  scenario " << sc.name << ": " << DescribeScenario(sc) << "\n";
+  }
+  for (const ControllerSpec& c : study.controllers) out << "  controller " << c.name << ": " << ToString(c.params.type) << "\n";
+  if (study.tuning) {
+    const TuningOptions& t = *study.tuning;
+    out << "  tuning: " << t.parameters.size() << " parameters, " << t.objective.size() << " objective terms, "
+        << t.constraints.size() << " constraints; " << StrategyDescription(t) << "\n";
+    for (const ParameterOptions& p : t.parameters) {
+      out << "    parameter " << p.path << " in [" << FormatNumber(p.lower) << ", " << FormatNumber(p.upper) << "] "
+          << ToString(p.scale) << ", from " << FormatNumber(p.initial) << "\n";
+    }
+    for (const MetricTerm& term : t.objective) {
+      out << "    objective " << FormatNumber(term.weight / term.scale) << " x " << TermName(study, term) << "\n";
+    }
+    for (const MetricTerm& term : t.constraints) out << "    constraint " << TermName(study, term) << BoundText(term) << "\n";
+  }
+  if (study.pareto) {
+    const ParetoOptions& p = *study.pareto;
+    out << "  pareto: " << p.objectives.size() << " objectives, " << ToString(p.method) << ", " << p.points
+        << " points per secondary objective\n";
+    for (const MetricTerm& term : p.objectives) out << "    objective " << TermName(study, term) << "\n";
+  }
+  return out.str();
+}
+
+std::string MainMetricsLine(const Study& study, std::size_t scenario, const RunMetrics& m) {
+  const ScenarioOptions& sc = study.scenarios[scenario];
+  const auto both = [&](const std::function<std::string(int)>& f) { return f(0) + " / " + f(1); };
+  std::string line;
+  if (sc.reference.type == ReferenceType::kStep) {
+    line += "settling " + both([&](int j) { return Opt(m.joints[j].settling_time); }) + " s, overshoot " +
+            both([&](int j) { return Opt(m.joints[j].overshoot, "%.3g"); }) + " %";
+  } else {
+    line += "max|e| " + both([&](int j) { return FormatNumber(m.joints[j].max_abs_error, "%.3g"); }) + " rad, IAE " +
+            both([&](int j) { return FormatNumber(m.joints[j].iae, "%.3g"); }) + " rad s";
+  }
+  line += ", peak torque " + both([&](int j) { return FormatNumber(m.joints[j].peak_torque, "%.4g"); }) + " N m";
+  if (sc.actuator.torque_limit) {
+    line += ", at limit " + both([&](int j) { return FormatNumber(100.0 * m.joints[j].saturation_fraction, "%.3g"); }) +
+            " %";
+  }
+  line += ", reversals " + both([&](int j) { return FormatNumber(m.joints[j].torque_reversals, "%.4g"); }) + " /s";
+  line += ", energy " + FormatNumber(m.control_energy, "%.4g") + " N2 m2 s";
+  return line;
+}
+
+std::string ActivityWarnings(const Study& study, std::size_t scenario, std::size_t controller, const RunMetrics& m,
+                             const std::string& what) {
+  std::string out;
+  for (int j = 0; j < 2; ++j) {
+    const JointMetrics& jm = m.joints[j];
+    const std::string run = what + study.scenarios[scenario].name + " x " + study.controllers[controller].name +
+                            ", joint " + std::to_string(j + 1) + ": ";
+    if (jm.saturation_fraction > kSaturationWarning) {
+      out += "warning: " + run + "torque at its limit " + FormatNumber(100.0 * jm.saturation_fraction, "%.3g") +
+             " % of the time (saturation_fraction " + FormatNumber(jm.saturation_fraction, "%.3g") + ")\n";
+    }
+    if (jm.torque_reversals > kReversalWarning) {
+      out += "warning: " + run + "torque changes sign " + FormatNumber(jm.torque_reversals, "%.4g") +
+             " times per second (torque_reversals; chattering)\n";
+    }
+  }
+  return out;
 }
 
 }  // namespace scaratune

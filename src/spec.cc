@@ -45,6 +45,18 @@ SpecError::SpecError(const std::string& file, const std::string& pointer, const 
 
 namespace {
 
+// The derivative-free NLopt names (GN_..., LN_..., and the wrappers), for messages.
+std::string NloptNames(bool local_only) {
+  std::string list;
+  for (int i = 0; i < NLOPT_NUM_ALGORITHMS; ++i) {
+    const std::string name = nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(i));
+    if (name.size() < 3 || name[1] == 'D') continue;  // GD_, LD_: need gradients
+    if (local_only && name.rfind("LN_", 0) != 0) continue;
+    list += (list.empty() ? "" : ", ") + name;
+  }
+  return list;
+}
+
 void ReadPlant(const JsonReader& r, const json& j, const std::string& p, PlantOptions* plant) {
   r.CheckObject(j, p, {"model", "inertia_scale", "viscous_friction", "coulomb_friction", "coulomb_velocity"});
   if (JsonReader::Has(j, "model")) plant->model = r.Choice<ModelType>(j["model"], p + "/model", "\"paper\", \"consistent\"");
@@ -152,13 +164,8 @@ void ReadScenario(const JsonReader& r, const json& j, const std::string& p, cons
   if (JsonReader::Has(j, "torque_limit")) {
     const json& t = j["torque_limit"];
     const std::string tp = p + "/torque_limit";
-    if (t.is_array()) {
-      s->actuator.torque_limit = r.Pair(t, tp, true);
-    } else {
-      if (!t.is_number()) r.Expected(tp, t, "null, a positive number or an array of 2 positive numbers");
-      const double v = r.Positive(t, tp);
-      s->actuator.torque_limit = std::array<double, 2>{v, v};
-    }
+    if (!t.is_array() && !t.is_number()) r.Expected(tp, t, "null, a positive number or an array of 2 positive numbers");
+    s->actuator.torque_limit = r.Pair(t, tp, true);
   }
   if (JsonReader::Has(j, "sample_time")) {
     s->actuator.sample_time = r.Positive(j["sample_time"], p + "/sample_time");
@@ -367,7 +374,7 @@ void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, con
     if (JsonReader::Has(j, "algorithm")) {
       o->algorithm = r.String(j["algorithm"], p + "/algorithm");
       if (nlopt_algorithm_from_string(o->algorithm.c_str()) < 0) {
-        r.Expected(p + "/algorithm", j["algorithm"], "an NLopt algorithm name such as \"GN_DIRECT_L\" or \"LN_BOBYQA\"");
+        r.Expected(p + "/algorithm", j["algorithm"], "a derivative-free NLopt algorithm: " + NloptNames(false));
       }
       const char c = o->algorithm.size() > 1 ? o->algorithm[1] : ' ';
       if (c == 'D') {
@@ -390,7 +397,7 @@ void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, con
       if (JsonReader::Has(l, "algorithm")) {
         local.algorithm = r.String(l["algorithm"], lp + "/algorithm");
         if (nlopt_algorithm_from_string(local.algorithm.c_str()) < 0 || local.algorithm.rfind("LN_", 0) != 0) {
-          r.Expected(lp + "/algorithm", l["algorithm"], "a local derivative-free NLopt algorithm (LN_...)");
+          r.Expected(lp + "/algorithm", l["algorithm"], "a local derivative-free NLopt algorithm: " + NloptNames(true));
         }
       }
       if (JsonReader::Has(l, "max_evaluations"))
@@ -477,7 +484,10 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
       // An array index beyond the range of std::size_t ("/scenarios/99999999999999999999").
     }
     if (target == nullptr || !target->is_number()) {
-      r.Expected(pp + "/path", pj["path"], "a pointer to a numeric field of the study (with defaults filled in)");
+      const std::string near = NearestNumericPointer(resolved, par.path);
+      r.Expected(pp + "/path", pj["path"],
+                 "a pointer to a numeric field of the study (with defaults filled in; `scaratune resolve` prints it)" +
+                     (near.empty() ? std::string() : "; did you mean \"" + near + "\"?"));
     }
     if (!paths.insert(par.path).second) r.Fail(pp + "/path", "parameter \"" + par.path + "\" is listed twice");
     par.initial = target->get<double>();
@@ -725,6 +735,8 @@ json ToJson(const JointMetrics& m) {
   j["ise"] = Finite(m.ise);
   j["itae"] = Finite(m.itae);
   j["peak_torque"] = Finite(m.peak_torque);
+  j["saturation_fraction"] = Finite(m.saturation_fraction);
+  j["torque_reversals"] = Finite(m.torque_reversals);
   if (m.iae_after) {
     j["peak_deviation"] = Optional(m.peak_deviation);
     j["recovery_time"] = Optional(m.recovery_time);

@@ -87,6 +87,32 @@ bool ProblemBetter(const ScalarProblem& problem, const CostResult& a, const Cost
   return problem.objective(a) < problem.objective(b);
 }
 
+// Study-wide count and best feasible objective for the progress callback,
+// shared by the phases (and parallel restarts) of one NLopt run.
+class ProgressTracker {
+ public:
+  ProgressTracker(const TuneControl& control, const ScalarProblem& problem, long done, long budget)
+      : control_(control), problem_(problem), done_(done), budget_(budget) {}
+
+  void Count(const std::string& phase, const CostResult& r) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++done_;
+    if (ProblemFeasible(problem_, r)) {
+      const double f = problem_.objective(r);
+      if (!best_ || f < *best_) best_ = f;
+    }
+    if (control_.progress) control_.progress(TuneProgress{phase, done_, budget_, best_});
+  }
+
+ private:
+  const TuneControl& control_;
+  const ScalarProblem& problem_;
+  std::mutex mutex_;
+  long done_;
+  long budget_;
+  std::optional<double> best_;
+};
+
 // Shared by the NLopt callbacks of one phase.
 struct PhaseContext {
   const Evaluator* evaluator = nullptr;
@@ -97,7 +123,8 @@ struct PhaseContext {
   bool budget_spent = false;
   nlopt_opt opt = nullptr;
   const TuneControl* control = nullptr;
-  bool report_progress = false;
+  ProgressTracker* progress = nullptr;
+  std::string phase;  // for the progress callback
   long best = -1;  // index into *records (records grow: no pointers)
   std::vector<double> last_unit;
   std::string key_prefix;  // journal keys: key_prefix + index in the phase
@@ -115,9 +142,7 @@ struct PhaseContext {
     ++used;
     const long last = static_cast<long>(records->size()) - 1;
     if (best < 0 || ProblemBetter(*problem, (*records)[last].result, (*records)[best].result)) best = last;
-    if (report_progress && control->progress) {
-      control->progress(static_cast<long>(records->size()), problem->objective((*records)[best].result));
-    }
+    progress->Count(phase, (*records)[last].result);
     if (used >= budget) {
       budget_spent = true;
       nlopt_force_stop(opt);
@@ -151,7 +176,7 @@ struct PhaseOutcome {
 PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::string& algorithm, const std::string& subsidiary, long budget,
                            const std::vector<double>& start, std::uint64_t seed, const TuneControl& control,
-                           bool report_progress, const std::string& key_prefix,
+                           ProgressTracker* progress, const std::string& phase, const std::string& key_prefix,
                            std::vector<EvaluationRecord>* records) {
   const unsigned n = static_cast<unsigned>(start.size());
   const bool constrained = !problem.constraints.empty();
@@ -176,7 +201,8 @@ PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuni
   ctx.budget = budget;
   ctx.opt = opt;
   ctx.control = &control;
-  ctx.report_progress = report_progress;
+  ctx.progress = progress;
+  ctx.phase = phase;
   ctx.key_prefix = key_prefix;
   for (long i = 0; i < static_cast<long>(records->size()); ++i) {
     if (ctx.best < 0 || ProblemBetter(problem, (*records)[i].result, (*records)[ctx.best].result)) ctx.best = i;
@@ -245,6 +271,23 @@ std::map<std::string, long> CountFailures(const std::vector<EvaluationRecord>& r
   return counts;
 }
 
+std::string StrategyDescription(const TuningOptions& tuning) {
+  const OptimizerOptions& o = tuning.optimizer;
+  if (o.library == OptimizerLibrary::kCeres) {
+    return "Levenberg-Marquardt (Ceres, at most " + std::to_string(o.max_iterations) + " iterations)";
+  }
+  const bool constrained = !tuning.constraints.empty();
+  std::string s = o.algorithm;
+  if (constrained && !TakesConstraints(o.algorithm)) s += " under AUGLAG";
+  if (constrained && o.algorithm == "AUGLAG") s += " with " + (o.local ? o.local->algorithm : std::string("LN_BOBYQA"));
+  if (constrained && TakesConstraints(o.algorithm)) s += " (takes the constraints directly)";
+  s += " (" + std::to_string(o.max_evaluations) + " evaluations";
+  if (o.restarts > 1) s += " over " + std::to_string(o.restarts) + " restarts";
+  s += ")";
+  if (o.local) s += ", then " + o.local->algorithm + " local polish (" + std::to_string(o.local->max_evaluations) + ")";
+  return s;
+}
+
 ScalarProblem TuningProblem(const TuningOptions& tuning) {
   ScalarProblem problem;
   problem.objective = [](const CostResult& r) { return r.cost; };
@@ -254,10 +297,22 @@ ScalarProblem TuningProblem(const TuningOptions& tuning) {
   return problem;
 }
 
+long NloptEvaluationBudget(const TuningOptions& tuning) {
+  const OptimizerOptions& o = tuning.optimizer;
+  const long per_start = std::max<long>(1, o.max_evaluations / o.restarts);
+  return per_start * o.restarts + (o.local ? o.local->max_evaluations : 0);
+}
+
 NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::vector<double>& start_values, const TuneControl& control,
-                           const std::string& label, std::vector<EvaluationRecord>* out) {
+                           const std::string& label, std::vector<EvaluationRecord>* out,
+                           const ProgressScope& scope) {
   const OptimizerOptions& o = tuning.optimizer;
+  ProgressTracker progress(control, problem, scope.done >= 0 ? scope.done : static_cast<long>(out->size()),
+                           scope.budget > 0 ? scope.budget : static_cast<long>(out->size()) + NloptEvaluationBudget(tuning));
+  const auto phase_name = [&](const std::string& phase) {
+    return scope.phase.empty() ? phase : scope.phase + ", " + phase;
+  };
   const std::size_t n = evaluator.space().size();
   const std::vector<double> initial_unit = evaluator.space().Units(start_values);
 
@@ -279,8 +334,11 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
   for (int r = 0; r < static_cast<int>(starts.size()); ++r) {
     try {
       const std::string phase = starts.size() > 1 ? "restart " + std::to_string(r) : std::string("main");
+      const std::string shown = starts.size() > 1
+                                    ? "restart " + std::to_string(r + 1) + " of " + std::to_string(starts.size())
+                                    : std::string("main");
       outcomes[r] = RunNloptPhase(evaluator, tuning, problem, o.algorithm, subsidiary, per_start, starts[r],
-                                  o.seed + r, control, /*report_progress=*/!parallel, label + "/" + phase + "/",
+                                  o.seed + r, control, &progress, phase_name(shown), label + "/" + phase + "/",
                                   &per_restart[r]);
     } catch (const std::exception& e) {
       outcomes[r].reason = std::string("failure: ") + e.what();
@@ -304,8 +362,8 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
     const std::vector<double> start = evaluator.space().Units(best->values);
     std::vector<EvaluationRecord> local_records;
     const PhaseOutcome local = RunNloptPhase(evaluator, tuning, problem, o.local->algorithm, "LN_BOBYQA",
-                                             o.local->max_evaluations, start, o.seed, control, true,
-                                             label + "/local/", &local_records);
+                                             o.local->max_evaluations, start, o.seed, control, &progress,
+                                             phase_name("local polish"), label + "/local/", &local_records);
     run.phases.push_back({{"phase", "local"},
                           {"algorithm", o.local->algorithm},
                           {"evaluations", local_records.size()},
@@ -337,8 +395,8 @@ void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, cons
 class RecordIterations : public ceres::IterationCallback {
  public:
   RecordIterations(const Evaluator& evaluator, const ScalarProblem& problem, const std::vector<double>& unit,
-                   const TuneControl& control, std::vector<EvaluationRecord>* records)
-      : evaluator_(evaluator), problem_(problem), unit_(unit), control_(control), records_(records) {}
+                   const TuneControl& control, long budget, std::vector<EvaluationRecord>* records)
+      : evaluator_(evaluator), problem_(problem), unit_(unit), control_(control), budget_(budget), records_(records) {}
 
   ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
     EvaluationRecord rec;
@@ -348,7 +406,12 @@ class RecordIterations : public ceres::IterationCallback {
     records_->push_back(std::move(rec));
     const long last = static_cast<long>(records_->size()) - 1;
     if (best_ < 0 || ProblemBetter(problem_, (*records_)[last].result, (*records_)[best_].result)) best_ = last;
-    if (control_.progress) control_.progress(static_cast<long>(records_->size()), (*records_)[best_].result.cost);
+    const CostResult& r = (*records_)[last].result;
+    if (ProblemFeasible(problem_, r) && (!best_feasible_ || r.cost < *best_feasible_)) best_feasible_ = r.cost;
+    if (control_.progress) {
+      control_.progress(TuneProgress{"Levenberg-Marquardt iteration " + std::to_string(records_->size() - 1),
+                                     static_cast<long>(records_->size()), budget_, best_feasible_});
+    }
     if (control_.stop && control_.stop->load()) return ceres::SOLVER_ABORT;
     return ceres::SOLVER_CONTINUE;
   }
@@ -358,8 +421,10 @@ class RecordIterations : public ceres::IterationCallback {
   const ScalarProblem& problem_;
   const std::vector<double>& unit_;
   const TuneControl& control_;
+  long budget_;
   std::vector<EvaluationRecord>* records_;
   long best_ = -1;
+  std::optional<double> best_feasible_;
 };
 
 void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
@@ -390,7 +455,9 @@ void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, cons
   options.gradient_tolerance = 0.0;
   options.logging_type = ceres::SILENT;
   const ScalarProblem tuning_problem = TuningProblem(tuning);
-  RecordIterations callback(evaluator, tuning_problem, unit, control, &records);
+  // Iteration 0, every iteration and the final point.
+  const long budget = static_cast<long>(tuning.optimizer.max_iterations) + 2;
+  RecordIterations callback(evaluator, tuning_problem, unit, control, budget, &records);
   options.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);

@@ -429,6 +429,59 @@ TEST_F(Cli, DistinctRunsNeverShareACsvFile) {
   }
 }
 
+// regress --record creates the folder of its output like every --out, and
+// records the command as it was run; the file then passes.
+TEST_F(Cli, RegressRecordCreatesItsFolderAndRecordsTheCommand) {
+  Write("good.json", kGoodStudy);
+  const CliResult r = Run("regress --record good.json --out new/deeper/r.json --rtol 1e-5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(dir_ + "/new/deeper/r.json"));
+  const json rec = json::parse(ReadText(dir_ + "/new/deeper/r.json"));
+  EXPECT_EQ(rec["command"], std::string(SCARATUNE_CLI) + " regress --record good.json --out new/deeper/r.json --rtol 1e-5");
+  EXPECT_EQ(rec["cases"][0]["spec"], "../../good.json");
+  const CliResult check = Run("regress new/deeper/r.json");
+  EXPECT_EQ(check.code, 0) << check.out << check.err;
+}
+
+// --version, resolve (every default filled in, so tuning pointers can be
+// read off it) and validate's summary.
+TEST_F(Cli, VersionResolveAndValidateSummary) {
+  const CliResult v = Run("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_EQ(v.out.rfind("scaratune ", 0), 0u) << v.out;
+  EXPECT_NE(v.out.find("(git "), std::string::npos) << v.out;
+  Write("good.json", kGoodStudy);
+  const CliResult r = Run("resolve good.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  EXPECT_EQ(doc.at(json::json_pointer("/controllers/0/backstepping/k1/0")), 1000.0);  // the paper's k1 (READING.md)
+  EXPECT_EQ(doc.at(json::json_pointer("/controllers/0/T_C")), 0.3);
+  EXPECT_EQ(doc.at(json::json_pointer("/simulation/rtol")), 1e-6);
+  const CliResult val = Run("validate good.json");
+  ASSERT_EQ(val.code, 0) << val.err;
+  EXPECT_NE(val.out.find("  scenario step: step to [1, 0.5] rad, 1 disturbance(s)"), std::string::npos) << val.out;
+  EXPECT_NE(val.out.find("  controller bs_soft: backstepping"), std::string::npos) << val.out;
+}
+
+// A saturated, chattering run: the applied-torque figures and a warning.
+TEST_F(Cli, SimulateWarnsOfSaturationAndDrawsTheTorque) {
+  Write("sat.json", R"({"name": "sat", "simulation": {"duration": 0.05, "output_step": 0.001},
+    "scenarios": [{"name": "step", "reference": {"type": "step"}, "torque_limit": 1}],
+    "controllers": [{"type": "backstepping"}]})");
+  const CliResult r = Run("simulate sat.json --out out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: step x backstepping, joint 1: torque at its limit "), std::string::npos) << r.err;
+  const json summary = json::parse(ReadText(dir_ + "/out/summary.json"));
+  const json& j1 = summary["runs"][0]["metrics"]["joints"][0];
+  EXPECT_GT(j1["saturation_fraction"].get<double>(), 0.5);
+  EXPECT_TRUE(j1["torque_reversals"].is_number());
+  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
+    for (const char* f : {"step_q1.png", "step_q2.png", "step_tau1.png", "step_tau2.png"}) {
+      EXPECT_TRUE(fs::exists(dir_ + "/out/" + f)) << f;
+    }
+  }
+}
+
 TEST_F(Cli, MissingSpecFileExitsTwo) {
   const std::string spec = dir_ + "/nowhere.json";
   const std::string out = dir_ + "/out";

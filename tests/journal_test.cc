@@ -64,6 +64,8 @@ void ExpectSame(const CostResult& a, const CostResult& b) {
       EXPECT_TRUE(SameBits(x.ise, y.ise));
       EXPECT_TRUE(SameBits(x.itae, y.itae));
       EXPECT_TRUE(SameBits(x.peak_torque, y.peak_torque));
+      EXPECT_TRUE(SameBits(x.saturation_fraction, y.saturation_fraction));
+      EXPECT_TRUE(SameBits(x.torque_reversals, y.torque_reversals));
       EXPECT_TRUE(SameBits(x.peak_deviation, y.peak_deviation));
       EXPECT_TRUE(SameBits(x.recovery_time, y.recovery_time));
       EXPECT_TRUE(SameBits(x.iae_after, y.iae_after));
@@ -118,6 +120,8 @@ CostResult SampleResult(const std::vector<double>& pool, std::size_t* next) {
       jm.ise = take();
       jm.itae = take();
       jm.peak_torque = take();
+      jm.saturation_fraction = take();
+      jm.torque_reversals = take();
       jm.peak_deviation = s == 0 ? std::nullopt : std::optional<double>(take());
       jm.recovery_time = take();
       jm.iae_after = std::nullopt;

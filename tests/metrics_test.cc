@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -319,6 +320,56 @@ TEST(MetricsAnalytic, ControlEnergyOfSaturatedTorque) {
   EXPECT_EQ(o.metrics.joints[1].peak_torque, limit[1]);
   // 1e-12 relative: Gauss quadrature of a constant is exact up to summation rounding over the steps.
   ExpectRel(o.metrics.control_energy, (limit[0] * limit[0] + limit[1] * limit[1]) * T, 1e-12, "control_energy");
+  // At the limit all the time, never changing sign (the raw law stays beyond the limit, checked above).
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_NEAR(o.metrics.joints[j].saturation_fraction, 1.0, 1e-12) << "joint " << j + 1;
+    EXPECT_EQ(o.metrics.joints[j].torque_reversals, 0.0) << "joint " << j + 1;
+  }
+}
+
+// Bang-bang by hand: tau = clamp(A sin(2π f t), ±L) over T = (n + 1/4)/f.
+// Every quarter period spends asin(L'/A)/(2π f) below L', so the share at
+// the limit is 1 − (2/π) asin(L'/A), L' the threshold; the zeros inside (0, T) are
+// k/(2f), k = 1..2n, so 2n sign changes.
+TEST(MetricsTorqueActivity, ClampedSineMatchesTheHandCount) {
+  const double A = 10.0, L = 3.0, f = 25.0;
+  const int n = 12;
+  const double T = (n + 0.25) / f;
+  const auto tau = [&](double t) { return std::clamp(A * std::sin(2.0 * M_PI * f * t), -L, L); };
+  internal::TorqueActivity activity(L);
+  const double h = 1.0 / (7.3 * f);  // steps not aligned with the period
+  for (double a = 0.0; a < T; a += h) activity.AddStep(tau, a, std::min(a + h, T));
+  // "At the limit" is |tau| ≥ L (1 − 1e-9) (metrics.h), which moves the share by ~2e-10 here.
+  EXPECT_NEAR(activity.time_at_limit() / T, 1.0 - 2.0 / M_PI * std::asin(L * (1.0 - 1e-9) / A), 1e-12);
+  EXPECT_EQ(activity.sign_changes(), 2 * n);
+  // Without a limit nothing counts as saturated; the sign changes stay.
+  internal::TorqueActivity unlimited(std::nullopt);
+  for (double a = 0.0; a < T; a += h) unlimited.AddStep(tau, a, std::min(a + h, T));
+  EXPECT_EQ(unlimited.time_at_limit(), 0.0);
+  EXPECT_EQ(unlimited.sign_changes(), 2 * n);
+}
+
+// Smooth case, closed loop: exact backstepping on the cosine of joint 1
+// (q2 ≡ 0, so C(q, dq) dq = 0), started on the reference, tracks it exactly;
+// tau = M(:, 1)(0) · ω² cos(ω t), both joints. With ω = π: no sign change
+// before t = 0.5 (0 reversals on a 0.4 s horizon), two on [0, 2] (1 per
+// second); no torque limit, so no saturation.
+TEST(MetricsTorqueActivity, ExactCosineTrackingReversesAtTheZerosOfTheAcceleration) {
+  const Gains k{50.0, 400.0};
+  ScenarioOptions s;
+  s.name = "track";
+  s.reference.type = ReferenceType::kCosine;
+  s.reference.offset = {1.0, 0.0};
+  s.reference.amplitude = {1.0, 0.0};
+  s.reference.omega = M_PI;
+  for (const auto& [T, reversals] : {std::pair<double, double>{0.4, 0.0}, {2.0, 1.0}}) {
+    SCOPED_TRACE("T = " + std::to_string(T));
+    const Outcome o = RunExact(s, Backstepping(k, k), TightOptions(T));
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_EQ(o.metrics.joints[j].saturation_fraction, 0.0) << "joint " << j + 1;
+      EXPECT_EQ(o.metrics.joints[j].torque_reversals, reversals) << "joint " << j + 1;
+    }
+  }
 }
 
 // Cosine reference, exact model, start off the reference: the error obeys the
@@ -552,9 +603,11 @@ TEST(MetricsApi, MetricValueNamesEveryField) {
     jm.ise = b + 7;
     jm.itae = b + 8;
     jm.peak_torque = b + 9;
-    jm.peak_deviation = b + 10;
-    jm.recovery_time = b + 11;
-    jm.iae_after = b + 12;
+    jm.saturation_fraction = b + 10;
+    jm.torque_reversals = b + 11;
+    jm.peak_deviation = b + 12;
+    jm.recovery_time = b + 13;
+    jm.iae_after = b + 14;
   }
   m.control_energy = 7.5;
   const auto& names = JointMetricNames();

@@ -5,6 +5,7 @@
 #include <ceres/jet.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
@@ -51,6 +52,34 @@ TEST(ParameterSpace, UnitMapsAreInverseOfEachOther) {
       const double range = std::max(std::abs(p.lower), std::abs(p.upper));
       EXPECT_NEAR(space.ToValue(i, space.ToUnit(i, v)), v, 32 * std::numeric_limits<double>::epsilon() * range);
     }
+  }
+}
+
+// The spec's point is where every optimizer starts: Values(Units(initial))
+// must give the initial values bit for bit on both scales, although the
+// plain maps do not invert each other exactly (checked first, so the test
+// holds a case where they differ).
+TEST(ParameterSpace, InitialPointRoundTripsBitForBit) {
+  std::vector<ParameterOptions> params;
+  for (double initial : {1000.0, 0.3, 200000.0, 7.0, 33.3}) {
+    ParameterOptions log = Param(10.0, 1e7, ParameterScale::kLog);
+    log.initial = initial < 10.0 ? initial * 10.0 : initial;
+    params.push_back(log);
+    ParameterOptions lin = Param(0.01, 3e5, ParameterScale::kLinear);
+    lin.initial = initial;
+    params.push_back(lin);
+  }
+  const ParameterSpace space(params);
+  bool plain_maps_differ = false;
+  for (std::size_t i = 0; i < space.size(); ++i) {
+    plain_maps_differ = plain_maps_differ || space.ToValue(i, space.ToUnit(i, space[i].initial)) != space[i].initial;
+  }
+  ASSERT_TRUE(plain_maps_differ);  // e.g. 1000 on [10, 1e7] log comes back as 999.99999999999977
+  const std::vector<double> initial = space.InitialValues();
+  const std::vector<double> back = space.Values(space.Units(initial));
+  ASSERT_EQ(back.size(), initial.size());
+  for (std::size_t i = 0; i < initial.size(); ++i) {
+    EXPECT_EQ(std::memcmp(&back[i], &initial[i], sizeof(double)), 0) << i << ": " << back[i] << " vs " << initial[i];
   }
 }
 

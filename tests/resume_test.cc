@@ -193,7 +193,7 @@ TEST_F(Resume, TuneKilledAtSeveralPointsResumesToTheUninterruptedResults) {
   const long total = LineCount(ref + "/journal.jsonl");
   ASSERT_GT(total, 300);
   const std::set<std::string> keys = JournalKeys(ref + "/journal.jsonl");
-  const std::vector<std::string> json_files{"result.json", "best_spec.json"}, text_files{"history.csv"};
+  const std::vector<std::string> json_files{"result.json", "best_spec.json"}, text_files{"history.csv", "best_gains.csv"};
 
   struct Case {
     std::string name;
@@ -226,12 +226,19 @@ TEST_F(Resume, TuneKilledAtSeveralPointsResumesToTheUninterruptedResults) {
     std::string err;
     ASSERT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 0) << err;
     // Every stored evaluation replayed, every other one evaluated once.
-    long replayed = -1, fresh = -1;
+    long replayed = -1, fresh = -1, sum = -1, results = -1;
     const std::size_t at = err.find("journal: ");
     ASSERT_NE(at, std::string::npos) << err;
-    ASSERT_EQ(std::sscanf(err.c_str() + at, "journal: %ld evaluations replayed, %ld new", &replayed, &fresh), 2) << err;
+    ASSERT_EQ(std::sscanf(err.c_str() + at,
+                          "journal: %ld replayed + %ld new = %ld evaluations (the spec's point and the %ld of the results)",
+                          &replayed, &fresh, &sum, &results),
+              4)
+        << err;
     EXPECT_EQ(replayed, stored);
     EXPECT_EQ(fresh, total - 1 - stored);
+    EXPECT_EQ(sum, replayed + fresh);
+    EXPECT_EQ(results + 1, sum);  // result.json's evaluations and the baseline
+    EXPECT_EQ(json::parse(ReadText(out + "/result.json"))["evaluations"].get<long>(), results);
     if (c.tear_last_line) EXPECT_NE(err.find("incomplete"), std::string::npos) << err;
     ExpectSameFiles(ref, out, json_files, text_files);
     EXPECT_EQ(LineCount(journal), total);

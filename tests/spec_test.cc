@@ -482,6 +482,65 @@ TEST(SpecErrors, TuningParameterPathMustNameANumber) {
   EXPECT_EQ(ParseStudy(good, kFile).tuning->parameters.at(0).initial, 0.3);  // the paper's T_C (READING.md)
 }
 
+// A pointer that names no numeric field suggests the nearest one: the
+// hybrid's gains sit one level down, under "backstepping" and "pch".
+TEST(SpecErrors, TuningPathSuggestsTheNearestNumericField) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"/controllers/0/k1/0", "/controllers/0/backstepping/k1/0"},
+      {"/controllers/0/KP/1", "/controllers/0/pch/KP/1"},
+      {"/controllers/0/TC", "/controllers/0/T_C"},
+      {"/controllers/0/backstepping/k1", "/controllers/0/backstepping/k1/0"},
+      {"/scenarios/0/reference/target/2", "/scenarios/0/reference/target/0"},
+  };
+  for (const auto& [path, suggestion] : cases) {
+    const json doc = With([&](json& d) {
+      d["tuning"] = {{"parameters", {{{"path", path}, {"lower", 0.01}, {"upper", 1.0}}}},
+                     {"objective", {{{"metric", "ise"}, {"joint", "sum"}}}}};
+    });
+    EXPECT_TRUE(FailsAt(doc, "/tuning/parameters/0/path", "did you mean \"" + suggestion + "\"?")) << path;
+  }
+}
+
+// Per-joint fields take one number for both joints wherever torque_limit does.
+TEST(SpecDefaults, PerJointFieldsTakeAScalar) {
+  const json doc = With([](json& d) {
+    d["plant"] = {{"coulomb_friction", 0.05}, {"viscous_friction", 0.2}};
+    Controller(d) = {{"type", "hybrid"},
+                     {"backstepping", {{"k1", 50}, {"k2", 400}}},
+                     {"pch", {{"KP", 1000}, {"KD", 10}}}};
+    Scenario(d)["torque_limit"] = 15;
+  });
+  const Study s = ParseStudy(doc, kFile);
+  EXPECT_EQ(s.plant.coulomb_friction, (std::array<double, 2>{0.05, 0.05}));
+  EXPECT_EQ(s.plant.viscous_friction, (std::array<double, 2>{0.2, 0.2}));
+  const ControllerParams<double>& c = s.controllers[0].params;
+  EXPECT_EQ(c.backstepping.k1, Eigen::Vector2d(50, 50));
+  EXPECT_EQ(c.backstepping.k2, Eigen::Vector2d(400, 400));
+  EXPECT_EQ(c.pch.KP, Eigen::Vector2d(1000, 1000));
+  EXPECT_EQ(c.pch.KD, Eigen::Vector2d(10, 10));
+  EXPECT_EQ(*s.scenarios[0].actuator.torque_limit, (std::array<double, 2>{15, 15}));
+  // Written out per joint, so tuning pointers reach each joint.
+  const json resolved = ResolvedJson(s);
+  EXPECT_EQ(resolved["plant"]["coulomb_friction"], json::array({0.05, 0.05}));
+  EXPECT_EQ(resolved["controllers"][0]["backstepping"]["k1"], json::array({50, 50}));
+  // The scalar obeys the same bound as each entry.
+  EXPECT_TRUE(FailsAt(With([](json& d) { d["plant"] = {{"coulomb_friction", -0.05}}; }), "/plant/coulomb_friction",
+                      "-0.05"));
+  EXPECT_TRUE(FailsAt(With([](json& d) { Controller(d)["backstepping"] = {{"k1", 0}}; }),
+                      "/controllers/0/backstepping/k1", "0"));
+}
+
+// An unknown NLopt algorithm lists the names that are accepted.
+TEST(SpecErrors, UnknownAlgorithmListsTheValidNames) {
+  const json doc = With([](json& d) {
+    d["tuning"] = {{"parameters", {{{"path", "/controllers/0/T_C"}, {"lower", 0.01}, {"upper", 1.0}}}},
+                   {"objective", {{{"metric", "ise"}, {"joint", "sum"}}}},
+                   {"optimizer", {{"algorithm", "GN_DIRECTL"}}}};
+  });
+  EXPECT_TRUE(FailsAt(doc, "/tuning/optimizer/algorithm", "GN_DIRECT_L, "));
+  EXPECT_TRUE(FailsAt(doc, "/tuning/optimizer/algorithm", "LN_BOBYQA"));
+}
+
 TEST(SpecErrors, Rk4NeedsAStepAndOnlyRk4TakesOne) {
   EXPECT_TRUE(FailsAt(With([](json& d) { d["simulation"] = {{"integrator", "rk4"}}; }), "/simulation/step", "step"));
   EXPECT_TRUE(FailsAt(With([](json& d) { d["simulation"] = {{"step", 1e-4}}; }), "/simulation/step", "rk4"));

@@ -162,6 +162,66 @@ TEST_F(TuneCli, TuneWritesTheResultFiles) {
   EXPECT_NEAR(summary["tuning_cost"]["cost"].get<double>(), best_cost, 1e-9 * best_cost);
 }
 
+// A study none of whose evaluations is feasible (a peak torque bound no
+// gain in the range meets) says so on stderr and in result.json, and exits 3.
+TEST_F(TuneCli, AllInfeasibleStudyExitsThreeAndSaysSo) {
+  json d = TuneStudy();
+  d["tuning"]["constraints"] = json::array({{{"metric", "peak_torque"}, {"joint", 2}, {"max", 1e-6}}});
+  d["tuning"]["optimizer"] = {{"algorithm", "LN_COBYLA"}, {"max_evaluations", 6}};
+  const std::string spec = Write("infeasible.json", d);
+  const CliResult r = Run("tune " + Quote(spec) + " --out out");
+  EXPECT_EQ(r.code, 3) << r.err;
+  const json res = json::parse(ReadText(dir_ + "/out/result.json"));
+  EXPECT_EQ(res["feasible_found"], false);
+  EXPECT_EQ(res["best"]["feasible"], false);
+  const long n = res["evaluations"].get<long>() + 1;
+  EXPECT_NE(r.err.find("error: no feasible point in " + std::to_string(n) + " evaluations"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("least violation "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("peak_torque [N·m] of bs on step, joint 2 = "), std::string::npos) << r.err;
+
+  // Pareto on the same block: no front, exit 3.
+  d["pareto"] = {{"objectives", json::array({{{"metric", "ise"}, {"joint", 2}}, {{"metric", "iae"}, {"joint", 2}}})},
+                 {"points", 2}};
+  d["tuning"].erase("objective");
+  const std::string pspec = Write("infeasible_pareto.json", d);
+  const CliResult p = Run("pareto " + Quote(pspec) + " --out pout --max-evaluations 3");
+  EXPECT_EQ(p.code, 3) << p.err;
+  EXPECT_NE(p.err.find("error: no feasible point in "), std::string::npos) << p.err;
+  EXPECT_EQ(json::parse(ReadText(dir_ + "/pout/pareto.json"))["feasible_found"], false);
+}
+
+// best_gains.csv: pointer, value, bounds, scale and the at-bound flag; the
+// progress lines (stderr is not a terminal here) count up to the budget.
+TEST_F(TuneCli, TuneWritesBestGainsAndProgressLines) {
+  const std::string spec = Write("tune.json", TuneStudy());
+  const CliResult r = Run("tune " + Quote(spec) + " --out out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json res = json::parse(ReadText(dir_ + "/out/result.json"));
+  EXPECT_EQ(res["feasible_found"], true);
+  const std::vector<std::string> csv = Lines(ReadText(dir_ + "/out/best_gains.csv"));
+  ASSERT_EQ(csv.size(), 2u);
+  EXPECT_EQ(csv[0], "pointer,value,lower,upper,scale,at_bound");
+  const std::vector<std::string> f = Split(csv[1], ',');
+  ASSERT_EQ(f.size(), 6u) << csv[1];
+  EXPECT_EQ(f[0], "\"/controllers/0/k1/1\"");
+  EXPECT_EQ(std::stod(f[1]), res["best"]["parameters"]["/controllers/0/k1/1"].get<double>());
+  EXPECT_EQ(f[2], "5");
+  EXPECT_EQ(f[3], "100");
+  EXPECT_EQ(f[4], "log");
+  const double u = std::log(std::stod(f[1]) / 5.0) / std::log(20.0);
+  EXPECT_EQ(f[5], u <= 0.01 ? "lower" : u >= 0.99 ? "upper" : "");
+  // One line per 10 % of the 12-evaluation budget: at 1, 2, ..., each "k/12".
+  long last = 0;
+  for (const std::string& line : Lines(r.err)) {
+    if (line.rfind("[tune] ", 0) != 0) continue;
+    const long done = std::stol(line.substr(7));
+    EXPECT_GT(done, last) << line;
+    last = done;
+    EXPECT_NE(line.find("/12 evaluations, main, best feasible cost "), std::string::npos) << line;
+  }
+  EXPECT_EQ(last, res["evaluations"].get<long>());
+}
+
 // Rejected candidates (Md not positive definite) cost failure_cost: a number
 // in result.json, never null or NaN.
 TEST_F(TuneCli, FailedCandidatesHaveNumericCosts) {
@@ -288,8 +348,8 @@ TEST_F(TuneCli, CompareShowsBothStudiesAndWritesTheDifferences) {
   const std::string b = Write("b.json", ExactStudy("cmp_b", 40.0));
   const CliResult r = Run("compare " + Quote(a) + " " + Quote(b) + " --out cmp");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("A = cmp_a"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("B = cmp_b"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("A = a.json (study cmp_a"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("B = b.json (study cmp_b"), std::string::npos) << r.out;
 
   ASSERT_TRUE(fs::exists(dir_ + "/cmp/compare.json"));
   const json cmp = json::parse(ReadText(dir_ + "/cmp/compare.json"));
@@ -335,15 +395,56 @@ TEST_F(TuneCli, CompareShowsBothStudiesAndWritesTheDifferences) {
       for (std::string w; in >> w;) c.push_back(w);
       return c;
     }();
-    if (cols.size() >= 4 && cols[0] == "ise" && cols[1] == "2") row = cols[2] == a_text && cols[3] == b_text;
+    if (cols.size() >= 8 && cols[0] == "ise" && cols[1] == "[rad²·s]" && cols[2] == "2") {
+      // A, B, B − A and the relative change in percent.
+      char rel[40];
+      std::snprintf(rel, sizeof(rel), "%+.3g", 100.0 * (ise2["b"].get<double>() - ise2["a"].get<double>()) /
+                                                   ise2["a"].get<double>());
+      row = cols[3] == a_text && cols[4] == b_text && cols[6] == rel && cols[7] == "%";
+    }
     if (row) break;
   }
-  EXPECT_TRUE(row) << "no row \"ise 2 " << a_text << " " << b_text << "\" in:\n" << r.out;
+  EXPECT_TRUE(row) << "no row \"ise [rad²·s] 2 " << a_text << " " << b_text << " ... %\" in:\n" << r.out;
 
   // The same metrics as `simulate` of each study.
   ASSERT_EQ(Run("simulate " + Quote(a) + " --out sim_a").code, 0);
   const json sa = json::parse(ReadText(dir_ + "/sim_a/summary.json"));
   EXPECT_EQ(sa["runs"][0]["metrics"]["joints"][1]["ise"], ise2["a"]);
+}
+
+// Both sides labelled by what they are: the file names by default (the
+// distinct path ends when the names are the same), or --label; q and tau
+// overlays of both sides; both tuning costs on the console.
+TEST_F(TuneCli, CompareLabelsTheSidesAndOverlaysAnglesAndTorques) {
+  fs::create_directories(dir_ + "/one");
+  fs::create_directories(dir_ + "/two");
+  json a = TuneStudy();
+  a["name"] = "same";
+  json b = a;
+  b["controllers"][0]["k1"] = {40, 40};
+  Write("one/study.json", a);
+  Write("two/study.json", b);
+  const CliResult r = Run("compare one/study.json two/study.json --out cmp");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("A = one/study.json (study same"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("B = two/study.json (study same"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("; tuning cost "), std::string::npos) << r.out;
+  const json cmp = json::parse(ReadText(dir_ + "/cmp/compare.json"));
+  EXPECT_EQ(cmp["a"]["label"], "one/study.json");
+  EXPECT_EQ(cmp["b"]["label"], "two/study.json");
+  ASSERT_TRUE(cmp["a"].contains("tuning_cost") && cmp["b"].contains("tuning_cost"));
+  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
+    for (const char* f : {"step__bs_q1.png", "step__bs_q2.png", "step__bs_tau1.png", "step__bs_tau2.png"}) {
+      EXPECT_TRUE(fs::exists(dir_ + "/cmp/" + f)) << f;
+    }
+    EXPECT_FALSE(fs::exists(dir_ + "/cmp/step__bs_e1.png"));  // a step: the error is q − 1, already in q
+  }
+  const CliResult labelled = Run("compare one/study.json two/study.json --label A=paper --label B=tuned");
+  ASSERT_EQ(labelled.code, 0) << labelled.err;
+  EXPECT_NE(labelled.out.find("A = paper (study same"), std::string::npos) << labelled.out;
+  EXPECT_NE(labelled.out.find("B = tuned (study same"), std::string::npos) << labelled.out;
+  EXPECT_EQ(Run("compare one/study.json two/study.json --label A=x --label B=x").code, 2);
+  EXPECT_EQ(Run("compare one/study.json two/study.json --label C=x").code, 2);
 }
 
 TEST_F(TuneCli, CompareWithoutOutWritesNothing) {

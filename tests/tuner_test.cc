@@ -35,6 +35,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -612,14 +613,68 @@ TEST(TunerTermination, ReasonsAreReportedAsStrings) {
     std::atomic<bool> stop{false};
     TuneControl control;
     control.stop = &stop;
-    control.progress = [&](long evaluations, double) {
-      if (evaluations >= 3) stop = true;
+    control.progress = [&](const TuneProgress& p) {
+      if (p.done >= 3) stop = true;
     };
     const TuningResult r =
         Tune(Parse(ExactStudy(2, 50.0, NloptTuning({{"algorithm", "LN_BOBYQA"}, {"max_evaluations", 50}}))), control);
     EXPECT_EQ(r.summary.termination_reason, "interrupted");
     EXPECT_EQ(r.summary.evaluations, 3);
   }
+}
+
+// A local optimizer's first evaluation is the spec's point bit for bit (log
+// scale; a start at which the plain unit-cube maps do not round-trip).
+TEST(TunerStart, FirstEvaluationIsTheSpecsPointBitForBit) {
+  const ParameterSpace plain(Parse(ExactStudy(2, 50.0, NloptTuning({}))).tuning->parameters);
+  double start = 0.0;
+  for (double k1 : {50.0, 20.0, 33.3, 7.0, 91.0, 12.5}) {
+    if (plain.ToValue(0, plain.ToUnit(0, k1)) != k1) {
+      start = k1;
+      break;
+    }
+  }
+  ASSERT_NE(start, 0.0) << "no start whose plain log round trip is inexact";
+  const TuningResult r = Tune(
+      Parse(ExactStudy(2, start, NloptTuning({{"algorithm", "LN_BOBYQA"}, {"max_evaluations", 3}}))));
+  ASSERT_FALSE(r.history.empty());
+  EXPECT_EQ(r.history[0].values, std::vector<double>{start});
+  EXPECT_EQ(r.baseline.values, std::vector<double>{start});
+  EXPECT_EQ(r.history[0].result.cost, r.baseline.result.cost);
+}
+
+// The progress callback counts every evaluation of the study once, across the
+// main phase (restarts in parallel) and the local polish, never beyond the
+// budget, and its best feasible cost is the running minimum of the history.
+TEST(TunerProgress, CountsAcrossPhasesUpToTheBudgetWithTheRunningBest) {
+  json optimizer = {{"algorithm", "GN_DIRECT_L"}, {"max_evaluations", 12}, {"restarts", 2},
+                    {"local", {{"algorithm", "LN_BOBYQA"}, {"max_evaluations", 8}}}};
+  json tuning = NloptTuning(optimizer);
+  tuning["threads"] = 2;
+  std::vector<TuneProgress> calls;
+  TuneControl control;
+  control.progress = [&](const TuneProgress& p) { calls.push_back(p); };
+  const TuningResult r = Tune(Parse(ExactStudy(2, 50.0, tuning)), control);
+  ASSERT_EQ(static_cast<long>(calls.size()), r.summary.evaluations);
+  std::vector<std::string> phases;
+  for (std::size_t i = 0; i < calls.size(); ++i) {
+    EXPECT_EQ(calls[i].done, static_cast<long>(i) + 1);
+    EXPECT_EQ(calls[i].budget, 2 * 6 + 8);  // 12 split over 2 restarts, then the polish
+    if (phases.empty() || phases.back() != calls[i].phase) phases.push_back(calls[i].phase);
+  }
+  ASSERT_FALSE(phases.empty());
+  EXPECT_EQ(phases.back(), "local polish");
+  for (std::size_t i = 0; i + 1 < phases.size(); ++i) {
+    EXPECT_TRUE(phases[i] == "restart 1 of 2" || phases[i] == "restart 2 of 2") << phases[i];
+  }
+  // The history is in the study's order (restart 1, restart 2, polish); the
+  // polish comes last in both, so the running best agrees at the end.
+  double best = std::numeric_limits<double>::infinity();
+  for (const EvaluationRecord& rec : r.history) {
+    if (rec.result.feasible && !rec.result.failed) best = std::min(best, rec.result.cost);
+  }
+  ASSERT_TRUE(calls.back().best_feasible_cost.has_value());
+  EXPECT_EQ(*calls.back().best_feasible_cost, best);
 }
 
 // best is the feasible evaluation of least cost, and never worse than the baseline.

@@ -11,6 +11,10 @@
 //   iae ∫|e_j| dt,  ise ∫e_j² dt,  itae ∫t|e_j| dt
 //   peak_torque        max_t |tau_j| of the applied torque (after saturation and
 //                      hold, without disturbances); control_energy ∫ tauᵀtau dt
+//   saturation_fraction share of [0, T] with |tau_j| at the torque limit (within
+//                      1e-9 relative; entry and exit located by bisection); 0 without a limit
+//   torque_reversals   sign changes of tau_j per second of the horizon (sampled at
+//                      9 points per step, zeros skipped)
 //   with disturbances, from the first disturbance start t_d:
 //   peak_deviation     max_{t ≥ t_d} |e_j|
 //   recovery_time      from t_d until |e_j| ≤ disturbance_band holds to the end (null if never)
@@ -18,6 +22,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -42,6 +47,8 @@ struct JointMetrics {
   double ise = 0.0;                     // rad²·s
   double itae = 0.0;                    // rad·s²
   double peak_torque = 0.0;             // N·m
+  double saturation_fraction = 0.0;     // of the horizon, in [0, 1]
+  double torque_reversals = 0.0;        // 1/s
   std::optional<double> peak_deviation;  // rad
   std::optional<double> recovery_time;   // s
   std::optional<double> iae_after;       // rad·s
@@ -54,15 +61,45 @@ struct RunMetrics {
 };
 
 // Metric names in JSON order; per-joint ones first.
-const std::array<const char*, 12>& JointMetricNames();
+const std::array<const char*, 14>& JointMetricNames();
 
 // A JointMetricNames() entry or "control_energy".
 bool IsMetricName(const std::string& name);
 // Those names, comma-separated (for messages).
 std::string MetricNameList();
 
+// Unit of a metric name for headers ("s", "%", "rad", "rad·s", "N·m", "1/s",
+// "N²·m²·s"; "" for saturation_fraction, a fraction).
+const char* MetricUnit(const std::string& name);
+
 // A named metric of joint j (0-based), or of the run ("control_energy").
 std::optional<double> MetricValue(const RunMetrics& metrics, const std::string& name, int joint);
+
+namespace internal {
+
+// Time at the torque limit and sign changes of one torque signal, fed one
+// integration step at a time (the signal is smooth within a step).
+class TorqueActivity {
+ public:
+  static constexpr int kSamples = 8;  // sub-intervals per step
+
+  explicit TorqueActivity(std::optional<double> limit) : limit_(limit) {}
+
+  // tau on the step [a, b], sampled at kSamples + 1 points.
+  void AddStep(const std::function<double(double)>& tau, double a, double b);
+  double time_at_limit() const { return time_at_limit_; }
+  long sign_changes() const { return sign_changes_; }
+
+ private:
+  void Sign(double v);
+
+  std::optional<double> limit_;
+  double time_at_limit_ = 0.0;
+  long sign_changes_ = 0;
+  int last_sign_ = 0;
+};
+
+}  // namespace internal
 
 RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
                           const MetricsOptions& options);

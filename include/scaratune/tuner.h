@@ -17,6 +17,7 @@
 #include <atomic>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,9 +55,20 @@ struct TuningResult {
 
 class Journal;
 
+// What a study tells its progress callback after each evaluation.
+struct TuneProgress {
+  // "main", "restart 2 of 4", "local polish", "sub-run 3 of 10 main", ...
+  std::string phase;
+  long done = 0;    // evaluations of the study so far (baseline excluded); never restarts between phases
+  long budget = 0;  // evaluations the whole study may take (an upper bound; 0 if unknown)
+  // Least cost (of the current sub-problem) among feasible evaluations so far; none while nothing was feasible.
+  std::optional<double> best_feasible_cost;
+};
+
 struct TuneControl {
-  // Called from the optimizer thread after each evaluation.
-  std::function<void(long evaluations, double best_cost)> progress;
+  // Called after each evaluation, never concurrently (parallel restarts call
+  // it from their threads under a lock).
+  std::function<void(const TuneProgress&)> progress;
   const std::atomic<bool>* stop = nullptr;  // set to stop the study early
   // Every evaluation goes through it (journal.h): stored results are
   // replayed, new ones appended. Null: no journal.
@@ -83,13 +95,30 @@ struct NloptRun {
   nlohmann::json phases;
 };
 
+// Where one run sits in its study, for the progress callback.
+struct ProgressScope {
+  std::string phase;  // prefix of the phase names ("sub-run 3 of 10"); "" for none
+  long done = -1;     // evaluations of the study before this run; -1: records->size()
+  long budget = 0;    // evaluations of the whole study; 0: done + this run's own budget
+};
+
+// Evaluations one MinimizeWithNlopt run of the tuning block may take: the
+// main phase (split over restarts) and the local polish.
+long NloptEvaluationBudget(const TuningOptions& tuning);
+
 // The NLopt strategy of the tuning block (restarts, AUGLAG where needed, the
 // local polish) on `problem`, from `start_values`; appends every evaluation
 // to `records` (numbered on from its size). `label` names the run in journal
 // keys ("<label>/<phase>/<index>") and must be unique within a study.
 NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::vector<double>& start_values, const TuneControl& control,
-                           const std::string& label, std::vector<EvaluationRecord>* records);
+                           const std::string& label, std::vector<EvaluationRecord>* records,
+                           const ProgressScope& scope = ProgressScope());
+
+// The NLopt strategy in words: "GN_DIRECT_L under AUGLAG (1500 evaluations),
+// then LN_COBYLA local polish (500)"; for Ceres "Levenberg-Marquardt (50
+// iterations)".
+std::string StrategyDescription(const TuningOptions& tuning);
 
 // Name of an NLopt result code ("xtol_reached", "roundoff_limited", ...).
 const char* NloptResultName(int code);

@@ -1,7 +1,9 @@
 // scaratune command line: argument parsing and exit codes only.
-//   0 success, 1 runtime failure (a file could not be written), 2 bad input.
+//   0 success, 1 runtime failure (a file could not be written), 2 bad input,
+//   3 a tune or pareto study found no feasible point.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <climits>
 #include <cmath>
@@ -27,22 +29,27 @@ namespace {
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
+constexpr int kExitNoFeasible = 3;
 
 const char* kUsage =
     "usage:\n"
     "  scaratune simulate SPEC.json --out DIR   simulate every scenario x controller\n"
-    "  scaratune validate SPEC.json             check a study file, simulate nothing\n"
-    "  scaratune tune SPEC.json --out DIR [--resume]\n"
+    "  scaratune validate SPEC.json             check a study file, simulate nothing; summarise it\n"
+    "  scaratune resolve SPEC.json              print the study with every default filled in\n"
+    "                                           (tuning pointers address this document)\n"
+    "  scaratune tune SPEC.json --out DIR [--resume] [--max-evaluations N]\n"
     "                                           run the study's tuning block; every evaluation\n"
-    "                                           goes to DIR/journal.jsonl, --resume continues it\n"
-    "  scaratune compare SPEC_A.json SPEC_B.json [--out DIR]\n"
+    "                                           goes to DIR/journal.jsonl, --resume continues it;\n"
+    "                                           exit 3 if no evaluation is feasible\n"
+    "  scaratune compare SPEC_A.json SPEC_B.json [--out DIR] [--label A=TEXT] [--label B=TEXT]\n"
     "                                           simulate both, metrics side by side\n"
-    "  scaratune pareto SPEC.json --out DIR [--resume]\n"
+    "  scaratune pareto SPEC.json --out DIR [--resume] [--max-evaluations N]\n"
     "                                           trade-off front of the study's \"pareto\" block\n"
+    "                                           (--max-evaluations caps every phase of every sub-run)\n"
     "  scaratune regress FILE.json              re-simulate and check stored metric values (exit 1 on a miss)\n"
     "  scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A]\n"
     "                                           write such a file from a spec\n"
-    "  scaratune --help\n";
+    "  scaratune --version | --help\n";
 
 int Usage(const std::string& message) {
   std::cerr << "scaratune: " << message << "\n" << kUsage;
@@ -53,7 +60,19 @@ int Validate(const std::vector<std::string>& args) {
   if (args.size() != 1) return Usage("validate takes exactly one SPEC.json");
   const scaratune::Study study = scaratune::LoadStudy(args[0]);
   std::cout << args[0] << ": ok (" << study.scenarios.size() << " scenarios x " << study.controllers.size()
-            << " controllers)\n";
+            << " controllers)\n" << scaratune::StudySummary(study);
+  return kExitOk;
+}
+
+int Resolve(const std::vector<std::string>& args) {
+  if (args.size() != 1) return Usage("resolve takes exactly one SPEC.json");
+  const scaratune::Study study = scaratune::LoadStudy(args[0]);
+  nlohmann::json doc = scaratune::ResolvedJson(study);
+  // Blocks that are not part of the pointer space, as given.
+  for (const char* block : {"tuning", "pareto", "uncertainty"}) {
+    if (study.source.contains(block)) doc[block] = study.source[block];
+  }
+  std::cout << doc.dump(2) << "\n";
   return kExitOk;
 }
 
@@ -79,6 +98,9 @@ int Simulate(const std::vector<std::string>& args) {
   scaratune::WriteSimulationOutputs(study, runs, out, &warnings);
   std::cout << study.name << "\n" << scaratune::MetricsTable(study, runs);
   for (const auto& r : runs) {
+    if (r.metrics) std::cerr << scaratune::ActivityWarnings(study, r.scenario, r.controller, *r.metrics);
+  }
+  for (const auto& r : runs) {
     if (r.result.status != scaratune::SolverStatus::kOk) {
       std::cerr << "warning: " << study.scenarios[r.scenario].name << " x " << study.controllers[r.controller].name
                 << ": " << scaratune::ToString(r.result.status) << " at t = " << r.result.t_stop << " s: "
@@ -90,6 +112,27 @@ int Simulate(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
+std::string g_command_line;  // as run, for files that record it
+
+// argv joined by spaces, an argument quoted where the shell would need it.
+std::string CommandLineOf(int argc, char** argv) {
+  std::string line;
+  for (int i = 0; i < argc; ++i) {
+    std::string a = argv[i];
+    const bool plain = !a.empty() && a.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                                         "0123456789_-./=+,:@%") == std::string::npos;
+    if (!plain) {
+      std::string q = "'";
+      for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      a = q + "'";
+    }
+    line += (i ? " " : "") + a;
+  }
+  return line;
+}
+
+std::string CommandLine() { return g_command_line; }
+
 std::atomic<bool> g_stop{false};
 std::atomic<int> g_signal{0};
 
@@ -98,12 +141,22 @@ extern "C" void OnSignal(int sig) {
   g_stop.store(true);
 }
 
-// Positional arguments, "--out DIR" and (where `resume` is given) "--resume".
+// Positional arguments, "--out DIR", (where `resume` is given) "--resume" and
+// (where `max_evaluations` is given) "--max-evaluations N".
 bool SplitArgs(const std::vector<std::string>& args, std::vector<std::string>* positional, std::string* out,
-               std::string* error, bool* resume = nullptr) {
+               std::string* error, bool* resume = nullptr, long* max_evaluations = nullptr) {
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (resume && args[i] == "--resume") {
       *resume = true;
+    } else if (max_evaluations && args[i] == "--max-evaluations") {
+      char* end = nullptr;
+      const long v = i + 1 < args.size() ? std::strtol(args[i + 1].c_str(), &end, 10) : 0;
+      if (i + 1 >= args.size() || end == args[i + 1].c_str() || *end != '\0' || v < 1) {
+        *error = "--max-evaluations needs a positive integer";
+        return false;
+      }
+      *max_evaluations = v;
+      ++i;
     } else if (args[i] == "--out") {
       if (i + 1 >= args.size()) {
         *error = "--out needs a folder";
@@ -142,10 +195,12 @@ std::unique_ptr<scaratune::Journal> OpenJournal(const std::string& command, cons
 
 // After the study: what the journal replayed and whether it is whole. False
 // if a journal line could not be written.
-bool ReportJournal(scaratune::Journal& journal, bool resume) {
+bool ReportJournal(scaratune::Journal& journal, bool resume, long evaluations) {
   journal.Sync();
   if (resume) {
-    std::cerr << "journal: " << journal.replayed() << " evaluations replayed, " << journal.appended() << " new\n";
+    std::cerr << "journal: " << journal.replayed() << " replayed + " << journal.appended() << " new = "
+              << journal.replayed() + journal.appended() << " evaluations (the spec's point and the " << evaluations
+              << " of the results)\n";
   }
   if (journal.mismatches() > 0) {
     std::cerr << "warning: " << journal.mismatches()
@@ -158,6 +213,67 @@ bool ReportJournal(scaratune::Journal& journal, bool resume) {
   return true;
 }
 
+// The progress line of tune and pareto on stderr: evaluations done of the
+// budget, the phase, the best feasible cost, the elapsed time. On a terminal
+// one line rewritten at most every 200 ms; otherwise one line per 10 % of the
+// budget.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(std::string command)
+      : command_(std::move(command)), tty_(::isatty(STDERR_FILENO) == 1), start_(std::chrono::steady_clock::now()),
+        last_(start_) {}
+
+  void operator()(const scaratune::TuneProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (tty_) {
+      if (now - last_ < std::chrono::milliseconds(200) && p.done != p.budget) return;
+    } else {
+      const long step = std::max<long>(1, p.budget / 10);
+      if (p.budget <= 0 || p.done / step <= last_tenth_) return;
+      last_tenth_ = p.done / step;
+    }
+    last_ = now;
+    shown_ = true;
+    const std::string best =
+        p.best_feasible_cost ? scaratune::FormatNumber(*p.best_feasible_cost) : std::string("none feasible yet");
+    std::fprintf(stderr, "%s[%s] %ld/%ld evaluations, %s, best feasible cost %s, %.1f s%s", tty_ ? "\r" : "",
+                 command_.c_str(), p.done, p.budget, p.phase.c_str(), best.c_str(),
+                 std::chrono::duration<double>(now - start_).count(), tty_ ? "\033[K" : "\n");
+  }
+  // Ends the terminal line.
+  void Finish() const {
+    if (tty_ && shown_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::string command_;
+  bool tty_;
+  std::chrono::steady_clock::time_point start_, last_;
+  long last_tenth_ = 0;
+  bool shown_ = false;
+};
+
+// --max-evaluations N: every phase's budget (main, local polish, Ceres
+// iterations) at most N, for quick runs of a study (scripts/study's checks).
+void CapEvaluations(long cap, scaratune::Study* study) {
+  if (cap <= 0 || !study->tuning) return;
+  scaratune::OptimizerOptions& o = study->tuning->optimizer;
+  o.max_evaluations = std::min(o.max_evaluations, cap);
+  if (o.local) o.local->max_evaluations = std::min(o.local->max_evaluations, cap);
+  o.max_iterations = std::min(o.max_iterations, cap);
+}
+
+// Warnings for the best point's runs (saturation, chattering) and, when no
+// evaluation was feasible, the message. True if a feasible point was found.
+bool ReportTuningOutcome(const scaratune::Study& study, const scaratune::TuningResult& result) {
+  for (const auto& [key, metrics] : result.best.result.metrics) {
+    std::cerr << scaratune::ActivityWarnings(study, key.first, key.second, metrics, "best point: ");
+  }
+  const std::string none = scaratune::NoFeasibleMessage(study, result);
+  if (!none.empty()) std::cerr << "error: " << none << "\n";
+  return none.empty();
+}
+
 std::string ResumeHint(const std::string& command, const std::string& spec, const std::string& out) {
   return "resume with: scaratune " + command + " " + spec + " --out " + out + " --resume";
 }
@@ -166,10 +282,12 @@ int Tune(const std::vector<std::string>& args) {
   std::vector<std::string> positional;
   std::string out, error;
   bool resume = false;
-  if (!SplitArgs(args, &positional, &out, &error, &resume)) return Usage(error);
+  long cap = 0;
+  if (!SplitArgs(args, &positional, &out, &error, &resume, &cap)) return Usage(error);
   if (positional.size() != 1) return Usage("tune takes one SPEC.json");
   if (out.empty()) return Usage("tune needs --out DIR");
-  const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  CapEvaluations(cap, &study);
   if (!study.tuning) {
     throw scaratune::SpecError(positional[0], "/tuning", "missing; tune needs a \"tuning\" block");
   }
@@ -182,20 +300,10 @@ int Tune(const std::vector<std::string>& args) {
   scaratune::TuneControl control;
   control.stop = &g_stop;
   control.journal = journal.get();
-  const bool tty = ::isatty(STDERR_FILENO) == 1;
-  const auto start = std::chrono::steady_clock::now();
-  auto last = start;
-  if (tty) {
-    control.progress = [&](long evaluations, double best) {
-      const auto now = std::chrono::steady_clock::now();
-      if (now - last < std::chrono::milliseconds(200)) return;
-      last = now;
-      std::fprintf(stderr, "\r[tune] %ld evaluations, best cost %.6g, %.1f s   ", evaluations, best,
-                   std::chrono::duration<double>(now - start).count());
-    };
-  }
+  ProgressPrinter progress("tune");
+  control.progress = [&](const scaratune::TuneProgress& p) { progress(p); };
   const scaratune::TuningResult result = scaratune::Tune(study, control);
-  if (tty) std::fprintf(stderr, "\n");
+  progress.Finish();
   const bool interrupted = g_stop.load();
   std::string warnings;
   scaratune::WriteTuningOutputs(study, result, interrupted ? "interrupted" : "complete", out, &warnings);
@@ -203,23 +311,27 @@ int Tune(const std::vector<std::string>& args) {
   std::cout << study.name << ": " << result.summary.BriefReport() << "\n"
             << scaratune::TuningTable(study, result) << "results: " << out << "/result.json, " << out
             << "/best_spec.json\n";
-  const bool journal_whole = ReportJournal(*journal, resume);
+  const bool journal_whole = ReportJournal(*journal, resume, result.summary.evaluations);
   if (interrupted) {
     std::cerr << "interrupted after " << result.summary.evaluations << " evaluations; partial results in " << out
               << "\n" << ResumeHint("tune", positional[0], out) << "\n";
     return g_signal.load() == SIGTERM ? 143 : 130;
   }
-  return journal_whole ? kExitOk : kExitFailure;
+  const bool feasible = ReportTuningOutcome(study, result);
+  if (!journal_whole) return kExitFailure;
+  return feasible ? kExitOk : kExitNoFeasible;
 }
 
 int Pareto(const std::vector<std::string>& args) {
   std::vector<std::string> positional;
   std::string out, error;
   bool resume = false;
-  if (!SplitArgs(args, &positional, &out, &error, &resume)) return Usage(error);
+  long cap = 0;
+  if (!SplitArgs(args, &positional, &out, &error, &resume, &cap)) return Usage(error);
   if (positional.size() != 1) return Usage("pareto takes one SPEC.json");
   if (out.empty()) return Usage("pareto needs --out DIR");
-  const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  CapEvaluations(cap, &study);
   if (!study.pareto) throw scaratune::SpecError(positional[0], "/pareto", "missing; pareto needs a \"pareto\" block");
   const std::unique_ptr<scaratune::Journal> journal = OpenJournal("pareto", study, out, resume);
   std::signal(SIGINT, OnSignal);
@@ -227,18 +339,28 @@ int Pareto(const std::vector<std::string>& args) {
   scaratune::TuneControl control;
   control.stop = &g_stop;
   control.journal = journal.get();
+  ProgressPrinter progress("pareto");
+  control.progress = [&](const scaratune::TuneProgress& p) { progress(p); };
   const scaratune::ParetoResult result = scaratune::RunPareto(study, control);
+  progress.Finish();
   std::string warnings;
   scaratune::WriteParetoOutputs(study, result, out, &warnings);
   std::cerr << warnings;
   std::cout << study.name << "\n" << scaratune::ParetoTable(study, result) << "results: " << out << "/pareto.json\n";
-  const bool journal_whole = ReportJournal(*journal, resume);
+  const bool journal_whole = ReportJournal(*journal, resume, result.evaluations);
   if (g_stop.load()) {
     std::cerr << "interrupted after " << result.evaluations << " evaluations in " << result.sub_runs.size()
               << " sub-runs; partial results in " << out << "\n" << ResumeHint("pareto", positional[0], out) << "\n";
     return g_signal.load() == SIGTERM ? 143 : 130;
   }
-  return journal_whole ? kExitOk : kExitFailure;
+  if (!journal_whole) return kExitFailure;
+  if (result.front.empty()) {
+    std::cerr << "error: no feasible point in " << result.evaluations + 1
+              << " evaluations (the spec's own point included): the front is empty\n"
+              << scaratune::FailureLine(result.failures, study.tuning->failure_cost);
+    return kExitNoFeasible;
+  }
+  return kExitOk;
 }
 
 int Regress(const std::vector<std::string>& args) {
@@ -268,10 +390,11 @@ int Regress(const std::vector<std::string>& args) {
     if (out.empty()) return Usage("regress --record needs --out FILE.json");
     const scaratune::Study study = scaratune::LoadStudy(positional[0]);
     const std::vector<scaratune::RunRecord> runs = scaratune::SimulateStudy(study);
-    // The spec path as seen from the regression file's folder.
+    // The spec path as seen from the regression file's folder (created like every --out).
     std::string spec = positional[0];
     const std::size_t slash = out.find_last_of('/');
     const std::string out_dir = slash == std::string::npos ? "." : out.substr(0, slash);
+    scaratune::EnsureDirectory(out_dir);
     char* real_spec = ::realpath(spec.c_str(), nullptr);
     char* real_dir = ::realpath(out_dir.c_str(), nullptr);
     if (real_spec && real_dir) {
@@ -285,9 +408,7 @@ int Regress(const std::vector<std::string>& args) {
     }
     std::free(real_spec);
     std::free(real_dir);
-    char tolerances[64];
-    std::snprintf(tolerances, sizeof(tolerances), " --rtol %g --atol %g", rtol, atol);
-    const std::string command = "build/scaratune regress --record " + positional[0] + " --out " + out + tolerances;
+    const std::string command = CommandLine();
     scaratune::WriteFileAtomic(out, scaratune::RecordRegression(study, runs, spec, rtol, atol, command).dump(2) + "\n");
     std::cout << "recorded " << runs.size() << " runs of " << positional[0] << " into " << out << "\n";
     return kExitOk;
@@ -301,15 +422,38 @@ int Regress(const std::vector<std::string>& args) {
   return misses == 0 ? kExitOk : kExitFailure;
 }
 
-int Compare(const std::vector<std::string>& args) {
-  std::vector<std::string> positional;
-  std::string out, error;
+// "--label A=TEXT" / "--label B=TEXT" out of the arguments of compare.
+bool TakeLabels(std::vector<std::string>* args, std::string* label_a, std::string* label_b, std::string* error) {
+  std::vector<std::string> rest;
+  for (std::size_t i = 0; i < args->size(); ++i) {
+    if ((*args)[i] != "--label") {
+      rest.push_back((*args)[i]);
+      continue;
+    }
+    const std::string v = i + 1 < args->size() ? (*args)[i + 1] : "";
+    if (v.size() < 3 || (v.compare(0, 2, "A=") != 0 && v.compare(0, 2, "B=") != 0)) {
+      *error = "--label needs A=TEXT or B=TEXT, got \"" + v + "\"";
+      return false;
+    }
+    (v[0] == 'A' ? *label_a : *label_b) = v.substr(2);
+    ++i;
+  }
+  *args = rest;
+  return true;
+}
+
+int Compare(const std::vector<std::string>& given) {
+  std::vector<std::string> args = given, positional;
+  std::string out, error, label_a, label_b;
+  if (!TakeLabels(&args, &label_a, &label_b, &error)) return Usage(error);
   if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
   if (positional.size() != 2) return Usage("compare takes two study files");
   const scaratune::Study a = scaratune::LoadStudy(positional[0]);
   const scaratune::Study b = scaratune::LoadStudy(positional[1]);
+  scaratune::DefaultCompareLabels(positional[0], positional[1], &label_a, &label_b);
+  if (label_a == label_b) return Usage("the two --label texts must differ, both are \"" + label_a + "\"");
   std::vector<scaratune::RunRecord> runs_a, runs_b;
-  const nlohmann::json comparison = scaratune::CompareStudies(a, b, &runs_a, &runs_b);
+  const nlohmann::json comparison = scaratune::CompareStudies(a, b, &runs_a, &runs_b, label_a, label_b);
   std::cout << scaratune::CompareTable(comparison);
   if (!out.empty()) {
     std::string warnings;
@@ -332,6 +476,12 @@ int main(int argc, char** argv) {
       std::cout << kUsage;
       return kExitOk;
     }
+    if (command == "--version") {
+      std::cout << "scaratune " << scaratune::VersionString() << "\n";
+      return kExitOk;
+    }
+    g_command_line = CommandLineOf(argc, argv);
+    if (command == "resolve") return Resolve(args);
     if (command == "simulate") return Simulate(args);
     if (command == "validate") return Validate(args);
     if (command == "tune") return Tune(args);
