@@ -57,7 +57,7 @@ TEST_F(RegressTest, RecordedFilePassesAsItIs) {
   const auto rows = RunRegression(LoadRegressionFile(WriteWith("iae", 1, 1.0, 0.0, 0.0)));
   // The simulation is deterministic: the same binary reproduces every value exactly.
   EXPECT_EQ(Misses(rows), 0);
-  EXPECT_EQ(rows.size(), 19u);  // 9 metrics per joint (no disturbance) and control_energy
+  EXPECT_EQ(rows.size(), 23u);  // 11 metrics per joint (no disturbance) and control_energy
 }
 
 TEST_F(RegressTest, PerturbationWithinTolerancePasses) {
