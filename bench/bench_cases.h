@@ -117,6 +117,9 @@ inline Accuracy Compare(const Case& c, const SimulationResult<double>& run, cons
   const RunMetrics r = ComputeMetrics(loop, ref, MetricsOptions());
   std::vector<std::pair<std::string, int>> names;
   for (const char* n : JointMetricNames()) {
+    // A count of sign changes: one change more or less of a settled torque's
+    // rounding noise is not an accuracy difference at 1e-6.
+    if (std::string(n) == "torque_reversals") continue;
     names.emplace_back(n, 0);
     names.emplace_back(n, 1);
   }

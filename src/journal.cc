@@ -20,7 +20,8 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kJournalVersion = 1;
+// 2: metrics carry saturation_fraction and torque_reversals.
+constexpr int kJournalVersion = 2;
 
 json Exact(double v) {
   if (std::isfinite(v)) return v;
@@ -202,8 +203,12 @@ Journal::Journal(const std::string& path, const std::string& command, const std:
       throw JournalError(where + ": not valid JSON (" + e.what() + "); the journal is corrupt");
     }
     if (line_number == 1) {
-      if (!j.is_object() || j.value("scaratune_journal", 0) != kJournalVersion) {
+      if (!j.is_object() || !j.contains("scaratune_journal")) {
         throw JournalError(where + ": not a scaratune journal header");
+      }
+      if (j.value("scaratune_journal", 0) != kJournalVersion) {
+        throw JournalError(where + ": journal format " + j["scaratune_journal"].dump() + ", this scaratune reads " +
+                           std::to_string(kJournalVersion) + "; run without --resume to start afresh");
       }
       if (j.value("command", std::string()) != command || j.value("study", std::string()) != fingerprint) {
         throw JournalError(path + " was written by `" + j.value("command", std::string("?")) +
