@@ -61,6 +61,14 @@ add_library(scaratune
   src/metrics.cc
   src/json_reader.cc
   src/spec.cc
+  src/spec_sensor.cc
+  src/spec_uncertainty.cc
+  src/sensor.cc
+  src/distributions.cc
+  src/uncertainty.cc
+  src/statistics.cc
+  src/robustness.cc
+  src/robustness_report.cc
   src/runs.cc
   src/report.cc
   src/parameters.cc

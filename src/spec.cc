@@ -1,6 +1,7 @@
 #include "scaratune/spec.h"
 
 #include "json_reader.h"
+#include "spec_blocks.h"
 
 #include <cmath>
 #include <cstdio>
@@ -126,7 +127,8 @@ void ReadReference(const JsonReader& r, const json& j, const std::string& p, Ref
 }
 
 void ReadScenario(const JsonReader& r, const json& j, const std::string& p, const Study& study, ScenarioOptions* s) {
-  r.CheckObject(j, p, {"name", "reference", "initial_state", "disturbances", "torque_limit", "sample_time", "plant"});
+  r.CheckObject(j, p, {"name", "reference", "initial_state", "disturbances", "torque_limit", "sample_time", "sensor",
+                       "plant"});
   if (!JsonReader::Has(j, "name")) r.Fail(p + "/name", "missing; every scenario needs a name");
   s->name = r.Name(j["name"], p + "/name");
   if (!JsonReader::Has(j, "reference")) r.Fail(p + "/reference", "missing; expected an object with a \"type\"");
@@ -172,6 +174,10 @@ void ReadScenario(const JsonReader& r, const json& j, const std::string& p, cons
     if (study.simulation.duration / *s->actuator.sample_time > 1e7) {
       r.Fail(p + "/sample_time", "sample_time " + Shown(*s->actuator.sample_time) + " gives more than 1e7 samples");
     }
+  }
+  if (JsonReader::Has(j, "sensor")) {
+    s->sensor.emplace();
+    ReadSensor(r, j["sensor"], p + "/sensor", s->actuator.sample_time, &*s->sensor);
   }
   s->plant = study.plant;
   if (JsonReader::Has(j, "plant")) ReadPlant(r, j["plant"], p + "/plant", &s->plant);
@@ -249,6 +255,7 @@ void ReadController(const JsonReader& r, const json& j, const std::string& p, Co
   c->name = JsonReader::Has(j, "name") ? r.Name(j["name"], p + "/name") : std::string(ToString(cp.type));
 }
 
+}  // namespace
 
 json PlantJson(const PlantOptions& p) {
   return json{{"model", ToString(p.model)},
@@ -257,6 +264,8 @@ json PlantJson(const PlantOptions& p) {
               {"coulomb_friction", p.coulomb_friction},
               {"coulomb_velocity", p.coulomb_velocity}};
 }
+
+namespace {
 
 bool IsTimeMetric(const std::string& m) {
   return m == "rise_time" || m == "settling_time" || m == "recovery_time";
@@ -563,7 +572,7 @@ std::string NameFromFileStem(const std::string& file) {
 Study ParseStudy(const json& doc, const std::string& file) {
   const JsonReader r(file);
   r.CheckObject(doc, "", {"version", "name", "description", "plant", "controller_model", "simulation", "metrics",
-                          "scenarios", "controllers", "tuning", "pareto"});
+                          "scenarios", "controllers", "tuning", "pareto", "uncertainty"});
   Study study;
   study.file = file;
   study.source = doc;
@@ -592,6 +601,7 @@ Study ParseStudy(const json& doc, const std::string& file) {
     ScenarioOptions s;
     const std::string p = "/scenarios/" + std::to_string(i);
     ReadScenario(r, scenarios[i], p, study, &s);
+    if (s.sensor) s.sensor->scenario_index = i;
     if (!scenario_names.insert(s.name).second) r.Fail(p + "/name", "duplicate scenario name \"" + s.name + "\"");
     study.scenarios.push_back(s);
   }
@@ -610,6 +620,7 @@ Study ParseStudy(const json& doc, const std::string& file) {
     }
     study.controllers.push_back(c);
   }
+  if (JsonReader::Has(doc, "uncertainty")) ReadUncertainty(r, doc["uncertainty"], "/uncertainty", &study);
   if (JsonReader::Has(doc, "tuning")) ReadTuning(r, doc["tuning"], "/tuning", &study, JsonReader::Has(doc, "pareto"));
   if (JsonReader::Has(doc, "pareto")) ReadPareto(r, doc["pareto"], "/pareto", &study);
   return study;
@@ -663,6 +674,7 @@ json ResolvedJson(const Study& study) {
     sj["disturbances"] = dist;
     sj["torque_limit"] = s.actuator.torque_limit ? json(*s.actuator.torque_limit) : json(nullptr);
     sj["sample_time"] = s.actuator.sample_time ? json(*s.actuator.sample_time) : json(nullptr);
+    if (s.sensor) sj["sensor"] = SensorJson(*s.sensor);
     // Overrides stay partial, so that a pointer into /plant still reaches every scenario.
     const json& src = study.source;
     if (src.contains("scenarios") && src["scenarios"].is_array() && i < src["scenarios"].size() &&

@@ -16,6 +16,7 @@
 #include "scaratune/integrator.h"
 #include "scaratune/model.h"
 #include "scaratune/reference.h"
+#include "scaratune/sensor.h"
 
 namespace scaratune {
 
@@ -33,6 +34,7 @@ struct ScenarioOptions {
   std::array<double, 4> initial_state{0, 0, 0, 0};  // q1, q2, dq1, dq2
   std::vector<Disturbance> disturbances;
   ActuatorOptions actuator;
+  std::optional<SensorOptions> sensor;  // needs actuator.sample_time
   PlantOptions plant;  // with the scenario's overrides applied
 };
 
@@ -204,6 +206,8 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
   const std::vector<double> breaks = Breakpoints(scenario, ControllerValues(controller), options.duration);
   const bool use_beta = controller.type == ControllerType::kHybrid && controller.beta.has_value();
   const double sample_time = scenario.actuator.sample_time.value_or(0.0);
+  std::optional<Sensor<T>> sensor;
+  if (scenario.sensor && sample_time > 0.0) sensor.emplace(*scenario.sensor, sample_time);
 
   Vec4<T> x;
   for (int i = 0; i < 4; ++i) x(i) = T(scenario.initial_state[i]);
@@ -224,7 +228,7 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
     if (sample_time > 0.0) {
       const double k = std::round(t / sample_time);
       if (std::abs(t - k * sample_time) <= 1e-9 * std::max(1.0, t) || !mode.holding) {
-        mode.held_tau = loop.SaturatedControl(t, x, mode.t1);
+        mode.held_tau = loop.SaturatedControl(t, sensor ? sensor->Measure(std::lround(k), x) : x, mode.t1);
         mode.holding = true;
       }
     }

@@ -13,6 +13,7 @@
 #include "scaratune/metrics.h"
 #include "scaratune/simulator.h"
 #include "scaratune/tuning_options.h"
+#include "scaratune/uncertainty_options.h"
 
 namespace scaratune {
 
@@ -44,11 +45,13 @@ struct Study {
   std::vector<ControllerSpec> controllers;
   std::optional<TuningOptions> tuning;
   std::optional<ParetoOptions> pareto;  // needs `tuning` for parameters and optimizer
+  std::optional<UncertaintyOptions> uncertainty;
   nlohmann::json source;  // the document as read
 };
 
 // The study with every default written out, in the layout of the input
-// (scenario plant overrides stay partial), without "tuning": tuning
+// (scenario plant overrides stay partial), without "tuning", "pareto" and
+// "uncertainty": tuning and uncertain
 // parameters are JSON pointers into this document.
 nlohmann::json ResolvedJson(const Study& study);
 

@@ -20,6 +20,7 @@
 #include "scaratune/report.h"
 #include "scaratune/pareto_report.h"
 #include "scaratune/regress.h"
+#include "scaratune/robustness_report.h"
 #include "scaratune/spec.h"
 #include "scaratune/tuner.h"
 #include "scaratune/tuning_report.h"
@@ -46,6 +47,11 @@ const char* kUsage =
     "  scaratune pareto SPEC.json --out DIR [--resume] [--max-evaluations N]\n"
     "                                           trade-off front of the study's \"pareto\" block\n"
     "                                           (--max-evaluations caps every phase of every sub-run)\n"
+    "  scaratune robustness SPEC.json --out DIR [--threads N]\n"
+    "                                           every run over the study's \"uncertainty\" samples\n"
+    "  scaratune compare ROBUSTNESS_A.json ROBUSTNESS_B.json [--out DIR]\n"
+    "                                           two robustness results side by side\n"
+    "  (simulate, tune, pareto and robustness take --threads N: 0 = all cores, the default)\n"
     "  scaratune regress FILE.json              re-simulate and check stored metric values (exit 1 on a miss)\n"
     "  scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A]\n"
     "                                           write such a file from a spec\n"
@@ -54,6 +60,25 @@ const char* kUsage =
 int Usage(const std::string& message) {
   std::cerr << "scaratune: " << message << "\n" << kUsage;
   return kExitUsage;
+}
+
+// Removes "--threads N" from args; N in [0, 256] (0 = all cores), -1 if absent.
+bool TakeThreads(std::vector<std::string>* args, int* threads, std::string* error) {
+  *threads = -1;
+  for (std::size_t i = 0; i < args->size(); ++i) {
+    if ((*args)[i] != "--threads") continue;
+    char* end = nullptr;
+    const std::string value = i + 1 < args->size() ? (*args)[i + 1] : "";
+    const long v = std::strtol(value.c_str(), &end, 10);
+    if (value.empty() || *end != '\0' || v < 0 || v > 256) {
+      *error = "--threads needs a whole number of threads in [0, 256], got \"" + value + "\"";
+      return false;
+    }
+    *threads = static_cast<int>(v);
+    args->erase(args->begin() + static_cast<long>(i), args->begin() + static_cast<long>(i) + 2);
+    --i;
+  }
+  return true;
 }
 
 int Validate(const std::vector<std::string>& args) {
@@ -76,8 +101,10 @@ int Resolve(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
-int Simulate(const std::vector<std::string>& args) {
-  std::string spec, out;
+int Simulate(std::vector<std::string> args) {
+  std::string spec, out, threads_error;
+  int threads = -1;
+  if (!TakeThreads(&args, &threads, &threads_error)) return Usage(threads_error);
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--out") {
       if (i + 1 >= args.size()) return Usage("--out needs a folder");
@@ -93,7 +120,7 @@ int Simulate(const std::vector<std::string>& args) {
   if (spec.empty()) return Usage("simulate needs a SPEC.json");
   if (out.empty()) return Usage("simulate needs --out DIR");
   const scaratune::Study study = scaratune::LoadStudy(spec);
-  const std::vector<scaratune::RunRecord> runs = scaratune::SimulateStudy(study);
+  const std::vector<scaratune::RunRecord> runs = scaratune::SimulateStudy(study, std::max(threads, 0));
   std::string warnings;
   scaratune::WriteSimulationOutputs(study, runs, out, &warnings);
   std::cout << study.name << "\n" << scaratune::MetricsTable(study, runs);
@@ -278,11 +305,13 @@ std::string ResumeHint(const std::string& command, const std::string& spec, cons
   return "resume with: scaratune " + command + " " + spec + " --out " + out + " --resume";
 }
 
-int Tune(const std::vector<std::string>& args) {
+int Tune(std::vector<std::string> args) {
   std::vector<std::string> positional;
   std::string out, error;
   bool resume = false;
   long cap = 0;
+  int threads = -1;
+  if (!TakeThreads(&args, &threads, &error)) return Usage(error);
   if (!SplitArgs(args, &positional, &out, &error, &resume, &cap)) return Usage(error);
   if (positional.size() != 1) return Usage("tune takes one SPEC.json");
   if (out.empty()) return Usage("tune needs --out DIR");
@@ -291,6 +320,7 @@ int Tune(const std::vector<std::string>& args) {
   if (!study.tuning) {
     throw scaratune::SpecError(positional[0], "/tuning", "missing; tune needs a \"tuning\" block");
   }
+  if (threads >= 0) study.tuning->threads = threads;
   if (study.tuning->objective.empty()) {
     throw scaratune::SpecError(positional[0], "/tuning/objective", "missing; tune needs objective terms");
   }
@@ -322,17 +352,20 @@ int Tune(const std::vector<std::string>& args) {
   return feasible ? kExitOk : kExitNoFeasible;
 }
 
-int Pareto(const std::vector<std::string>& args) {
+int Pareto(std::vector<std::string> args) {
   std::vector<std::string> positional;
   std::string out, error;
   bool resume = false;
   long cap = 0;
+  int threads = -1;
+  if (!TakeThreads(&args, &threads, &error)) return Usage(error);
   if (!SplitArgs(args, &positional, &out, &error, &resume, &cap)) return Usage(error);
   if (positional.size() != 1) return Usage("pareto takes one SPEC.json");
   if (out.empty()) return Usage("pareto needs --out DIR");
   scaratune::Study study = scaratune::LoadStudy(positional[0]);
   CapEvaluations(cap, &study);
   if (!study.pareto) throw scaratune::SpecError(positional[0], "/pareto", "missing; pareto needs a \"pareto\" block");
+  if (threads >= 0) study.tuning->threads = threads;
   const std::unique_ptr<scaratune::Journal> journal = OpenJournal("pareto", study, out, resume);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -422,6 +455,56 @@ int Regress(const std::vector<std::string>& args) {
   return misses == 0 ? kExitOk : kExitFailure;
 }
 
+int CompareRobustness(const nlohmann::json& a, const nlohmann::json& b, const std::string& out) {
+  const nlohmann::json comparison = scaratune::CompareRobustness(a, b);
+  std::cout << scaratune::CompareRobustnessTable(comparison);
+  if (!out.empty()) {
+    scaratune::EnsureDirectory(out);
+    scaratune::WriteFileAtomic(out + "/compare.json", comparison.dump(2) + "\n");
+    std::cout << "comparison: " << out << "/compare.json\n";
+  }
+  return kExitOk;
+}
+
+int Robustness(std::vector<std::string> args) {
+  std::vector<std::string> positional;
+  std::string out, error;
+  int threads = -1;
+  if (!TakeThreads(&args, &threads, &error)) return Usage(error);
+  if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
+  if (positional.size() != 1) return Usage("robustness takes one SPEC.json");
+  if (out.empty()) return Usage("robustness needs --out DIR");
+  const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  if (!study.uncertainty) {
+    throw scaratune::SpecError(positional[0], "/uncertainty", "missing; robustness needs an \"uncertainty\" block");
+  }
+  const scaratune::SampleSet samples(study);
+  scaratune::RobustnessOptions options;
+  options.threads = std::max(threads, 0);
+  const bool tty = ::isatty(STDERR_FILENO) == 1;
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  if (tty) {
+    options.progress = [&](long done, long total) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::milliseconds(200) && done < total) return;
+      last = now;
+      std::fprintf(stderr, "\r[robustness] %ld / %ld simulations, %.1f s   ", done, total,
+                   std::chrono::duration<double>(now - start).count());
+    };
+  }
+  const scaratune::RobustnessResult result = scaratune::RunRobustness(study, samples, options);
+  if (tty) std::fprintf(stderr, "\n");
+  std::string warnings;
+  scaratune::WriteRobustnessOutputs(study, samples, result, out, &warnings);
+  std::cerr << warnings;
+  const nlohmann::json doc = scaratune::RobustnessJson(study, samples, result);
+  std::cout << study.name << ": " << result.simulations << " simulations in "
+            << scaratune::FormatNumber(result.wall_time_s, "%.3g") << " s\n"
+            << scaratune::RobustnessTable(doc) << "results: " << out << "/robustness.json, " << out << "/samples.csv\n";
+  return kExitOk;
+}
+
 // "--label A=TEXT" / "--label B=TEXT" out of the arguments of compare.
 bool TakeLabels(std::vector<std::string>* args, std::string* label_a, std::string* label_b, std::string* error) {
   std::vector<std::string> rest;
@@ -448,6 +531,12 @@ int Compare(const std::vector<std::string>& given) {
   if (!TakeLabels(&args, &label_a, &label_b, &error)) return Usage(error);
   if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
   if (positional.size() != 2) return Usage("compare takes two study files");
+  nlohmann::json robust_a, robust_b;
+  const bool robust = scaratune::ReadRobustnessResult(positional[0], &robust_a);
+  if (scaratune::ReadRobustnessResult(positional[1], &robust_b) != robust) {
+    return Usage("compare takes two study files or two robustness.json results, not one of each");
+  }
+  if (robust) return CompareRobustness(robust_a, robust_b, out);
   const scaratune::Study a = scaratune::LoadStudy(positional[0]);
   const scaratune::Study b = scaratune::LoadStudy(positional[1]);
   scaratune::DefaultCompareLabels(positional[0], positional[1], &label_a, &label_b);
@@ -488,6 +577,7 @@ int main(int argc, char** argv) {
     if (command == "compare") return Compare(args);
     if (command == "pareto") return Pareto(args);
     if (command == "regress") return Regress(args);
+    if (command == "robustness") return Robustness(args);
     return Usage("unknown command \"" + command + "\"");
   } catch (const scaratune::SpecError& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -1,0 +1,34 @@
+#include "spec_blocks.h"
+
+namespace scaratune {
+
+using nlohmann::json;
+
+void ReadSensor(const JsonReader& r, const json& j, const std::string& p, const std::optional<double>& sample_time,
+                SensorOptions* s) {
+  r.CheckObject(j, p, {"noise_std", "velocity_noise_std", "resolution", "velocity", "delay", "seed"});
+  if (!sample_time) {
+    r.Fail(p, "a sensor belongs to a sampled controller: the scenario needs a \"sample_time\"");
+  }
+  if (JsonReader::Has(j, "noise_std")) s->noise_std = r.Pair(j["noise_std"], p + "/noise_std", false);
+  if (JsonReader::Has(j, "velocity_noise_std"))
+    s->velocity_noise_std = r.Pair(j["velocity_noise_std"], p + "/velocity_noise_std", false);
+  if (JsonReader::Has(j, "resolution")) s->resolution = r.Pair(j["resolution"], p + "/resolution", false);
+  if (JsonReader::Has(j, "velocity"))
+    s->velocity = r.Choice<VelocitySource>(j["velocity"], p + "/velocity", "\"measured\", \"difference\"");
+  if (JsonReader::Has(j, "delay")) s->delay = static_cast<int>(r.Integer(j["delay"], p + "/delay", 0, 100000));
+  if (JsonReader::Has(j, "seed")) s->seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", 0, 4294967295L));
+  std::string error;
+  if (!s->IsValid(&error)) r.Fail(p, error);
+}
+
+json SensorJson(const SensorOptions& s) {
+  return json{{"noise_std", s.noise_std},
+              {"velocity_noise_std", s.velocity_noise_std},
+              {"resolution", s.resolution},
+              {"velocity", ToString(s.velocity)},
+              {"delay", s.delay},
+              {"seed", s.seed}};
+}
+
+}  // namespace scaratune
