@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <map>
+#include <sstream>
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
@@ -103,8 +104,14 @@ TEST(Robustness, LhsEstimatesTheMeanWithLessSpreadThanRandomSampling) {
     }
   }
   const double sd_lhs = Summarize(means["lhs"]).std, sd_random = Summarize(means["random"]).std;
-  RecordProperty("sd_lhs", std::to_string(sd_lhs));
-  RecordProperty("sd_random", std::to_string(sd_random));
+  const auto shown = [](double v) {
+    std::ostringstream out;
+    out.precision(3);
+    out << v;
+    return out.str();
+  };
+  RecordProperty("sd_lhs", shown(sd_lhs));
+  RecordProperty("sd_random", shown(sd_random));
   // For a near-affine metric LHS's error is O(N^-3/2) against random's N^-1/2.
   EXPECT_LT(sd_lhs, 0.2 * sd_random) << "lhs " << sd_lhs << ", random " << sd_random;
 }
@@ -188,6 +195,10 @@ TEST_F(RobustnessCli, BadInputExitsTwoNamingThePointer) {
   EXPECT_FALSE(std::filesystem::exists(dir_ + "/out"));
   Write("noisy.json", NoisyStudy().dump());
   EXPECT_EQ(Run("robustness noisy.json --out out --threads -1").code, 2);
+  EXPECT_EQ(Run("robustness noisy.json --out out --max-samples 0").code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/out"));
+  ASSERT_EQ(Run("robustness noisy.json --out small --max-samples 2").code, 0);
+  EXPECT_EQ(json::parse(scaratune_test::ReadText(dir_ + "/small/robustness.json"))["samples"], 2);
   EXPECT_EQ(Run("simulate noisy.json --out out --threads x").code, 2);
 }
 

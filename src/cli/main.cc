@@ -47,7 +47,7 @@ const char* kUsage =
     "  scaratune pareto SPEC.json --out DIR [--resume] [--max-evaluations N]\n"
     "                                           trade-off front of the study's \"pareto\" block\n"
     "                                           (--max-evaluations caps every phase of every sub-run)\n"
-    "  scaratune robustness SPEC.json --out DIR [--threads N]\n"
+    "  scaratune robustness SPEC.json --out DIR [--threads N] [--max-samples N]\n"
     "                                           every run over the study's \"uncertainty\" samples\n"
     "  scaratune compare ROBUSTNESS_A.json ROBUSTNESS_B.json [--out DIR]\n"
     "                                           two robustness results side by side\n"
@@ -62,22 +62,31 @@ int Usage(const std::string& message) {
   return kExitUsage;
 }
 
-// Removes "--threads N" from args; N in [0, 256] (0 = all cores), -1 if absent.
-bool TakeThreads(std::vector<std::string>* args, int* threads, std::string* error) {
-  *threads = -1;
+// Removes "NAME N" from args; N a whole number in [lo, hi]; *value stays as it was if absent.
+bool TakeInteger(std::vector<std::string>* args, const std::string& name, long lo, long hi, long* value,
+                 std::string* error) {
   for (std::size_t i = 0; i < args->size(); ++i) {
-    if ((*args)[i] != "--threads") continue;
+    if ((*args)[i] != name) continue;
     char* end = nullptr;
-    const std::string value = i + 1 < args->size() ? (*args)[i + 1] : "";
-    const long v = std::strtol(value.c_str(), &end, 10);
-    if (value.empty() || *end != '\0' || v < 0 || v > 256) {
-      *error = "--threads needs a whole number of threads in [0, 256], got \"" + value + "\"";
+    const std::string given = i + 1 < args->size() ? (*args)[i + 1] : "";
+    const long v = std::strtol(given.c_str(), &end, 10);
+    if (given.empty() || *end != '\0' || v < lo || v > hi) {
+      *error = name + " needs a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got \"" +
+               given + "\"";
       return false;
     }
-    *threads = static_cast<int>(v);
+    *value = v;
     args->erase(args->begin() + static_cast<long>(i), args->begin() + static_cast<long>(i) + 2);
     --i;
   }
+  return true;
+}
+
+// Removes "--threads N" from args; N in [0, 256] (0 = all cores), -1 if absent.
+bool TakeThreads(std::vector<std::string>* args, int* threads, std::string* error) {
+  long v = -1;
+  if (!TakeInteger(args, "--threads", 0, 256, &v, error)) return false;
+  *threads = static_cast<int>(v);
   return true;
 }
 
@@ -470,14 +479,18 @@ int Robustness(std::vector<std::string> args) {
   std::vector<std::string> positional;
   std::string out, error;
   int threads = -1;
+  long max_samples = 0;
   if (!TakeThreads(&args, &threads, &error)) return Usage(error);
+  if (!TakeInteger(&args, "--max-samples", 1, 1000000, &max_samples, &error)) return Usage(error);
   if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
   if (positional.size() != 1) return Usage("robustness takes one SPEC.json");
   if (out.empty()) return Usage("robustness needs --out DIR");
-  const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  scaratune::Study study = scaratune::LoadStudy(positional[0]);
   if (!study.uncertainty) {
     throw scaratune::SpecError(positional[0], "/uncertainty", "missing; robustness needs an \"uncertainty\" block");
   }
+  // A smaller plan of the same kind and seed, for a quick look.
+  if (max_samples > 0) study.uncertainty->samples = std::min(study.uncertainty->samples, max_samples);
   const scaratune::SampleSet samples(study);
   scaratune::RobustnessOptions options;
   options.threads = std::max(threads, 0);
