@@ -45,6 +45,7 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(NLopt 2.7 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(Pagmo 2.18 REQUIRED)
 
 execute_process(COMMAND git rev-parse --short HEAD
                 WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
@@ -69,11 +70,13 @@ add_library(scaratune
   src/statistics.cc
   src/robustness.cc
   src/robustness_report.cc
+  src/spec_optimizer.cc
   src/runs.cc
   src/report.cc
   src/parameters.cc
   src/cost.cc
   src/tuner.cc
+  src/pagmo_backend.cc
   src/pareto.cc
   src/pareto_report.cc
   src/regress.cc
@@ -97,7 +100,7 @@ target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>
 target_compile_definitions(scaratune PUBLIC
   "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
 target_link_libraries(scaratune PUBLIC
-  Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+  Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Pagmo::pagmo)
 
 add_executable(scaratune_cli src/cli/main.cc)
 set_target_properties(scaratune_cli PROPERTIES OUTPUT_NAME scaratune)

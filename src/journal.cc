@@ -344,4 +344,29 @@ CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const
   return result;
 }
 
+std::vector<CostResult> JournaledEvaluateBatch(const Evaluator& evaluator, Journal* journal,
+                                               const std::vector<std::string>& keys,
+                                               const std::vector<std::vector<double>>& batch, int threads) {
+  std::vector<CostResult> out(batch.size());
+  std::vector<std::size_t> misses;
+  std::vector<std::vector<double>> todo;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    if (journal) {
+      if (std::optional<CostResult> stored = journal->Lookup(keys[i], batch[i])) {
+        out[i] = *std::move(stored);
+        continue;
+      }
+    }
+    misses.push_back(i);
+    todo.push_back(batch[i]);
+  }
+  if (todo.empty()) return out;
+  std::vector<CostResult> fresh = evaluator.EvaluateBatch(todo, threads);
+  for (std::size_t k = 0; k < misses.size(); ++k) {
+    out[misses[k]] = std::move(fresh[k]);
+    if (journal) journal->Append(keys[misses[k]], batch[misses[k]], out[misses[k]]);
+  }
+  return out;
+}
+
 }  // namespace scaratune

@@ -1,6 +1,7 @@
 #include "scaratune/pareto.h"
 
 #include "scaratune/journal.h"
+#include "scaratune/pagmo_backend.h"
 
 #include <algorithm>
 #include <chrono>
@@ -211,9 +212,27 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   };
   const auto interrupted = [&]() { return control.stop && control.stop->load(); };
 
+  const bool population_method =
+      pareto.method != ParetoMethod::kEpsilonConstraint && pareto.method != ParetoMethod::kWeightedSum;
+  PopulationRun population_run;
+  if (population_method) {
+    // One pagmo run on all objectives; its every feasible evaluation enters the archive.
+    VectorProblem problem;
+    for (std::size_t k = 0; k < m; ++k) problem.objectives.push_back(objective_k(k));
+    problem.constraints = tuning_constraints;
+    population_run = MinimizeWithPagmo(evaluator, tuning, problem, evaluator.space().InitialValues(), control,
+                                       std::string("pareto/") + ToString(pareto.method), &records);
+    absorb();
+    result.sub_runs.push_back({{"run", ToString(pareto.method)},
+                               {"evaluations", records.size()},
+                               {"reason", population_run.reason},
+                               {"message", population_run.message},
+                               {"details", population_run.details}});
+  }
+
   // Anchors: each objective alone.
   std::vector<double> lo(m, std::numeric_limits<double>::infinity()), hi(m, -std::numeric_limits<double>::infinity());
-  for (std::size_t k = 0; k < m && !interrupted(); ++k) {
+  for (std::size_t k = 0; k < m && !interrupted() && !population_method; ++k) {
     ScalarProblem p;
     p.objective = objective_k(k);
     p.constraints = tuning_constraints;
@@ -230,7 +249,7 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
     if (std::isfinite(lo[k]) && hi[k] > lo[k]) range[k] = hi[k] - lo[k];
   }
 
-  if (!archive.front().empty()) {
+  if (!archive.front().empty() && !population_method) {
     if (pareto.method == ParetoMethod::kEpsilonConstraint) {
       // Interior levels of each secondary objective (the anchors hold the ends).
       std::vector<std::vector<double>> levels;
@@ -295,6 +314,19 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
     result.reference_point = DerivedReferencePoint(f, base);
   }
   result.hypervolume = Hypervolume(f, result.reference_point);
+  if (population_method) {
+    // The hypervolume of the archive after each generation, at the final reference point.
+    ParetoArchive so_far;
+    std::size_t next = 0;
+    json& generations = result.sub_runs[0]["details"]["generations"];
+    for (std::size_t g = 0; g < population_run.generation_ends.size() && g < generations.size(); ++g) {
+      for (; next < population_run.generation_ends[g]; ++next) so_far.Insert(records[next]);
+      std::vector<std::vector<double>> points;
+      for (const EvaluationRecord& e : so_far.front()) points.push_back(e.result.objective_terms);
+      generations[g]["hypervolume"] = Hypervolume(points, result.reference_point);
+      generations[g]["front_points"] = points.size();
+    }
+  }
   result.knee = KneeIndex(f);
   result.evaluations = static_cast<long>(records.size());
   result.failures = CountFailures(records);

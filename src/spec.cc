@@ -2,6 +2,7 @@
 
 #include "json_reader.h"
 #include "spec_blocks.h"
+#include "spec_optimizer.h"
 
 #include <cmath>
 #include <cstdio>
@@ -365,7 +366,8 @@ MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, co
   return t;
 }
 
-void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, const Study& study, OptimizerOptions* o) {
+void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, const Study& study,
+                   const std::string& pagmo_method, OptimizerOptions* o) {
   if (!j.is_object()) r.Expected(p, j, "an object");
   if (JsonReader::Has(j, "library")) {
     const std::string lib = r.String(j["library"], p + "/library");
@@ -373,11 +375,15 @@ void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, con
       o->library = OptimizerLibrary::kNlopt;
     } else if (lib == "ceres") {
       o->library = OptimizerLibrary::kCeres;
+    } else if (lib == "pagmo") {
+      o->library = OptimizerLibrary::kPagmo;
     } else {
-      r.Expected(p + "/library", j["library"], "\"nlopt\" or \"ceres\"");
+      r.Expected(p + "/library", j["library"], "\"nlopt\", \"ceres\" or \"pagmo\"");
     }
   }
-  if (o->library == OptimizerLibrary::kNlopt) {
+  if (o->library == OptimizerLibrary::kPagmo) {
+    ReadPagmoOptimizer(r, j, p, pagmo_method, &o->pagmo);
+  } else if (o->library == OptimizerLibrary::kNlopt) {
     r.CheckObject(j, p, {"library", "algorithm", "max_evaluations", "max_time", "xtol_rel", "ftol_rel", "ftol_abs",
                          "seed", "restarts", "local"});
     if (JsonReader::Has(j, "algorithm")) {
@@ -446,7 +452,8 @@ void ReadPareto(const JsonReader& r, const json& j, const std::string& p, Study*
     o.objectives.push_back(ReadTerm(r, j["objectives"][i], p + "/objectives/" + std::to_string(i), *study, false));
   }
   if (JsonReader::Has(j, "method")) {
-    o.method = r.Choice<ParetoMethod>(j["method"], p + "/method", "\"epsilon_constraint\", \"weighted_sum\"");
+    o.method = r.Choice<ParetoMethod>(j["method"], p + "/method",
+                                      "\"epsilon_constraint\", \"weighted_sum\", " + PagmoAlgorithmList(true));
   }
   if (JsonReader::Has(j, "points")) o.points = static_cast<int>(r.Integer(j["points"], p + "/points", 2, 1000));
   if (JsonReader::Has(j, "reference_point")) {
@@ -459,13 +466,21 @@ void ReadPareto(const JsonReader& r, const json& j, const std::string& p, Study*
     o.reference_point = ref;
   }
   if (!study->tuning) r.Fail("/tuning", "missing; a pareto study takes its parameters and optimizer from \"tuning\"");
-  if (study->tuning->optimizer.library != OptimizerLibrary::kNlopt) {
-    r.Fail("/tuning/optimizer/library", "pareto studies use the NLopt backend");
+  const bool population_method = o.method != ParetoMethod::kEpsilonConstraint && o.method != ParetoMethod::kWeightedSum;
+  const OptimizerLibrary library = study->tuning->optimizer.library;
+  if (population_method && library != OptimizerLibrary::kPagmo) {
+    r.Fail("/tuning/optimizer/library", std::string("the pareto method \"") + ToString(o.method) +
+                                            "\" needs \"library\": \"pagmo\" (population, generations, seed)");
+  }
+  if (!population_method && library != OptimizerLibrary::kNlopt) {
+    r.Fail("/tuning/optimizer/library", std::string("the pareto method \"") + ToString(o.method) +
+                                            "\" uses the NLopt backend");
   }
   study->pareto = o;
 }
 
-void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study* study, bool objective_optional) {
+void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study* study, bool objective_optional,
+                const std::string& pagmo_method) {
   r.CheckObject(j, p, {"parameters", "objective", "constraints", "optimizer", "threads", "failure_cost"});
   TuningOptions t;
   const json resolved = ResolvedJson(*study);
@@ -530,7 +545,7 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
       t.constraints.push_back(ReadTerm(r, j["constraints"][i], p + "/constraints/" + std::to_string(i), *study, true));
     }
   }
-  if (JsonReader::Has(j, "optimizer")) ReadOptimizer(r, j["optimizer"], p + "/optimizer", *study, &t.optimizer);
+  if (JsonReader::Has(j, "optimizer")) ReadOptimizer(r, j["optimizer"], p + "/optimizer", *study, pagmo_method, &t.optimizer);
   if (t.optimizer.library == OptimizerLibrary::kCeres) {
     if (!t.constraints.empty()) r.Fail(p + "/constraints", "the Ceres backend takes bounds only, no constraints");
     if (t.optimizer.residual_scenarios.empty()) {
@@ -621,8 +636,11 @@ Study ParseStudy(const json& doc, const std::string& file) {
     study.controllers.push_back(c);
   }
   if (JsonReader::Has(doc, "uncertainty")) ReadUncertainty(r, doc["uncertainty"], "/uncertainty", &study);
-  if (JsonReader::Has(doc, "tuning")) ReadTuning(r, doc["tuning"], "/tuning", &study, JsonReader::Has(doc, "pareto"));
+  if (JsonReader::Has(doc, "tuning")) {
+    ReadTuning(r, doc["tuning"], "/tuning", &study, JsonReader::Has(doc, "pareto"), PagmoParetoMethod(doc));
+  }
   if (JsonReader::Has(doc, "pareto")) ReadPareto(r, doc["pareto"], "/pareto", &study);
+  CheckPagmoStudy(r, doc, study);
   return study;
 }
 
@@ -711,17 +729,29 @@ bool FromString(const std::string& name, ParameterScale* scale) {
 }
 
 const char* ToString(ParetoMethod method) {
-  return method == ParetoMethod::kWeightedSum ? "weighted_sum" : "epsilon_constraint";
+  switch (method) {
+    case ParetoMethod::kWeightedSum:
+      return "weighted_sum";
+    case ParetoMethod::kNsga2:
+      return "nsga2";
+    case ParetoMethod::kMoead:
+      return "moead";
+    case ParetoMethod::kNspso:
+      return "nspso";
+    case ParetoMethod::kEpsilonConstraint:
+      break;
+  }
+  return "epsilon_constraint";
 }
 bool FromString(const std::string& name, ParetoMethod* method) {
-  if (name == "epsilon_constraint") {
-    *method = ParetoMethod::kEpsilonConstraint;
-  } else if (name == "weighted_sum") {
-    *method = ParetoMethod::kWeightedSum;
-  } else {
-    return false;
+  for (ParetoMethod m : {ParetoMethod::kEpsilonConstraint, ParetoMethod::kWeightedSum, ParetoMethod::kNsga2,
+                         ParetoMethod::kMoead, ParetoMethod::kNspso}) {
+    if (name == ToString(m)) {
+      *method = m;
+      return true;
+    }
   }
-  return true;
+  return false;
 }
 
 const char* ToString(Aggregate aggregate) { return aggregate == Aggregate::kWorst ? "worst" : "mean"; }

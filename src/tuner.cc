@@ -1,6 +1,7 @@
 #include "scaratune/tuner.h"
 
 #include "scaratune/journal.h"
+#include "scaratune/pagmo_backend.h"
 #include "scaratune/residuals.h"
 
 #include <algorithm>
@@ -498,7 +499,17 @@ TuningResult Tune(const Study& study, const TuneControl& control) {
   result.summary.threads = tuning.threads > 0 ? tuning.threads : omp_get_max_threads();
   result.baseline.values = evaluator.space().InitialValues();
   result.baseline.result = JournaledEvaluate(evaluator, control.journal, "tune/baseline/0", result.baseline.values);
-  if (tuning.optimizer.library == OptimizerLibrary::kCeres) {
+  if (tuning.optimizer.library == OptimizerLibrary::kPagmo) {
+    result.summary.library = "pagmo";
+    result.summary.algorithm = ToString(tuning.optimizer.pagmo.algorithm);
+    const ScalarProblem scalar = TuningProblem(tuning);
+    const VectorProblem problem{{scalar.objective}, scalar.constraints};
+    const PopulationRun run = MinimizeWithPagmo(evaluator, tuning, problem, evaluator.space().InitialValues(), control,
+                                                "tune", &result.history);
+    result.summary.termination_reason = run.reason;
+    result.summary.message = run.message;
+    result.summary.details = run.details;
+  } else if (tuning.optimizer.library == OptimizerLibrary::kCeres) {
     result.summary.library = "ceres";
     result.summary.algorithm = "LEVENBERG_MARQUARDT";
     TuneWithCeres(evaluator, tuning, control, &result);

@@ -38,6 +38,16 @@ json ToJson(const OptimizerOptions& o, const TuningOptions& t) {
   if (o.library == OptimizerLibrary::kCeres) {
     j = {{"library", "ceres"}, {"max_iterations", o.max_iterations}, {"sample_step", o.sample_step},
          {"torque_weight", o.torque_weight}};
+  } else if (o.library == OptimizerLibrary::kPagmo) {
+    const PagmoOptions& pg = o.pagmo;
+    j = {{"library", "pagmo"}, {"algorithm", ToString(pg.algorithm)}, {"population", pg.population},
+         {"generations", pg.generations}, {"seed", pg.seed}};
+    for (const PagmoOption& option : pg.options) j[option.name] = option.value;
+    if (pg.algorithm == PagmoAlgorithm::kMoead) {
+      j["weight_generation"] = pg.weight_generation;
+      j["decomposition"] = pg.decomposition;
+    }
+    if (pg.algorithm == PagmoAlgorithm::kNspso) j["diversity_mechanism"] = pg.diversity_mechanism;
   } else {
     j = {{"library", "nlopt"}, {"algorithm", o.algorithm}, {"max_evaluations", o.max_evaluations},
          {"seed", o.seed}, {"restarts", o.restarts}};

@@ -110,6 +110,31 @@ json ParetoStudy() {
   return d;
 }
 
+// The same study searched by pagmo: pso_gen (one batch per generation) or
+// sade (one candidate at a time), under the overshoot constraint.
+json PagmoTuneStudy(int threads, const std::string& algorithm) {
+  json d = BaseStudy("resume_pagmo", threads);
+  d["tuning"]["objective"] = ObjectiveTerms();
+  d["tuning"]["optimizer"] = {{"library", "pagmo"}, {"algorithm", algorithm}, {"population", 16},
+                              {"generations", 12}, {"seed", 4}};
+  return d;
+}
+
+json PagmoParetoStudy() {
+  json d = ParetoStudy();
+  d["name"] = "resume_pagmo_pareto";
+  d["tuning"]["optimizer"] = {{"library", "pagmo"}, {"population", 12}, {"generations", 10}, {"seed", 5}};
+  d["pareto"]["method"] = "nsga2";
+  return d;
+}
+
+// The journal's lines after its header (the header names the spec, which differs in `threads`).
+std::vector<std::string> JournalEntries(const std::string& path) {
+  std::vector<std::string> lines = Lines(ReadText(path));
+  if (!lines.empty()) lines.erase(lines.begin());
+  return lines;
+}
+
 class Resume : public scaratune_test::TempDirTest {
  protected:
   std::string Write(const std::string& name, const json& doc) { return TempDirTest::Write(name, doc.dump(2)); }
@@ -350,6 +375,58 @@ TEST_F(Resume, ResultsAreTheSameOnOneAndTwoThreadsRunTwiceEach) {
   }
   EXPECT_EQ(one["optimizer"]["threads_used"], 1);
   EXPECT_EQ(two["optimizer"]["threads_used"], 2);
+}
+
+TEST_F(Resume, PagmoResultsAreIdenticalOnOneAndTwoThreads) {
+  for (const std::string algorithm : {"pso_gen", "sade"}) {
+    SCOPED_TRACE(algorithm);
+    std::vector<std::string> outs;
+    for (int threads : {1, 2}) {
+      const std::string spec = Write(algorithm + std::to_string(threads) + ".json", PagmoTuneStudy(threads, algorithm));
+      outs.push_back(dir_ + "/" + algorithm + std::to_string(threads));
+      ASSERT_EQ(RunToEnd({"tune", spec, "--out", outs.back()}), 0);
+    }
+    EXPECT_EQ(ReadText(outs[0] + "/history.csv"), ReadText(outs[1] + "/history.csv"));
+    // Batches are journaled in candidate order: the same lines in the same order.
+    EXPECT_EQ(JournalEntries(outs[0] + "/journal.jsonl"), JournalEntries(outs[1] + "/journal.jsonl"));
+    const json one = json::parse(ReadText(outs[0] + "/result.json")), two = json::parse(ReadText(outs[1] + "/result.json"));
+    for (const char* key : {"baseline", "best", "history", "evaluations", "termination", "details", "failed_evaluations"}) {
+      EXPECT_EQ(one[key], two[key]) << key;
+    }
+    EXPECT_EQ(one["evaluations"], 16 * 13);
+    EXPECT_EQ(two["optimizer"]["threads_used"], 2);
+  }
+}
+
+TEST_F(Resume, PagmoKilledMidGenerationResumesToTheUninterruptedResults) {
+  for (const std::string algorithm : {"pso_gen", "sade"}) {
+    SCOPED_TRACE(algorithm);
+    const std::string spec = Write(algorithm + ".json", PagmoTuneStudy(2, algorithm));
+    const std::string ref = dir_ + "/ref_" + algorithm, out = dir_ + "/out_" + algorithm;
+    ASSERT_EQ(RunToEnd({"tune", spec, "--out", ref}), 0);
+    const long total = LineCount(ref + "/journal.jsonl");
+    // Header, baseline, then 13 generations of 16: a kill once 3.5 generations
+    // are on disk lands inside generation 4 (pso_gen appends a generation at
+    // its end, sade one candidate at a time).
+    EXPECT_EQ(SignalAt({"tune", spec, "--out", out}, out + "/journal.jsonl", 2 + 16 * 3 + 8, SIGKILL), -SIGKILL);
+    std::string err;
+    EXPECT_EQ(SignalAt({"tune", spec, "--out", out, "--resume"}, out + "/journal.jsonl", total - 40, SIGINT, &err), 130);
+    EXPECT_EQ(json::parse(ReadText(out + "/result.json"))["status"], "interrupted");
+    ASSERT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 0) << err;
+    ExpectSameFiles(ref, out, {"result.json", "best_spec.json"}, {"history.csv", "journal.jsonl"});
+  }
+}
+
+TEST_F(Resume, PagmoParetoKilledAndResumedGivesTheUninterruptedFront) {
+  const std::string spec = Write("pareto.json", PagmoParetoStudy());
+  const std::string ref = dir_ + "/reference", out = dir_ + "/out";
+  ASSERT_EQ(RunToEnd({"pareto", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  EXPECT_EQ(total, 2 + 12 * 11);
+  EXPECT_EQ(SignalAt({"pareto", spec, "--out", out}, out + "/journal.jsonl", total / 2, SIGKILL), -SIGKILL);
+  std::string err;
+  ASSERT_EQ(RunToEnd({"pareto", spec, "--out", out, "--resume"}, &err), 0) << err;
+  ExpectSameFiles(ref, out, {"pareto.json"}, {"front.csv", "journal.jsonl"});
 }
 
 }  // namespace

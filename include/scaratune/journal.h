@@ -106,4 +106,11 @@ class Journal {
 CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const std::string& key,
                              const std::vector<double>& values, bool parallel_runs = true);
 
+// The batch form: each key is looked up, the misses are evaluated as one
+// Evaluator::EvaluateBatch on `threads` and appended in batch order once the
+// batch is done, so the journal's lines do not depend on the thread count.
+std::vector<CostResult> JournaledEvaluateBatch(const Evaluator& evaluator, Journal* journal,
+                                               const std::vector<std::string>& keys,
+                                               const std::vector<std::vector<double>>& batch, int threads);
+
 }  // namespace scaratune

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "scaratune/pagmo_options.h"
+
 namespace scaratune {
 
 enum class ParameterScale { kLinear, kLog };
@@ -43,7 +45,7 @@ struct MetricTerm {
   std::optional<double> min;  // constraints only: value ≥ min
 };
 
-enum class OptimizerLibrary { kNlopt, kCeres };
+enum class OptimizerLibrary { kNlopt, kCeres, kPagmo };
 
 struct NloptLocalOptions {
   std::string algorithm = "LN_BOBYQA";
@@ -68,9 +70,13 @@ struct OptimizerOptions {
   double torque_weight = 0.0;   // weight of the sampled torque residuals
   std::vector<std::size_t> residual_scenarios;
   std::size_t residual_controller = 0;
+  // pagmo (pagmo_options.h)
+  PagmoOptions pagmo;
 };
 
-enum class ParetoMethod { kEpsilonConstraint, kWeightedSum };
+// kNsga2, kMoead, kNspso: one pagmo population run (pagmo_backend.h) with the
+// population, generations and seed of tuning.optimizer.
+enum class ParetoMethod { kEpsilonConstraint, kWeightedSum, kNsga2, kMoead, kNspso };
 const char* ToString(ParetoMethod method);
 bool FromString(const std::string& name, ParetoMethod* method);
 
