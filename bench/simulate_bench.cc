@@ -23,6 +23,8 @@
 #include <ceres/jet.h>
 
 #include "bench_cases.h"
+#include "scaratune/cost.h"
+#include "scaratune/spec.h"
 #ifdef SCARATUNE_HAVE_CVODE
 #include "cvode_integrator.h"
 #endif
@@ -142,6 +144,32 @@ void BM_Batch256(benchmark::State& state) {
   }
   state.counters["sims_per_s"] =
       benchmark::Counter(256.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+// One pagmo generation: 64 candidates of the hybrid unit step tuning study
+// (paper gains, rtol 1e-6, objective ITAE; T_C and k1 varied) through
+// Evaluator::EvaluateBatch, as the pagmo backend hands it a generation.
+void BM_Generation64(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  static const scaratune::Study study = scaratune::ParseStudy(nlohmann::json::parse(R"({
+      "name": "hybrid_step_generation",
+      "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 1]}}],
+      "controllers": [{"name": "hybrid", "type": "hybrid"}],
+      "tuning": {"parameters": [{"path": "/controllers/0/T_C", "lower": 0.01, "upper": 1.0},
+                                {"path": "/controllers/0/backstepping/k1/0", "lower": 100, "upper": 5000, "scale": "log"},
+                                {"path": "/controllers/0/backstepping/k1/1", "lower": 100, "upper": 5000, "scale": "log"}],
+                 "objective": [{"metric": "itae", "joint": "sum"}]}})"), "bench");
+  static const scaratune::Evaluator evaluator(study);
+  std::vector<std::vector<double>> batch;
+  for (int i = 0; i < 64; ++i) {
+    batch.push_back({0.05 + 0.55 * (i % 8) / 7.0, 500.0 + 100.0 * (i / 8), 500.0 + 100.0 * (i / 8)});
+  }
+  for (auto _ : state) {
+    std::vector<scaratune::CostResult> r = evaluator.EvaluateBatch(batch, threads);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["candidates_per_s"] =
+      benchmark::Counter(64.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 // A trivially parallel arithmetic loop on the same threads: 256 independent
@@ -270,6 +298,16 @@ void PrintSummary(const SummaryReporter& rep) {
     std::printf("| trivial FP loop | %.1f | %.1f | %.2f |\n", l1->ms, l2->ms, sl);
     std::printf("| batch speed-up / trivial speed-up | | | %.2f |\n", sb / sl);
   }
+  const auto* g1 = rep.Find("BM_Generation64/threads:1/real_time");
+  const auto* g2 = rep.Find("BM_Generation64/threads:2/real_time");
+  if (g1 && g2 && l1 && l2) {
+    const double sg = g1->ms / g2->ms, sl = l1->ms / l2->ms;
+    std::printf("\n| one generation, 64 candidates (EvaluateBatch) | 1 thread [ms] | 2 threads [ms] | speed-up |\n"
+                "|---|---|---|---|\n");
+    std::printf("| hybrid unit step, ITAE | %.1f | %.1f | %.2f |\n", g1->ms, g2->ms, sg);
+    std::printf("| trivial FP loop | %.1f | %.1f | %.2f |\n", l1->ms, l2->ms, sl);
+    std::printf("| generation speed-up / trivial speed-up | | | %.2f |\n", sg / sl);
+  }
   std::printf("\n| horizon [s] | hybrid step [ms] (steps) | hybrid tracking [ms] (steps) |\n|---|---|---|\n");
   for (int h : {1, 2, 4, 8}) {
     const auto* s = rep.Find("BM_Horizon/hybrid_step/" + std::to_string(h));
@@ -303,6 +341,8 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark(("BM_Jet/" + c.name).c_str(), BM_Jet, c.name)->Unit(benchmark::kMillisecond);
   }
   benchmark::RegisterBenchmark("BM_Batch256", BM_Batch256)
+      ->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_Generation64", BM_Generation64)
       ->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_TrivialLoop", BM_TrivialLoop)
       ->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);

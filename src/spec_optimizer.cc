@@ -198,7 +198,7 @@ void ReadPagmoOptimizer(const JsonReader& r, const json& j, const std::string& p
     FromString(default_algorithm, &o->algorithm);
   }
   const std::string name = ToString(o->algorithm);
-  if (JsonReader::Has(j, "population")) o->population = r.Integer(j["population"], p + "/population", 1, 10000);
+  if (JsonReader::Has(j, "population")) o->population = r.Integer(j["population"], p + "/population", 1, 1000);
   if (o->population < MinimumPopulation(o->algorithm)) {
     r.Fail(p + "/population", name + " needs a population of at least " + std::to_string(MinimumPopulation(o->algorithm)) +
                                   ", got " + std::to_string(o->population));

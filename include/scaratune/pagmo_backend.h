@@ -13,15 +13,14 @@
 // The initial population is the spec's point (the baseline) plus
 // population − 1 random points drawn from our seed; then `generations`
 // generations. pagmo's own stopping tests (ftol, xtol) are off, so the budget
-// is exactly the population times the generations plus the initial one
-// (gaco: its kernel is refilled from the population each generation).
+// is exactly population · (generations + 1) evaluations.
 //
 // Constraints: gaco takes them natively; every other algorithm sees the
 // feasibility rule (Deb): a feasible candidate keeps its objectives, an
-// infeasible one gets failure_cost + V/(1 + V) · failure_cost/2 in every
-// objective (V = Σ max(0, g_i), so any feasible point with objectives below
-// failure_cost ranks first and infeasible ones rank by violation), a failed
-// one 2 · failure_cost.
+// infeasible one gets B_k (1 + ½ V/(1 + V)) in objective k (V = Σ max(0, g_i)),
+// a failed one 2 B_k, with B_k = max(failure_cost, 2 · the largest |f_k| of a
+// feasible evaluation so far, this batch included): feasible ranks first,
+// infeasible ones by total violation.
 //
 // Journal keys: "<label>/gen <g>/<i>": generation g (0 = the initial
 // population) and the candidate's index in the order pagmo asked for it, so

@@ -4,7 +4,9 @@
 //    the anchors' values, minimise the first subject to the others ≤ ε, with
 //    the NLopt strategy of the tuning block (AUGLAG where the algorithm takes
 //    no constraints, then the local polish);
-//  - weighted_sum: minimise Σ λ_k f_k / range_k over a lattice of weights.
+//  - weighted_sum: minimise Σ λ_k f_k / range_k over a lattice of weights;
+//  - nsga2, moead, nspso: one pagmo population run on all objectives
+//    (pagmo_backend.h), population/generations/seed from tuning.optimizer.
 // Every feasible evaluation of every sub-run enters a non-dominated archive:
 // the front reported is the non-dominated set of all that was simulated.
 // Hypervolume is exact (2 objectives: sweep; 3: slicing along the third).
