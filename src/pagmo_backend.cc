@@ -278,6 +278,7 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
     *median = Median(all);
   };
   double best_so_far = std::numeric_limits<double>::infinity();
+  const long first_record = static_cast<long>(records->size());
   const auto close_generation = [&](long g, std::size_t begin) {
     double best, median;
     long feasible;
@@ -291,8 +292,13 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
                            {"best_so_far", Number(best_so_far)}});
     run.generation_ends.push_back(records->size());
     if (control.progress) {
-      control.progress(static_cast<long>(records->size()),
-                       std::isfinite(best_so_far) ? best_so_far : std::numeric_limits<double>::quiet_NaN());
+      TuneProgress progress;
+      progress.phase = std::string(ToString(o.algorithm)) + " generation " + std::to_string(g) + " of " +
+                       std::to_string(o.generations);
+      progress.done = static_cast<long>(records->size());
+      progress.budget = first_record + o.population * (o.generations + 1);
+      if (std::isfinite(best_so_far)) progress.best_feasible_cost = best_so_far;
+      control.progress(progress);
     }
   };
 
@@ -337,6 +343,23 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
                 std::to_string(o.generations) + " generations of " + std::to_string(o.population) +
                 (batch ? ", each evaluated as one batch" : ", one candidate at a time");
   return run;
+}
+
+void CapPagmoEvaluations(long cap, PagmoOptions* o) {
+  if (cap <= 0) return;
+  long floor = MinimumPopulation(o->algorithm);
+  floor = std::max(floor, static_cast<long>(o->Option("ker", 0)));
+  if (o->algorithm == PagmoAlgorithm::kMoead) floor = std::max(floor, static_cast<long>(o->Option("neighbours", 0)) + 1);
+  long population = std::max(floor, std::min(o->population, cap));
+  if (o->algorithm == PagmoAlgorithm::kNsga2) population = (population + 3) / 4 * 4;
+  o->population = std::min(o->population, population);
+  o->generations = std::min(o->generations, std::max(1L, cap / o->population - 1));
+}
+
+std::string PagmoStrategyDescription(const PagmoOptions& o) {
+  return std::string(ToString(o.algorithm)) + ": " + std::to_string(o.generations) + " generations of " +
+         std::to_string(o.population) + " (" + std::to_string(o.population * (o.generations + 1)) + " evaluations), " +
+         (TakesBatches(o.algorithm) ? "each generation one batch" : "one candidate at a time");
 }
 
 std::string PagmoCheck(const PagmoOptions& options, std::size_t dimension, std::size_t objectives,

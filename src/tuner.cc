@@ -277,6 +277,7 @@ std::string StrategyDescription(const TuningOptions& tuning) {
   if (o.library == OptimizerLibrary::kCeres) {
     return "Levenberg-Marquardt (Ceres, at most " + std::to_string(o.max_iterations) + " iterations)";
   }
+  if (o.library == OptimizerLibrary::kPagmo) return "pagmo " + PagmoStrategyDescription(o.pagmo);
   const bool constrained = !tuning.constraints.empty();
   std::string s = o.algorithm;
   if (constrained && !TakesConstraints(o.algorithm)) s += " under AUGLAG";

@@ -66,6 +66,14 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
                                 const std::vector<double>& start_values, const TuneControl& control,
                                 const std::string& label, std::vector<EvaluationRecord>* records);
 
+// --max-evaluations N for a pagmo run: the population down to N (not below
+// what the algorithm and its options need; nsga2 a multiple of 4) and the
+// generations to as many as N allows (at least 1).
+void CapPagmoEvaluations(long cap, PagmoOptions* options);
+
+// "gaco: 49 generations of 40 (2000 evaluations), each generation one batch".
+std::string PagmoStrategyDescription(const PagmoOptions& options);
+
 // pagmo's own verdict on the options for a problem of `dimension` parameters,
 // `objectives` objectives and `constraints` constraints, without evaluating
 // anything (the algorithm's checks on a population of dummy fitness): "" if

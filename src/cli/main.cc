@@ -18,6 +18,7 @@
 
 #include "scaratune/journal.h"
 #include "scaratune/report.h"
+#include "scaratune/pagmo_backend.h"
 #include "scaratune/pareto_report.h"
 #include "scaratune/regress.h"
 #include "scaratune/robustness_report.h"
@@ -297,6 +298,7 @@ void CapEvaluations(long cap, scaratune::Study* study) {
   o.max_evaluations = std::min(o.max_evaluations, cap);
   if (o.local) o.local->max_evaluations = std::min(o.local->max_evaluations, cap);
   o.max_iterations = std::min(o.max_iterations, cap);
+  scaratune::CapPagmoEvaluations(cap, &o.pagmo);
 }
 
 // Warnings for the best point's runs (saturation, chattering) and, when no
