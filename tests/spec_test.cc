@@ -492,7 +492,8 @@ TEST(SpecErrors, TuningPathSuggestsTheNearestNumericField) {
       {"/controllers/0/backstepping/k1", "/controllers/0/backstepping/k1/0"},
       {"/scenarios/0/reference/target/2", "/scenarios/0/reference/target/0"},
   };
-  for (const auto& [path, suggestion] : cases) {
+  for (const auto& [pointer, suggestion] : cases) {
+    const std::string path = pointer;  // a copy the lambda below can capture (C++17)
     const json doc = With([&](json& d) {
       d["tuning"] = {{"parameters", {{{"path", path}, {"lower", 0.01}, {"upper", 1.0}}}},
                      {"objective", {{{"metric", "ise"}, {"joint", "sum"}}}}};
