@@ -74,6 +74,8 @@ add_library(scaratune
   src/runs.cc
   src/report.cc
   src/parameters.cc
+  src/executor.cc
+  src/candidate.cc
   src/cost.cc
   src/tuner.cc
   src/pagmo_backend.cc
@@ -112,6 +114,9 @@ if(SCARATUNE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_executable(scaratune_bench bench/simulate_bench.cc)
   target_link_libraries(scaratune_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+  # Per-candidate cost of the Evaluator besides the integration.
+  add_executable(scaratune_evaluator_bench bench/evaluator_bench.cc)
+  target_link_libraries(scaratune_evaluator_bench PRIVATE scaratune::scaratune benchmark::benchmark)
   # SUNDIALS CVODE, benchmark-only: the reference the benchmark compares with.
   # Without it the benchmark builds without its CVODE cases.
   find_package(SUNDIALS 6 QUIET COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)

@@ -5,8 +5,6 @@
 #include <limits>
 #include <set>
 
-#include <omp.h>
-
 namespace scaratune {
 
 using nlohmann::json;
@@ -82,6 +80,8 @@ std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRec
 CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const std::vector<RunRecord>& runs) {
   CostResult out;
   for (const RunRecord& r : runs) {
+    if (r.cancelled) return FailedCost(tuning, "cancelled", "not evaluated: the study was stopped");
+    if (!r.rejection.empty()) return FailedCost(tuning, "rejected", "rejected candidate: " + r.rejection);
     if (r.metrics) out.metrics[{r.scenario, r.controller}] = *r.metrics;
   }
   for (const auto& [s, c] : NeededRuns(tuning)) {
@@ -123,54 +123,59 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
   return out;
 }
 
-Evaluator::Evaluator(const Study& study)
-    : study_(study), tuning_(*study.tuning), space_(study.tuning->parameters), resolved_(ResolvedJson(study)) {
+namespace {
+
+MetricSet MetricsOfTerms(const TuningOptions& tuning) {
+  MetricSet set;
+  for (const auto* terms : {&tuning.objective, &tuning.constraints}) {
+    for (const MetricTerm& term : *terms) set.Add(term.metric);
+  }
+  return set;
+}
+
+}  // namespace
+
+Evaluator::Evaluator(const Study& study, std::shared_ptr<const RunExecutor> executor)
+    : study_(study),
+      tuning_(*study.tuning),
+      space_(study.tuning->parameters),
+      resolved_(ResolvedJson(study)),
+      task_(resolved_, study.tuning->parameters, MetricsOfTerms(*study.tuning), study.file),
+      executor_(executor ? std::move(executor) : std::make_shared<ThreadExecutor>(study.tuning->threads)) {
   for (const auto& run : NeededRuns(tuning_)) needed_runs_.push_back(run);
 }
 
-Study Evaluator::CandidateStudy(const std::vector<double>& values) const {
-  json doc = resolved_;
-  space_.Apply(values, &doc);
-  return ParseStudy(doc, study_.file);
-}
-
-CostResult Evaluator::Evaluate(const std::vector<double>& values, bool parallel_runs) const {
-  Study candidate;
-  try {
-    candidate = CandidateStudy(values);
-  } catch (const SpecError& e) {
-    return FailedCost(tuning_, "rejected", std::string("rejected candidate: ") + e.what());
-  } catch (const std::exception& e) {  // Evaluate runs in optimizer callbacks and parallel regions
-    return FailedCost(tuning_, "internal", std::string("internal error: ") + e.what());
+std::vector<CostResult> Evaluator::Run(const std::vector<std::vector<double>>& batch,
+                                       const RunExecutor& executor) const {
+  std::vector<RunRequest> requests;
+  requests.reserve(batch.size() * needed_runs_.size());
+  for (std::size_t c = 0; c < batch.size(); ++c) {
+    for (const auto& [scenario, controller] : needed_runs_) requests.push_back({c, scenario, controller, -1});
   }
-  std::vector<RunRecord> runs(needed_runs_.size());
-  const int n = static_cast<int>(runs.size());
-  const int threads = parallel_runs && omp_get_active_level() == 0
-                          ? (tuning_.threads > 0 ? tuning_.threads : omp_get_max_threads())
-                          : 1;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && n > 1)
-  for (int i = 0; i < n; ++i) {
-    RunRecord& r = runs[i];
-    r.scenario = needed_runs_[i].first;
-    r.controller = needed_runs_[i].second;
-    SimulateRun(candidate, &r);
-  }
-  return CostFromRuns(candidate, tuning_, runs);
-}
-
-std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<double>>& batch, int threads) const {
-  std::vector<CostResult> out(batch.size());
-  const int n = static_cast<int>(batch.size());
-  const int nthreads = threads > 0 ? threads : omp_get_max_threads();
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads)
-  for (int i = 0; i < n; ++i) {
-    try {  // never let an exception leave the parallel region
-      out[i] = Evaluate(batch[i], false);
-    } catch (const std::exception& e) {
-      out[i] = FailedCost(tuning_, "internal", std::string("internal error: ") + e.what());
+  std::vector<RunRecord> records;
+  executor.Execute(task_, batch, requests, &records);
+  std::vector<CostResult> out;
+  out.reserve(batch.size());
+  const std::size_t per = needed_runs_.size();
+  for (std::size_t c = 0; c < batch.size(); ++c) {
+    std::vector<RunRecord> runs(std::make_move_iterator(records.begin() + c * per),
+                                std::make_move_iterator(records.begin() + (c + 1) * per));
+    try {
+      out.push_back(CostFromRuns(study_, tuning_, runs));
+    } catch (const std::exception& e) {  // Evaluate runs in optimizer callbacks
+      out.push_back(FailedCost(tuning_, "internal", std::string("internal error: ") + e.what()));
     }
   }
   return out;
+}
+
+CostResult Evaluator::Evaluate(const std::vector<double>& values, bool parallel_runs) const {
+  static const SerialExecutor serial;
+  return Run({values}, parallel_runs ? *executor_ : serial).front();
+}
+
+std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<double>>& batch) const {
+  return Run(batch, *executor_);
 }
 
 }  // namespace scaratune

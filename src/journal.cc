@@ -121,6 +121,7 @@ json JournalJson(const CostResult& r) {
                        {"joints", {JointJson(m.joints[0]), JointJson(m.joints[1])}},
                        {"control_energy", Exact(m.control_energy)},
                        {"has_disturbance", m.has_disturbance}});
+    if (!m.computed.IsAll()) metrics.back()["computed"] = m.computed.Names();
   }
   return {{"cost", Exact(r.cost)},
           {"objective_terms", ExactArray(r.objective_terms)},
@@ -148,6 +149,12 @@ CostResult CostResultFromJournal(const json& j) {
       rm.joints[1] = JointFrom(m.at("joints").at(1));
       rm.control_energy = ExactFrom(m.at("control_energy"));
       rm.has_disturbance = m.at("has_disturbance").get<bool>();
+      if (m.contains("computed")) {
+        rm.computed = MetricSet();
+        for (const json& name : m.at("computed")) {
+          if (!rm.computed.Add(name.get<std::string>())) throw JournalError("unknown metric " + name.dump());
+        }
+      }
       r.metrics[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = rm;
     }
     return r;
@@ -340,7 +347,8 @@ CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const
     if (std::optional<CostResult> stored = journal->Lookup(key, values)) return *std::move(stored);
   }
   CostResult result = evaluator.Evaluate(values, parallel_runs);
-  if (journal) journal->Append(key, values, result);
+  // A cancelled evaluation was never run: a resumed study must run it.
+  if (journal && result.failure_kind != "cancelled") journal->Append(key, values, result);
   return result;
 }
 

@@ -229,7 +229,47 @@ const char* MetricUnit(const std::string& name) {
   return "";
 }
 
+namespace {
+
+int MetricIndex(const std::string& name) {
+  const auto& names = JointMetricNames();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (name == names[i]) return static_cast<int>(i);
+  }
+  return name == "control_energy" ? static_cast<int>(names.size()) : -1;
+}
+
+}  // namespace
+
+MetricSet MetricSet::All() {
+  MetricSet set;
+  for (std::size_t i = 0; i <= JointMetricNames().size(); ++i) set.bits_.set(i);
+  return set;
+}
+
+bool MetricSet::Add(const std::string& name) {
+  const int i = MetricIndex(name);
+  if (i < 0) return false;
+  bits_.set(static_cast<std::size_t>(i));
+  return true;
+}
+
+std::vector<std::string> MetricSet::Names() const {
+  std::vector<std::string> names;
+  for (const char* name : JointMetricNames()) {
+    if (Has(name)) names.push_back(name);
+  }
+  if (Has("control_energy")) names.push_back("control_energy");
+  return names;
+}
+
+bool MetricSet::Has(const std::string& name) const {
+  const int i = MetricIndex(name);
+  return i >= 0 && bits_.test(static_cast<std::size_t>(i));
+}
+
 std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, int joint) {
+  if (!m.computed.Has(name)) return std::nullopt;
   if (name == "control_energy") return m.control_energy;
   const JointMetrics& j = m.joints[joint];
   if (name == "rise_time") return j.rise_time;
@@ -250,8 +290,10 @@ std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, 
 }
 
 RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
-                          const MetricsOptions& options) {
+                          const MetricsOptions& options, const MetricSet& wanted) {
   RunMetrics m;
+  m.computed = wanted;
+  const auto want = [&](const char* name) { return wanted.Has(name); };
   const std::vector<Seg>& segs = result.solution.segments;
   if (segs.empty()) return m;
   const RunProbe probe(loop, result);
@@ -264,29 +306,40 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   }
   m.has_disturbance = t_d.has_value();
 
-  for (const Seg& s : segs) {
-    m.control_energy += Gauss([&](double t) { return probe.Torque(s, t).squaredNorm(); }, s.t0, s.t_end);
+  if (want("control_energy")) {
+    for (const Seg& s : segs) {
+      m.control_energy += Gauss([&](double t) { return probe.Torque(s, t).squaredNorm(); }, s.t0, s.t_end);
+    }
   }
+  const bool want_iae = want("iae"), want_itae = want("itae"), want_ise = want("ise");
+  const bool want_max_error = want("max_abs_error"), want_peak_torque = want("peak_torque");
+  // iae_after and peak_deviation share one pass; they also stand in for a
+  // disturbance at or after the horizon.
+  const bool want_after = want("iae_after") || want("peak_deviation");
 
   for (int j = 0; j < 2; ++j) {
     JointMetrics& jm = m.joints[j];
     const auto err = [&](const Seg& s, double t) { return probe.Error(s, j, t); };
     for (const Seg& s : segs) {
       const auto e = [&](double t) { return err(s, t); };
-      jm.iae += IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
-      jm.itae += IntegralOfAbs(e, [](double t) { return t; }, s.t0, s.t_end);
-      jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
-      jm.max_abs_error = std::max(jm.max_abs_error, Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
-      jm.peak_torque =
-          std::max(jm.peak_torque, Maximum([&](double t) { return std::abs(probe.Torque(s, t)(j)); }, s.t0, s.t_end));
-      if (t_d && s.t0 >= *t_d - 1e-15) {
+      if (want_iae) jm.iae += IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
+      if (want_itae) jm.itae += IntegralOfAbs(e, [](double t) { return t; }, s.t0, s.t_end);
+      if (want_ise) jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
+      if (want_max_error) {
+        jm.max_abs_error = std::max(jm.max_abs_error, Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
+      }
+      if (want_peak_torque) {
+        jm.peak_torque = std::max(
+            jm.peak_torque, Maximum([&](double t) { return std::abs(probe.Torque(s, t)(j)); }, s.t0, s.t_end));
+      }
+      if (want_after && t_d && s.t0 >= *t_d - 1e-15) {
         jm.iae_after = jm.iae_after.value_or(0.0) + IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
         jm.peak_deviation =
             std::max(jm.peak_deviation.value_or(0.0), Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
       }
     }
     jm.steady_state_error = std::abs(err(segs.back(), segs.back().t_end));
-    {
+    if (want("saturation_fraction") || want("torque_reversals")) {
       const auto& limit = scenario.actuator.torque_limit;
       internal::TorqueActivity activity(limit ? std::optional<double>((*limit)[j]) : std::nullopt);
       for (const Seg& s : segs) activity.AddStep([&](double t) { return probe.Torque(s, t)(j); }, s.t0, s.t_end);
@@ -298,34 +351,43 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
     }
 
     if (t_d) {
-      if (!jm.iae_after) {  // disturbance at or after the horizon
+      if (want_after && !jm.iae_after) {  // disturbance at or after the horizon
         jm.iae_after = 0.0;
         jm.peak_deviation = jm.steady_state_error;
       }
-      const double band = options.disturbance_band;
-      const auto outside = [&](const Seg& s, double t) { return std::abs(err(s, t)) - band; };
-      const std::optional<double> exit = LastExit(segs, *t_d, outside);
-      if (exit) jm.recovery_time = *exit - *t_d;
+      if (want("recovery_time")) {
+        const double band = options.disturbance_band;
+        const auto outside = [&](const Seg& s, double t) { return std::abs(err(s, t)) - band; };
+        const std::optional<double> exit = LastExit(segs, *t_d, outside);
+        if (exit) jm.recovery_time = *exit - *t_d;
+      }
     }
 
     const double q0 = scenario.initial_state[j];
     const double target = scenario.reference.target[j];
     const double S = target - q0;
     if (is_step && S != 0.0) {
-      const auto progress = [&](const Seg& s, double t) { return (s.Evaluate(t)(j) - q0) / S; };
-      const std::optional<double> t10 =
-          FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.1; });
-      const std::optional<double> t90 =
-          FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.9; });
-      if (t10 && t90) jm.rise_time = *t90 - *t10;
-      const double threshold = options.settling_band * std::abs(S);
-      jm.settling_time = LastExit(segs, 0.0, [&](const Seg& s, double t) { return std::abs(err(s, t)) - threshold; });
-      const double sign = S > 0.0 ? 1.0 : -1.0;
-      double peak = -std::numeric_limits<double>::infinity();
-      for (const Seg& s : segs) {
-        peak = std::max(peak, Maximum([&](double t) { return sign * (s.Evaluate(t)(j) - target); }, s.t0, s.t_end));
+      if (want("rise_time")) {
+        const auto progress = [&](const Seg& s, double t) { return (s.Evaluate(t)(j) - q0) / S; };
+        const std::optional<double> t10 =
+            FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.1; });
+        const std::optional<double> t90 =
+            FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.9; });
+        if (t10 && t90) jm.rise_time = *t90 - *t10;
       }
-      jm.overshoot = 100.0 * std::max(0.0, peak) / std::abs(S);
+      if (want("settling_time")) {
+        const double threshold = options.settling_band * std::abs(S);
+        jm.settling_time =
+            LastExit(segs, 0.0, [&](const Seg& s, double t) { return std::abs(err(s, t)) - threshold; });
+      }
+      if (want("overshoot")) {
+        const double sign = S > 0.0 ? 1.0 : -1.0;
+        double peak = -std::numeric_limits<double>::infinity();
+        for (const Seg& s : segs) {
+          peak = std::max(peak, Maximum([&](double t) { return sign * (s.Evaluate(t)(j) - target); }, s.t0, s.t_end));
+        }
+        jm.overshoot = 100.0 * std::max(0.0, peak) / std::abs(S);
+      }
     }
   }
   return m;

@@ -7,14 +7,14 @@
 
 namespace scaratune {
 
-void SimulateRun(const Study& study, RunRecord* run) {
+void SimulateRun(const Study& study, RunRecord* run, const MetricSet& wanted) {
   const ScenarioOptions& scenario = study.scenarios[run->scenario];
   const ControllerParams<double>& controller = study.controllers[run->controller].params;
   try {
     run->result = Simulate<double>(study.controller_model, controller, scenario, study.simulation);
     if (run->result.status == SolverStatus::kOk) {
       const ClosedLoop<double> loop(study.controller_model, controller, scenario);
-      run->metrics = ComputeMetrics(loop, run->result, study.metrics);
+      run->metrics = ComputeMetrics(loop, run->result, study.metrics, wanted);
     }
   } catch (const std::exception& e) {  // never let an exception leave a parallel region
     run->result.status = SolverStatus::kDiverged;

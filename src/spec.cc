@@ -709,6 +709,12 @@ json ResolvedJson(const Study& study) {
   return doc;
 }
 
+ControllerSpec ParseController(const json& controller, std::size_t index, const std::string& file) {
+  ControllerSpec c;
+  ReadController(JsonReader(file), controller, "/controllers/" + std::to_string(index), &c);
+  return c;
+}
+
 Study LoadStudy(const std::string& path) { return ParseStudy(ReadJsonFile(path), path); }
 
 namespace {
@@ -788,8 +794,15 @@ json ToJson(const JointMetrics& m) {
 }
 
 json ToJson(const RunMetrics& m) {
-  return json{{"joints", json::array({ToJson(m.joints[0]), ToJson(m.joints[1])})},
-              {"control_energy", Finite(m.control_energy)}};
+  json joints = json::array({ToJson(m.joints[0]), ToJson(m.joints[1])});
+  for (const char* name : JointMetricNames()) {
+    if (!m.computed.Has(name)) {
+      for (json& j : joints) j.erase(name);
+    }
+  }
+  json out = {{"joints", std::move(joints)}};
+  if (m.computed.Has("control_energy")) out["control_energy"] = Finite(m.control_energy);
+  return out;
 }
 
 json ToJson(const SolverStats& s) {

@@ -335,7 +335,7 @@ TEST(CostEvaluator, CandidateValuesReachTheSimulation) {
     EXPECT_EQ(serial.objective_terms, c.objective_terms);
     ASSERT_EQ(c.metrics.size(), 2u);  // both scenarios simulated once
   }
-  const std::vector<CostResult> batch = evaluator.EvaluateBatch({{20.0, 1000.0}, {12.5, 300.0}, {20.0, 1000.0}}, 2);
+  const std::vector<CostResult> batch = evaluator.EvaluateBatch({{20.0, 1000.0}, {12.5, 300.0}, {20.0, 1000.0}});
   ASSERT_EQ(batch.size(), 3u);
   EXPECT_EQ(batch[0].cost, evaluator.Evaluate({20.0, 1000.0}).cost);
   EXPECT_EQ(batch[1].cost, evaluator.Evaluate({12.5, 300.0}).cost);

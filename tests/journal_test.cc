@@ -53,6 +53,7 @@ void ExpectSame(const CostResult& a, const CostResult& b) {
     EXPECT_EQ(ia->first, ib->first);
     EXPECT_TRUE(SameBits(ia->second.control_energy, ib->second.control_energy));
     EXPECT_EQ(ia->second.has_disturbance, ib->second.has_disturbance);
+    EXPECT_TRUE(ia->second.computed == ib->second.computed);
     for (int j = 0; j < 2; ++j) {
       const JointMetrics &x = ia->second.joints[j], &y = ib->second.joints[j];
       EXPECT_TRUE(SameBits(x.rise_time, y.rise_time));
@@ -128,6 +129,10 @@ CostResult SampleResult(const std::vector<double>& pool, std::size_t* next) {
     }
     m.control_energy = take();
     m.has_disturbance = s == 1;
+    if (s == 1) {  // a tuning candidate's runs carry only the metrics of its terms
+      m.computed = MetricSet();
+      for (const char* name : {"itae", "recovery_time", "control_energy"}) m.computed.Add(name);
+    }
     r.metrics[{s, 1 - s}] = m;
   }
   return r;

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -639,3 +640,34 @@ TEST(MetricsApi, OptionsValidation) {
 
 }  // namespace
 }  // namespace scaratune
+
+// Each metric computed alone equals, bit for bit, its value among all of
+// them; the ones left out read as absent.
+TEST(MetricsApi, EveryMetricAloneEqualsItsValueAmongAll) {
+  ScenarioOptions s = StepScenario({1.0, -0.5}, {0, 0, 0, 0});
+  s.disturbances.push_back(Disturbance{1, 0.3, 0.4, 2.0});  // joint 2, 0.3-0.4 s, 2 N·m
+  const ControllerParams<double> controller;  // hybrid, paper gains
+  const SimulationOptions sim = TightOptions(0.6);
+  const SimulationResult<double> result = Simulate<double>(s.plant.model, controller, s, sim);
+  ASSERT_EQ(result.status, SolverStatus::kOk) << result.message;
+  const ClosedLoop<double> loop(s.plant.model, controller, s);
+  const RunMetrics all = ComputeMetrics(loop, result, MetricsOptions());
+  std::vector<std::string> names(JointMetricNames().begin(), JointMetricNames().end());
+  names.push_back("control_energy");
+  for (const std::string& name : names) {
+    MetricSet one;
+    ASSERT_TRUE(one.Add(name));
+    const RunMetrics alone = ComputeMetrics(loop, result, MetricsOptions(), one);
+    for (int j = 0; j < 2; ++j) {
+      const std::optional<double> a = MetricValue(alone, name, j), b = MetricValue(all, name, j);
+      ASSERT_EQ(a.has_value(), b.has_value()) << name;
+      if (a) EXPECT_EQ(std::memcmp(&*a, &*b, sizeof(double)), 0) << name << " joint " << j << ": " << *a << " vs " << *b;
+      for (const std::string& other : names) {
+        if (other != name) EXPECT_FALSE(MetricValue(alone, other, j).has_value()) << other << " beside " << name;
+      }
+    }
+  }
+  MetricSet none;
+  EXPECT_FALSE(none.Add("no_such_metric"));
+  EXPECT_TRUE(MetricSet::All().IsAll());
+}

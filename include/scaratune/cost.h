@@ -15,10 +15,13 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "scaratune/candidate.h"
+#include "scaratune/executor.h"
 #include "scaratune/parameters.h"
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"
@@ -32,7 +35,10 @@ struct CostResult {
   bool feasible = true;
   bool failed = false;        // simulation failure or rejected candidate
   std::string failure;        // why
-  std::string failure_kind;   // "rejected", "diverged", "max_steps", "non_finite", "internal"; "" if not failed
+  // "rejected", "diverged", "max_steps", "non_finite", "internal"; "" if not
+  // failed; "cancelled" if its runs were not run because the study was
+  // stopped (never journaled, so a resumed study runs it).
+  std::string failure_kind;
   // Metrics of every simulated run, keyed by (scenario, controller).
   std::map<std::pair<std::size_t, std::size_t>, RunMetrics> metrics;
 };
@@ -44,26 +50,40 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
 // Value of one term from the runs (nullopt if a needed run failed).
 std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRecord>& runs, std::size_t controllers);
 
+// A candidate's runs are requests to a RunExecutor (executor.h) carried out
+// by a CandidateTask (candidate.h): one batch of candidates is one call, so
+// threads (or ranks) share all of its runs.
 class Evaluator {
  public:
-  explicit Evaluator(const Study& study);
+  // `executor`: where batches run; null: ThreadExecutor(tuning.threads).
+  explicit Evaluator(const Study& study, std::shared_ptr<const RunExecutor> executor = nullptr);
 
   const Study& study() const { return study_; }
   const ParameterSpace& space() const { return space_; }
   const nlohmann::json& resolved() const { return resolved_; }
+  // The metrics the cost's terms use: the only ones computed.
+  const MetricSet& needed_metrics() const { return task_.metrics(); }
+  const RunExecutor& executor() const { return *executor_; }
+  const CandidateTask& task() const { return task_; }
 
-  // `parallel_runs`: simulate the needed runs of this candidate in parallel.
+  // `parallel_runs`: the candidate's runs go to the executor; otherwise they
+  // run one after the other on the calling thread.
   CostResult Evaluate(const std::vector<double>& values, bool parallel_runs = true) const;
+  // Every run of every candidate as one batch on the executor; costs in batch order.
+  std::vector<CostResult> EvaluateBatch(const std::vector<std::vector<double>>& batch) const;
   // The study a candidate describes (throws SpecError if the rules reject it).
-  Study CandidateStudy(const std::vector<double>& values) const;
-  std::vector<CostResult> EvaluateBatch(const std::vector<std::vector<double>>& batch, int threads) const;
+  Study CandidateStudy(const std::vector<double>& values) const { return task_.CandidateStudy(values); }
 
  private:
+  std::vector<CostResult> Run(const std::vector<std::vector<double>>& batch, const RunExecutor& executor) const;
+
   Study study_;
   TuningOptions tuning_;
   ParameterSpace space_;
   nlohmann::json resolved_;
   std::vector<std::pair<std::size_t, std::size_t>> needed_runs_;
+  CandidateTask task_;
+  std::shared_ptr<const RunExecutor> executor_;
 };
 
 }  // namespace scaratune

@@ -23,8 +23,10 @@
 
 #include <array>
 #include <functional>
+#include <bitset>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "scaratune/simulator.h"
 
@@ -54,14 +56,34 @@ struct JointMetrics {
   std::optional<double> iae_after;       // rad·s
 };
 
+// Metric names in JSON order; per-joint ones first.
+const std::array<const char*, 14>& JointMetricNames();
+
+// The metrics a caller needs, by name (JointMetricNames() entries and
+// "control_energy"). A tuning candidate needs only those of its cost terms:
+// the others are not computed (each costs a pass over the dense solution).
+class MetricSet {
+ public:
+  static MetricSet All();
+  MetricSet() = default;  // empty
+  // Returns false if `name` is not a metric name.
+  bool Add(const std::string& name);
+  bool Has(const std::string& name) const;
+  bool HasIndex(std::size_t index) const { return bits_.test(index); }
+  bool IsAll() const { return bits_ == All().bits_; }
+  std::vector<std::string> Names() const;  // in JointMetricNames() order, then control_energy
+  bool operator==(const MetricSet& other) const { return bits_ == other.bits_; }
+
+ private:
+  std::bitset<32> bits_;  // index in JointMetricNames(), then control_energy
+};
+
 struct RunMetrics {
   std::array<JointMetrics, 2> joints;
   double control_energy = 0.0;  // N²·m²·s
   bool has_disturbance = false;
+  MetricSet computed = MetricSet::All();  // the others hold their defaults, and MetricValue gives nullopt
 };
-
-// Metric names in JSON order; per-joint ones first.
-const std::array<const char*, 14>& JointMetricNames();
 
 // A JointMetricNames() entry or "control_energy".
 bool IsMetricName(const std::string& name);
@@ -72,7 +94,8 @@ std::string MetricNameList();
 // "N²·m²·s"; "" for saturation_fraction, a fraction).
 const char* MetricUnit(const std::string& name);
 
-// A named metric of joint j (0-based), or of the run ("control_energy").
+// A named metric of joint j (0-based), or of the run ("control_energy");
+// nullopt if it is null, not computed, or not a metric name.
 std::optional<double> MetricValue(const RunMetrics& metrics, const std::string& name, int joint);
 
 namespace internal {
@@ -102,6 +125,6 @@ class TorqueActivity {
 }  // namespace internal
 
 RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
-                          const MetricsOptions& options);
+                          const MetricsOptions& options, const MetricSet& wanted = MetricSet::All());
 
 }  // namespace scaratune

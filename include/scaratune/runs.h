@@ -3,6 +3,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "scaratune/metrics.h"
@@ -16,11 +17,13 @@ struct RunRecord {
   std::size_t controller = 0;
   SimulationResult<double> result;
   std::optional<RunMetrics> metrics;  // absent if the simulation failed
+  std::string rejection;  // why the spec rules reject the candidate ("": simulated)
+  bool cancelled = false;  // not run: its executor was stopped (never journaled)
 };
 
-// Simulates run->scenario × run->controller of the study and computes its
-// metrics (none if the simulation failed). Never throws.
-void SimulateRun(const Study& study, RunRecord* run);
+// Simulates run->scenario × run->controller of the study and computes the
+// `wanted` metrics (none if the simulation failed). Never throws.
+void SimulateRun(const Study& study, RunRecord* run, const MetricSet& wanted = MetricSet::All());
 
 // Simulates every scenario × controller of the study (in parallel over runs).
 std::vector<RunRecord> SimulateStudy(const Study& study, int threads = 0);

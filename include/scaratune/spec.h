@@ -61,6 +61,10 @@ int ControllerIndex(const Study& study, const std::string& name);
 
 // Reads and validates a study file.
 Study LoadStudy(const std::string& path);
+// Reads controller `index` of a study document by the rules of ParseStudy
+// (errors at "/controllers/<index>/..."): a tuning candidate that changes
+// only controller gains needs no other field read again.
+ControllerSpec ParseController(const nlohmann::json& controller, std::size_t index, const std::string& file);
 // Validates a parsed document; `file` is used in messages only.
 Study ParseStudy(const nlohmann::json& document, const std::string& file);
 

@@ -1,0 +1,135 @@
+// What an Evaluator spends on one candidate besides integrating, on the
+// hybrid unit step (one scenario, rtol 1e-6, objective ITAE of the slower
+// joint, 12 tuned gains): the parts timed one by one, beside the whole
+// Evaluate, in the same run. The summary prints each part as a fraction of
+// the integration (BM_EvalPart/simulate), the baseline.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "scaratune/cost.h"
+#include "scaratune/runs.h"
+
+namespace {
+
+using namespace scaratune;
+
+const Study& UnitStepStudy() {
+  static const Study study = [] {
+    const nlohmann::json doc = nlohmann::json::parse(R"({
+      "version": 1, "name": "bench_hybrid_unit_step",
+      "simulation": {"duration": 2.0, "rtol": 1e-6, "atol": 1e-9},
+      "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 1]}}],
+      "controllers": [{"name": "hybrid", "type": "hybrid"}],
+      "tuning": {
+        "parameters": [
+          {"path": "/controllers/0/T_C", "lower": 0.005, "upper": 1.0, "scale": "log"},
+          {"path": "/controllers/0/backstepping/k1/0", "lower": 1.0, "upper": 1e4, "scale": "log"},
+          {"path": "/controllers/0/backstepping/k1/1", "lower": 1.0, "upper": 1e4, "scale": "log"},
+          {"path": "/controllers/0/backstepping/k2/0", "lower": 1.0, "upper": 1e6, "scale": "log"},
+          {"path": "/controllers/0/backstepping/k2/1", "lower": 1.0, "upper": 1e6, "scale": "log"},
+          {"path": "/controllers/0/pch/KP/0", "lower": 10.0, "upper": 1e7, "scale": "log"},
+          {"path": "/controllers/0/pch/KP/1", "lower": 10.0, "upper": 1e7, "scale": "log"},
+          {"path": "/controllers/0/pch/KD/0", "lower": 0.01, "upper": 1e5, "scale": "log"},
+          {"path": "/controllers/0/pch/KD/1", "lower": 0.01, "upper": 1e5, "scale": "log"},
+          {"path": "/controllers/0/pch/a/0", "lower": 1e-4, "upper": 1.0, "scale": "log"},
+          {"path": "/controllers/0/pch/a/1", "lower": -0.01, "upper": 0.01},
+          {"path": "/controllers/0/pch/a/2", "lower": 1e-5, "upper": 1.0, "scale": "log"}],
+        "objective": [{"metric": "itae", "scenario": "step", "joint": "max"}],
+        "optimizer": {"algorithm": "LN_BOBYQA", "max_evaluations": 100},
+        "threads": 1}})");
+    return ParseStudy(doc, "bench_hybrid_unit_step.json");
+  }();
+  return study;
+}
+
+std::map<std::string, double>& Medians() {
+  static std::map<std::string, double> m;
+  return m;
+}
+
+// The spec's own candidate with every gain 1 % up: not the cached default.
+std::vector<double> Candidate(const Evaluator& evaluator) {
+  std::vector<double> v = evaluator.space().InitialValues();
+  for (double& x : v) x *= 1.01;
+  return v;
+}
+
+void BM_EvalPart(benchmark::State& state, const std::string& part) {
+  const Study& study = UnitStepStudy();
+  const Evaluator evaluator(study);
+  const std::vector<double> values = Candidate(evaluator);
+  const Study candidate = evaluator.CandidateStudy(values);
+  const ScenarioOptions& scenario = candidate.scenarios[0];
+  const ControllerParams<double>& controller = candidate.controllers[0].params;
+  const SimulationResult<double> run =
+      Simulate<double>(candidate.controller_model, controller, scenario, candidate.simulation);
+  const ClosedLoop<double> loop(candidate.controller_model, controller, scenario);
+  const MetricSet needed = evaluator.needed_metrics();
+  for (auto _ : state) {
+    if (part == "simulate") {
+      benchmark::DoNotOptimize(Simulate<double>(candidate.controller_model, controller, scenario, candidate.simulation));
+    } else if (part == "candidate_study") {
+      benchmark::DoNotOptimize(evaluator.CandidateStudy(values));
+    } else if (part == "metrics_all") {
+      benchmark::DoNotOptimize(ComputeMetrics(loop, run, candidate.metrics));
+    } else if (part == "metrics_needed") {
+      benchmark::DoNotOptimize(ComputeMetrics(loop, run, candidate.metrics, needed));
+    } else if (part == "evaluate") {
+      benchmark::DoNotOptimize(evaluator.Evaluate(values));
+    }
+  }
+}
+
+// Keeps the median (or the only) time per benchmark for the summary.
+class Summary : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) {
+      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      if (r.run_type == Run::RT_Aggregate && !median) continue;
+      const std::string name = r.run_name.str();
+      if (median || !Medians().count(name)) Medians()[name] = r.GetAdjustedCPUTime();
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+};
+
+void PrintSummary() {
+  const auto& m = Medians();
+  const auto find = [&](const char* part) {
+    const auto it = m.find(std::string("BM_EvalPart/") + part);
+    return it == m.end() ? 0.0 : it->second;
+  };
+  const double simulate = find("simulate");
+  if (simulate <= 0.0) return;
+  std::printf("\nPer candidate, hybrid unit step, objective ITAE (CPU time / integration CPU time; single-threaded):\n\n");
+  std::printf("| part | time [us] | / integration |\n|---|---|---|\n");
+  for (const char* part : {"simulate", "candidate_study", "metrics_all", "metrics_needed", "evaluate"}) {
+    std::printf("| %s | %.1f | %.3f |\n", part, find(part), find(part) / simulate);
+  }
+  std::printf("| evaluate - simulate (the overhead) | %.1f | %.3f |\n", find("evaluate") - simulate,
+              (find("evaluate") - simulate) / simulate);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_EvalPart, simulate, std::string("simulate"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_EvalPart, candidate_study, std::string("candidate_study"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_EvalPart, metrics_all, std::string("metrics_all"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_EvalPart, metrics_needed, std::string("metrics_needed"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_EvalPart, evaluate, std::string("evaluate"))->Unit(benchmark::kMicrosecond);
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  Summary reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  PrintSummary();
+  benchmark::Shutdown();
+  return 0;
+}
