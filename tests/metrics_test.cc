@@ -639,8 +639,6 @@ TEST(MetricsApi, OptionsValidation) {
 }
 
 }  // namespace
-}  // namespace scaratune
-
 // Each metric computed alone equals, bit for bit, its value among all of
 // them; the ones left out read as absent.
 TEST(MetricsApi, EveryMetricAloneEqualsItsValueAmongAll) {
@@ -671,3 +669,5 @@ TEST(MetricsApi, EveryMetricAloneEqualsItsValueAmongAll) {
   EXPECT_FALSE(none.Add("no_such_metric"));
   EXPECT_TRUE(MetricSet::All().IsAll());
 }
+
+}  // namespace scaratune
