@@ -141,11 +141,12 @@ Evaluator::Evaluator(const Study& study, std::shared_ptr<const RunExecutor> exec
       space_(study.tuning->parameters),
       resolved_(ResolvedJson(study)),
       task_(resolved_, study.tuning->parameters, MetricsOfTerms(*study.tuning), study.file),
+      all_metrics_task_(resolved_, study.tuning->parameters, MetricSet::All(), study.file),
       executor_(executor ? std::move(executor) : std::make_shared<ThreadExecutor>(study.tuning->threads)) {
   for (const auto& run : NeededRuns(tuning_)) needed_runs_.push_back(run);
 }
 
-std::vector<CostResult> Evaluator::Run(const std::vector<std::vector<double>>& batch,
+std::vector<CostResult> Evaluator::Run(const std::vector<std::vector<double>>& batch, const RunTask& task,
                                        const RunExecutor& executor) const {
   std::vector<RunRequest> requests;
   requests.reserve(batch.size() * needed_runs_.size());
@@ -153,7 +154,7 @@ std::vector<CostResult> Evaluator::Run(const std::vector<std::vector<double>>& b
     for (const auto& [scenario, controller] : needed_runs_) requests.push_back({c, scenario, controller, -1});
   }
   std::vector<RunRecord> records;
-  executor.Execute(task_, batch, requests, &records);
+  executor.Execute(task, batch, requests, &records);
   std::vector<CostResult> out;
   out.reserve(batch.size());
   const std::size_t per = needed_runs_.size();
@@ -171,11 +172,15 @@ std::vector<CostResult> Evaluator::Run(const std::vector<std::vector<double>>& b
 
 CostResult Evaluator::Evaluate(const std::vector<double>& values, bool parallel_runs) const {
   static const SerialExecutor serial;
-  return Run({values}, parallel_runs ? *executor_ : serial).front();
+  return Run({values}, task_, parallel_runs ? *executor_ : serial).front();
 }
 
 std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<double>>& batch) const {
-  return Run(batch, *executor_);
+  return Run(batch, task_, *executor_);
+}
+
+CostResult Evaluator::EvaluateWithAllMetrics(const std::vector<double>& values) const {
+  return Run({values}, all_metrics_task_, *executor_).front();
 }
 
 }  // namespace scaratune

@@ -522,6 +522,7 @@ TuningResult Tune(const Study& study, const TuneControl& control) {
   const ScalarProblem problem = TuningProblem(tuning);
   const EvaluationRecord* best = BestOf(problem, result.history);
   result.best = best && ProblemBetter(problem, best->result, result.baseline.result) ? *best : result.baseline;
+  result.best_all_metrics = evaluator.EvaluateWithAllMetrics(result.best.values).metrics;
   result.summary.evaluations = static_cast<long>(result.history.size());
   result.summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

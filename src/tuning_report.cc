@@ -272,9 +272,10 @@ std::string TuningTable(const Study& study, const TuningResult& result) {
     out << line;
   }
   if (any_near) out << "  (at a bound: within 1 % of the range; of the log range on a log scale)\n";
-  if (!result.best.result.metrics.empty()) {
+  const auto& best_metrics = result.best_all_metrics.empty() ? result.best.result.metrics : result.best_all_metrics;
+  if (!best_metrics.empty()) {
     out << "best point:\n";
-    for (const auto& [key, metrics] : result.best.result.metrics) {
+    for (const auto& [key, metrics] : best_metrics) {
       out << "  " << study.scenarios[key.first].name << " x " << study.controllers[key.second].name << ": "
           << MainMetricsLine(study, key.first, metrics) << "\n";
     }

@@ -71,11 +71,15 @@ class Evaluator {
   CostResult Evaluate(const std::vector<double>& values, bool parallel_runs = true) const;
   // Every run of every candidate as one batch on the executor; costs in batch order.
   std::vector<CostResult> EvaluateBatch(const std::vector<std::vector<double>>& batch) const;
+  // Evaluate with every metric of the runs, not only the cost's (for reports
+  // of a chosen point: same cost, more metrics).
+  CostResult EvaluateWithAllMetrics(const std::vector<double>& values) const;
   // The study a candidate describes (throws SpecError if the rules reject it).
   Study CandidateStudy(const std::vector<double>& values) const { return task_.CandidateStudy(values); }
 
  private:
-  std::vector<CostResult> Run(const std::vector<std::vector<double>>& batch, const RunExecutor& executor) const;
+  std::vector<CostResult> Run(const std::vector<std::vector<double>>& batch, const RunTask& task,
+                              const RunExecutor& executor) const;
 
   Study study_;
   TuningOptions tuning_;
@@ -83,6 +87,7 @@ class Evaluator {
   nlohmann::json resolved_;
   std::vector<std::pair<std::size_t, std::size_t>> needed_runs_;
   CandidateTask task_;
+  CandidateTask all_metrics_task_;
   std::shared_ptr<const RunExecutor> executor_;
 };
 

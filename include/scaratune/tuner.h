@@ -49,7 +49,10 @@ struct TuningSummary {
 struct TuningResult {
   TuningSummary summary;
   EvaluationRecord baseline;
-  EvaluationRecord best;
+  EvaluationRecord best;  // its metrics: those of the cost's terms
+  // Every metric of the best point's runs (simulated once more at the end,
+  // for the console and warnings; not in the journal).
+  std::map<std::pair<std::size_t, std::size_t>, RunMetrics> best_all_metrics;
   std::vector<EvaluationRecord> history;
 };
 

@@ -304,7 +304,7 @@ void CapEvaluations(long cap, scaratune::Study* study) {
 // Warnings for the best point's runs (saturation, chattering) and, when no
 // evaluation was feasible, the message. True if a feasible point was found.
 bool ReportTuningOutcome(const scaratune::Study& study, const scaratune::TuningResult& result) {
-  for (const auto& [key, metrics] : result.best.result.metrics) {
+  for (const auto& [key, metrics] : result.best_all_metrics) {
     std::cerr << scaratune::ActivityWarnings(study, key.first, key.second, metrics, "best point: ");
   }
   const std::string none = scaratune::NoFeasibleMessage(study, result);
