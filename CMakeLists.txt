@@ -76,6 +76,8 @@ add_library(scaratune
   src/parameters.cc
   src/executor.cc
   src/candidate.cc
+  src/cluster.cc
+  src/output_lock.cc
   src/cost.cc
   src/tuner.cc
   src/pagmo_backend.cc
@@ -103,6 +105,19 @@ target_compile_definitions(scaratune PUBLIC
   "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
 target_link_libraries(scaratune PUBLIC
   Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Pagmo::pagmo)
+
+# Studies across the ranks of an MPI job (cluster.h). Without Open MPI
+# everything else builds, and mpirun is refused with a message.
+option(SCARATUNE_WITH_MPI "Build the MPI executor when MPI is found" ON)
+if(SCARATUNE_WITH_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(MPI_CXX_FOUND)
+  target_sources(scaratune PRIVATE src/cluster_mpi.cc)
+  target_link_libraries(scaratune PRIVATE MPI::MPI_CXX)
+else()
+  target_sources(scaratune PRIVATE src/cluster_none.cc)
+endif()
 
 add_executable(scaratune_cli src/cli/main.cc)
 set_target_properties(scaratune_cli PROPERTIES OUTPUT_NAME scaratune)

@@ -113,15 +113,42 @@ bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
 
 }  // namespace
 
+json JournalNumber(double v) { return Exact(v); }
+double JournalNumberFrom(const json& j) { return ExactFrom(j); }
+
+json JournalJson(const RunMetrics& m) {
+  json j = {{"joints", {JointJson(m.joints[0]), JointJson(m.joints[1])}},
+            {"control_energy", Exact(m.control_energy)},
+            {"has_disturbance", m.has_disturbance}};
+  if (!m.computed.IsAll()) j["computed"] = m.computed.Names();
+  return j;
+}
+
+RunMetrics RunMetricsFromJournal(const json& m) {
+  try {
+    RunMetrics rm;
+    rm.joints[0] = JointFrom(m.at("joints").at(0));
+    rm.joints[1] = JointFrom(m.at("joints").at(1));
+    rm.control_energy = ExactFrom(m.at("control_energy"));
+    rm.has_disturbance = m.at("has_disturbance").get<bool>();
+    if (m.contains("computed")) {
+      rm.computed = MetricSet();
+      for (const json& name : m.at("computed")) {
+        if (!rm.computed.Add(name.get<std::string>())) throw JournalError("unknown metric " + name.dump());
+      }
+    }
+    return rm;
+  } catch (const json::exception& e) {
+    throw JournalError(std::string("not journal metrics: ") + e.what());
+  }
+}
+
 json JournalJson(const CostResult& r) {
   json metrics = json::array();
   for (const auto& [run, m] : r.metrics) {
-    metrics.push_back({{"scenario", run.first},
-                       {"controller", run.second},
-                       {"joints", {JointJson(m.joints[0]), JointJson(m.joints[1])}},
-                       {"control_energy", Exact(m.control_energy)},
-                       {"has_disturbance", m.has_disturbance}});
-    if (!m.computed.IsAll()) metrics.back()["computed"] = m.computed.Names();
+    json entry = {{"scenario", run.first}, {"controller", run.second}};
+    entry.update(JournalJson(m));
+    metrics.push_back(entry);
   }
   return {{"cost", Exact(r.cost)},
           {"objective_terms", ExactArray(r.objective_terms)},
@@ -144,18 +171,7 @@ CostResult CostResultFromJournal(const json& j) {
     r.failure = j.at("failure").get<std::string>();
     r.failure_kind = j.at("failure_kind").get<std::string>();
     for (const json& m : j.at("metrics")) {
-      RunMetrics rm;
-      rm.joints[0] = JointFrom(m.at("joints").at(0));
-      rm.joints[1] = JointFrom(m.at("joints").at(1));
-      rm.control_energy = ExactFrom(m.at("control_energy"));
-      rm.has_disturbance = m.at("has_disturbance").get<bool>();
-      if (m.contains("computed")) {
-        rm.computed = MetricSet();
-        for (const json& name : m.at("computed")) {
-          if (!rm.computed.Add(name.get<std::string>())) throw JournalError("unknown metric " + name.dump());
-        }
-      }
-      r.metrics[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = rm;
+      r.metrics[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = RunMetricsFromJournal(m);
     }
     return r;
   } catch (const json::exception& e) {

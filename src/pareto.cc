@@ -174,7 +174,7 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   Study scalar = study;
   scalar.tuning->objective = pareto.objectives;
   const TuningOptions& tuning = *scalar.tuning;
-  const Evaluator evaluator(scalar);
+  const Evaluator evaluator(scalar, control.executor);
   const std::size_t m = pareto.objectives.size();
 
   ParetoResult result;

@@ -495,7 +495,7 @@ void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, cons
 TuningResult Tune(const Study& study, const TuneControl& control) {
   const auto start = std::chrono::steady_clock::now();
   const TuningOptions& tuning = *study.tuning;
-  const Evaluator evaluator(study);
+  const Evaluator evaluator(study, control.executor);
   TuningResult result;
   result.summary.threads = tuning.threads > 0 ? tuning.threads : omp_get_max_threads();
   result.baseline.values = evaluator.space().InitialValues();

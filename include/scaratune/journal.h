@@ -44,6 +44,12 @@ class JournalError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Exact JSON of a double: shortest round-trip form, "inf", "-inf", "nan".
+nlohmann::json JournalNumber(double v);
+double JournalNumberFrom(const nlohmann::json& j);  // throws JournalError
+// Exact JSON form of one run's metrics.
+nlohmann::json JournalJson(const RunMetrics& metrics);
+RunMetrics RunMetricsFromJournal(const nlohmann::json& j);  // throws JournalError
 // Exact JSON form of a cost result (every field, metrics included).
 nlohmann::json JournalJson(const CostResult& result);
 CostResult CostResultFromJournal(const nlohmann::json& j);  // throws JournalError

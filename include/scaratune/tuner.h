@@ -17,6 +17,7 @@
 #include <atomic>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -76,6 +77,9 @@ struct TuneControl {
   // Every evaluation goes through it (journal.h): stored results are
   // replayed, new ones appended. Null: no journal.
   Journal* journal = nullptr;
+  // Where the runs execute (executor.h; the MPI ranks of cluster.h). Null:
+  // the threads of tuning.threads.
+  std::shared_ptr<const RunExecutor> executor;
 };
 
 TuningResult Tune(const Study& study, const TuneControl& control = TuneControl());

@@ -16,7 +16,9 @@
 #include <string>
 #include <vector>
 
+#include "scaratune/cluster.h"
 #include "scaratune/journal.h"
+#include "scaratune/output_lock.h"
 #include "scaratune/report.h"
 #include "scaratune/pagmo_backend.h"
 #include "scaratune/pareto_report.h"
@@ -173,6 +175,51 @@ std::string CommandLine() { return g_command_line; }
 std::atomic<bool> g_stop{false};
 std::atomic<int> g_signal{0};
 
+// The MPI job this process is part of (cluster.h); null without mpirun/srun.
+std::unique_ptr<scaratune::Cluster> g_cluster;
+
+bool IsWorker() { return g_cluster && !g_cluster->coordinator(); }
+
+// LoadStudy, and under MPI the same study on every rank: each rank's
+// fingerprint (or load error) is compared on rank 0 before anything runs.
+scaratune::Study LoadAgreed(const std::string& command, const std::string& path) {
+  if (!g_cluster) return scaratune::LoadStudy(path);
+  scaratune::Study study;
+  std::exception_ptr failure;
+  std::string fingerprint;
+  try {
+    study = scaratune::LoadStudy(path);
+    fingerprint = scaratune::StudyFingerprint(command, study);
+  } catch (const std::exception& e) {
+    failure = std::current_exception();
+    fingerprint = std::string("error: ") + e.what();
+  }
+  const std::string verdict = g_cluster->Agree(fingerprint);
+  if (!verdict.empty()) throw scaratune::ClusterError(verdict);
+  if (failure) std::rethrow_exception(failure);
+  return study;
+}
+
+// The executor of a study's runs: every rank under MPI, else the threads of tuning.threads.
+std::shared_ptr<const scaratune::RunExecutor> StudyExecutor(const scaratune::Study& study) {
+  if (!g_cluster) return nullptr;
+  return g_cluster->Executor(study.tuning->threads, &g_stop);
+}
+
+// After a stopped study under MPI: which ranks died, and what the ranks cost.
+void ReportCluster(bool stopped) {
+  if (!g_cluster) return;
+  if (stopped) {
+    for (const std::string& lost : g_cluster->LostWorkers()) {
+      std::cerr << "error: " << lost << " died; the MPI job ends (every finished evaluation is in the journal)\n";
+    }
+  }
+  const scaratune::ClusterStats& s = g_cluster->stats();
+  std::cerr << "mpi: " << g_cluster->size() << " ranks, " << s.batches << " batches, " << s.requests << " runs in "
+            << s.chunks_sent << " chunks sent; " << s.bytes_sent << " bytes sent, " << s.bytes_received
+            << " received; " << s.mpi_time_s << " s of " << s.wall_time_s << " s in MPI calls\n";
+}
+
 extern "C" void OnSignal(int sig) {
   g_signal.store(sig);
   g_stop.store(true);
@@ -326,7 +373,7 @@ int Tune(std::vector<std::string> args) {
   if (!SplitArgs(args, &positional, &out, &error, &resume, &cap)) return Usage(error);
   if (positional.size() != 1) return Usage("tune takes one SPEC.json");
   if (out.empty()) return Usage("tune needs --out DIR");
-  scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  scaratune::Study study = LoadAgreed("tune", positional[0]);
   CapEvaluations(cap, &study);
   if (!study.tuning) {
     throw scaratune::SpecError(positional[0], "/tuning", "missing; tune needs a \"tuning\" block");
@@ -335,17 +382,23 @@ int Tune(std::vector<std::string> args) {
   if (study.tuning->objective.empty()) {
     throw scaratune::SpecError(positional[0], "/tuning/objective", "missing; tune needs objective terms");
   }
+  if (g_cluster) {
+    if (const std::optional<int> status = g_cluster->Serve(study.tuning->threads)) return *status;
+  }
+  const scaratune::OutputLock lock(out, "tune");
   const std::unique_ptr<scaratune::Journal> journal = OpenJournal("tune", study, out, resume);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   scaratune::TuneControl control;
   control.stop = &g_stop;
   control.journal = journal.get();
+  control.executor = StudyExecutor(study);
   ProgressPrinter progress("tune");
   control.progress = [&](const scaratune::TuneProgress& p) { progress(p); };
   const scaratune::TuningResult result = scaratune::Tune(study, control);
   progress.Finish();
   const bool interrupted = g_stop.load();
+  ReportCluster(interrupted);
   std::string warnings;
   scaratune::WriteTuningOutputs(study, result, interrupted ? "interrupted" : "complete", out, &warnings);
   std::cerr << warnings;
@@ -373,20 +426,26 @@ int Pareto(std::vector<std::string> args) {
   if (!SplitArgs(args, &positional, &out, &error, &resume, &cap)) return Usage(error);
   if (positional.size() != 1) return Usage("pareto takes one SPEC.json");
   if (out.empty()) return Usage("pareto needs --out DIR");
-  scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  scaratune::Study study = LoadAgreed("pareto", positional[0]);
   CapEvaluations(cap, &study);
   if (!study.pareto) throw scaratune::SpecError(positional[0], "/pareto", "missing; pareto needs a \"pareto\" block");
   if (threads >= 0) study.tuning->threads = threads;
+  if (g_cluster) {
+    if (const std::optional<int> status = g_cluster->Serve(study.tuning->threads)) return *status;
+  }
+  const scaratune::OutputLock lock(out, "pareto");
   const std::unique_ptr<scaratune::Journal> journal = OpenJournal("pareto", study, out, resume);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   scaratune::TuneControl control;
   control.stop = &g_stop;
   control.journal = journal.get();
+  control.executor = StudyExecutor(study);
   ProgressPrinter progress("pareto");
   control.progress = [&](const scaratune::TuneProgress& p) { progress(p); };
   const scaratune::ParetoResult result = scaratune::RunPareto(study, control);
   progress.Finish();
+  ReportCluster(g_stop.load());
   std::string warnings;
   scaratune::WriteParetoOutputs(study, result, out, &warnings);
   std::cerr << warnings;
@@ -571,10 +630,22 @@ int Compare(const std::vector<std::string>& given) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  try {
+    g_cluster = scaratune::Cluster::Join(&argc, &argv);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (IsWorker()) {  // rank 0 speaks for the job
+    std::cout.setstate(std::ios::badbit);
+    std::cerr.setstate(std::ios::badbit);
+  }
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) return Usage("no command given");
   const std::string command = args[0];
   args.erase(args.begin());
+  // Only these commands spread over ranks; the others run on rank 0 alone.
+  if (IsWorker() && command != "tune" && command != "pareto") return kExitOk;
   try {
     if (command == "--help" || command == "-h" || command == "help") {
       std::cout << kUsage;
@@ -598,6 +669,12 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitUsage;
   } catch (const scaratune::JournalError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const scaratune::OutputBusyError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const scaratune::ClusterError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitUsage;
   } catch (const std::exception& e) {

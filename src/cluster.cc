@@ -1,0 +1,34 @@
+// The parts of cluster.h that need no MPI; cluster_mpi.cc (built with MPI)
+// or cluster_none.cc (without) holds the rest.
+#include "scaratune/cluster.h"
+
+#include <cstdlib>
+#include <stdexcept>
+
+#include "scaratune/candidate.h"
+
+namespace scaratune {
+
+using nlohmann::json;
+
+bool LaunchedByMpiLauncher() {
+  for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"}) {
+    if (std::getenv(var)) return true;
+  }
+  return false;
+}
+
+json ClusterStats::ToJson() const {
+  return {{"batches", batches},           {"requests", requests},
+          {"chunks_sent", chunks_sent},   {"bytes_sent", bytes_sent},
+          {"bytes_received", bytes_received}, {"mpi_time_s", mpi_time_s},
+          {"wall_time_s", wall_time_s}};
+}
+
+std::unique_ptr<RunTask> RebuildRunTask(const json& description) {
+  const std::string kind = description.at("kind").get<std::string>();
+  if (kind == "candidate") return CandidateTask::FromDescription(description);
+  throw std::invalid_argument("unknown run task kind \"" + kind + "\"");
+}
+
+}  // namespace scaratune

@@ -1,0 +1,174 @@
+// Studies under mpirun (cluster.h), on localhost, each run bounded by
+// `timeout`: the result files are byte-identical (timing and thread-count
+// fields masked) without mpirun and with -np 1, 2 and 3 at 1 or 2 threads per
+// rank; a worker killed with SIGKILL ends the job naming the rank, and
+// --resume under another rank count gives the uninterrupted result; a rank
+// that reads another study file is refused before any evaluation. Skipped
+// when this build has no MPI or mpirun is missing.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "scaratune/cluster.h"
+#include "test_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using scaratune_test::Quote;
+using scaratune_test::ReadText;
+
+// Localhost only, as root if need be, more ranks than cores; 120 s at most.
+const char* kMpirun =
+    "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout -k 5 120 mpirun --oversubscribe "
+    "--mca btl self,vader --bind-to none";
+
+bool HaveMpirun() { return std::system("command -v mpirun >/dev/null 2>&1") == 0; }
+
+// Timing and thread counts (also in the study as read) are what a run may change.
+std::string Masked(const std::string& text) {
+  static const std::regex timing("\"(wall_time_s|threads_used|threads)\": [-0-9.eE+]+");
+  return std::regex_replace(text, timing, "\"$1\": 0");
+}
+
+// Two scenarios (so one candidate's runs spread too) and a constraint;
+// parallel restarts are off so the evaluation order is the study's own.
+json Study(int threads, double k2_upper = 5000) {
+  return {{"name", "mpi_study"},
+          {"simulation", {{"duration", 0.5}, {"output_step", 0.01}, {"rtol", 1e-8}, {"atol", 1e-11}}},
+          {"scenarios", json::array({{{"name", "a"}, {"reference", {{"type", "step"}, {"target", {0, 1}}}}},
+                                     {{"name", "b"}, {"reference", {{"type", "step"}, {"target", {0.5, -0.5}}}}}})},
+          {"controllers", json::array({{{"name", "bs"}, {"type", "backstepping"}, {"k1", {20, 20}}, {"k2", {2000, 2000}}}})},
+          {"tuning",
+           {{"parameters", json::array({{{"path", "/controllers/0/k1/0"}, {"lower", 5}, {"upper", 100}, {"scale", "log"}},
+                                        {{"path", "/controllers/0/k2/0"}, {"lower", 200}, {"upper", k2_upper}, {"scale", "log"}}})},
+            {"objective", json::array({{{"metric", "ise"}, {"joint", "sum"}, {"scenario", {"a", "b"}}}})},
+            {"constraints", json::array({{{"metric", "overshoot"}, {"joint", "max"}, {"max", 5}, {"scenario", "b"}}})},
+            {"optimizer", {{"algorithm", "LN_COBYLA"}, {"max_evaluations", 120}, {"seed", 7}}},
+            {"threads", threads}}}};
+}
+
+class Mpi : public scaratune_test::TempDirTest {
+ protected:
+  void SetUp() override {
+    TempDirTest::SetUp();
+    if (!scaratune::HaveMpi() || !HaveMpirun()) GTEST_SKIP() << "built without MPI or no mpirun";
+  }
+
+  // Runs `command` in the test folder; returns the exit status, stderr in *err.
+  int Shell(const std::string& command, std::string* err = nullptr) {
+    const std::string err_path = dir_ + "/stderr.txt";
+    const int status = std::system(("cd " + Quote(dir_) + " && " + command + " >/dev/null 2>" + Quote(err_path)).c_str());
+    if (err) *err = ReadText(err_path);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string Cli() const { return Quote(SCARATUNE_CLI); }
+  std::string Mpirun(int np) const { return std::string(kMpirun) + " -np " + std::to_string(np) + " "; }
+
+  void ExpectSameResults(const std::string& a, const std::string& b) {
+    for (const char* f : {"result.json", "best_spec.json", "history.csv"}) {
+      EXPECT_EQ(Masked(ReadText(dir_ + "/" + a + "/" + f)), Masked(ReadText(dir_ + "/" + b + "/" + f)))
+          << f << ": " << a << " vs " << b;
+    }
+  }
+};
+
+TEST_F(Mpi, TuneGivesTheSameFilesOnAnyRankAndThreadCount) {
+  Write("t1.json", Study(1).dump(2));
+  Write("t2.json", Study(2).dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " tune t1.json --out plain", &err), 0) << err;
+  struct Variant {
+    int np;
+    const char* spec;
+    const char* out;
+  };
+  for (const Variant& v : {Variant{1, "t1.json", "np1"}, Variant{2, "t1.json", "np2"}, Variant{3, "t1.json", "np3"},
+                           Variant{2, "t2.json", "np2_threads2"}}) {
+    ASSERT_EQ(Shell(Mpirun(v.np) + Cli() + " tune " + v.spec + " --out " + v.out, &err), 0) << v.out << ": " << err;
+    if (v.np > 1) EXPECT_NE(err.find("mpi: " + std::to_string(v.np) + " ranks"), std::string::npos) << err;
+    ExpectSameResults("plain", v.out);
+  }
+}
+
+TEST_F(Mpi, ParetoGivesTheSameFrontOnOneAndThreeRanks) {
+  json study = Study(1);
+  study["tuning"]["optimizer"]["max_evaluations"] = 30;
+  study["pareto"] = {{"objectives", json::array({{{"metric", "ise"}, {"joint", "sum"}, {"scenario", {"a", "b"}}},
+                                                 {{"metric", "peak_torque"}, {"joint", "max"}, {"scenario", {"a", "b"}}}})},
+                     {"points", 3}};
+  Write("p.json", study.dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " pareto p.json --out plain", &err), 0) << err;
+  ASSERT_EQ(Shell(Mpirun(3) + Cli() + " pareto p.json --out np3", &err), 0) << err;
+  EXPECT_EQ(Masked(ReadText(dir_ + "/plain/pareto.json")), Masked(ReadText(dir_ + "/np3/pareto.json")));
+  for (const auto& e : fs::directory_iterator(dir_ + "/plain/front")) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(ReadText(e.path().string()), ReadText(dir_ + "/np3/front/" + name)) << name;
+  }
+}
+
+TEST_F(Mpi, ARankThatReadsAnotherStudyIsRefusedBeforeAnyEvaluation) {
+  Write("same.json", Study(1).dump(2));
+  fs::create_directories(dir_ + "/rank1");
+  scaratune_test::WriteText(dir_ + "/rank1/same.json", Study(1, 6000).dump(2));  // one bound differs on "another node"
+  // Rank 1 starts in its own folder, as on a node with another copy of the file.
+  const std::string launch = Mpirun(2) + "sh -c 'if [ \"$OMPI_COMM_WORLD_RANK\" = 1 ]; then cd rank1; out=../out; "
+                             "else out=out; fi; exec " + std::string(SCARATUNE_CLI) + " tune same.json --out $out'";
+  std::string err;
+  EXPECT_EQ(Shell(launch, &err), 2) << err;
+  EXPECT_NE(err.find("rank 1"), std::string::npos) << err;
+  EXPECT_NE(err.find("read a different study"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir_ + "/out/journal.jsonl")) << "nothing may run before the ranks agree";
+}
+
+TEST_F(Mpi, AKilledWorkerEndsTheJobAndTheStudyResumesUnderAnotherRankCount) {
+  json study = Study(1);  // ISRES spends its whole budget (COBYLA stops at ~85 here)
+  study["tuning"]["optimizer"] = {{"algorithm", "GN_ISRES"}, {"max_evaluations", 600}, {"seed", 7}};
+  Write("k.json", study.dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " tune k.json --out plain", &err), 0) << err;
+
+  const std::string job = Mpirun(2) + "sh -c 'echo $$ > pid.$OMPI_COMM_WORLD_RANK; exec " +
+                          std::string(SCARATUNE_CLI) + " tune k.json --out killed'";
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const std::string cmd = "cd " + Quote(dir_) + " && " + job + " >/dev/null 2>job.err";
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const std::string journal = dir_ + "/killed/journal.jsonl";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (scaratune_test::Lines(ReadText(journal)).size() < 60 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  const int worker = std::atoi(ReadText(dir_ + "/pid.1").c_str());
+  ASSERT_GT(worker, 0);
+  ::kill(worker, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const std::string job_err = ReadText(dir_ + "/job.err");
+  EXPECT_NE(job_err.find("rank 1 (pid " + std::to_string(worker)), std::string::npos) << job_err;
+  EXPECT_NE(job_err.find("died; the MPI job ends"), std::string::npos) << job_err;
+  EXPECT_LT(scaratune_test::Lines(ReadText(journal)).size(), 600u) << "the job went on after the worker died";
+
+  ASSERT_EQ(Shell(Mpirun(3) + Cli() + " tune k.json --out killed --resume", &err), 0) << err;
+  ExpectSameResults("plain", "killed");
+}
+
+}  // namespace
