@@ -28,7 +28,8 @@ std::string ReadHolder(int fd) {
 
 }  // namespace
 
-OutputLock::OutputLock(const std::string& dir, const std::string& command) {
+OutputLock::OutputLock(const std::string& dir, const std::string& command, bool create) {
+  if (!create && ::access(dir.c_str(), F_OK) != 0) return;
   EnsureDirectory(dir);
   const std::string path = dir + "/.scaratune.lock";
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -60,7 +61,10 @@ OutputLock::OutputLock(const std::string& dir, const std::string& command) {
 }
 
 OutputLock::~OutputLock() {
-  if (fd_ >= 0) ::close(fd_);  // closing drops the flock
+  if (fd_ < 0) return;
+  const bool cleared = ::ftruncate(fd_, 0) == 0;  // the note goes with the holder
+  static_cast<void>(cleared);
+  ::close(fd_);  // closing drops the flock
 }
 
 }  // namespace scaratune

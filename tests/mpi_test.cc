@@ -88,17 +88,20 @@ class Mpi : public scaratune_test::TempDirTest {
 
 TEST_F(Mpi, TuneGivesTheSameFilesOnAnyRankAndThreadCount) {
   Write("t1.json", Study(1).dump(2));
-  Write("t2.json", Study(2).dump(2));
+  fs::create_directories(dir_ + "/two");  // the same file name: results record it
+  scaratune_test::WriteText(dir_ + "/two/t1.json", Study(2).dump(2));
   std::string err;
   ASSERT_EQ(Shell(Cli() + " tune t1.json --out plain", &err), 0) << err;
   struct Variant {
     int np;
-    const char* spec;
+    const char* folder;  // of t1.json
     const char* out;
   };
-  for (const Variant& v : {Variant{1, "t1.json", "np1"}, Variant{2, "t1.json", "np2"}, Variant{3, "t1.json", "np3"},
-                           Variant{2, "t2.json", "np2_threads2"}}) {
-    ASSERT_EQ(Shell(Mpirun(v.np) + Cli() + " tune " + v.spec + " --out " + v.out, &err), 0) << v.out << ": " << err;
+  for (const Variant& v : {Variant{1, ".", "np1"}, Variant{2, ".", "np2"}, Variant{3, ".", "np3"},
+                           Variant{2, "two", "np2_threads2"}}) {
+    const std::string command = "cd " + std::string(v.folder) + " && " + Mpirun(v.np) + Cli() + " tune t1.json --out " +
+                                dir_ + "/" + v.out;
+    ASSERT_EQ(Shell(command, &err), 0) << v.out << ": " << err;
     if (v.np > 1) EXPECT_NE(err.find("mpi: " + std::to_string(v.np) + " ranks"), std::string::npos) << err;
     ExpectSameResults("plain", v.out);
   }

@@ -18,10 +18,13 @@ class OutputBusyError : public std::runtime_error {
 
 class OutputLock {
  public:
-  // Creates `dir` if needed and takes the lock without waiting. Throws
-  // OutputBusyError if another process holds it, std::runtime_error if the
-  // lock file cannot be made.
-  OutputLock(const std::string& dir, const std::string& command);
+  // Takes the lock without waiting, creating `dir` if `create` (a fresh
+  // run); without `create` a missing `dir` is left alone and not locked (a
+  // resume there fails on its journal). Throws OutputBusyError if another
+  // process holds it, std::runtime_error if the lock file cannot be made.
+  // The holder's note is cleared when the lock is released, so a refused
+  // run leaves the folder as it found it.
+  OutputLock(const std::string& dir, const std::string& command, bool create = true);
   ~OutputLock();
   OutputLock(const OutputLock&) = delete;
   OutputLock& operator=(const OutputLock&) = delete;

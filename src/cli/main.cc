@@ -385,7 +385,7 @@ int Tune(std::vector<std::string> args) {
   if (g_cluster) {
     if (const std::optional<int> status = g_cluster->Serve(study.tuning->threads)) return *status;
   }
-  const scaratune::OutputLock lock(out, "tune");
+  const scaratune::OutputLock lock(out, "tune", /*create=*/!resume);
   const std::unique_ptr<scaratune::Journal> journal = OpenJournal("tune", study, out, resume);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -433,7 +433,7 @@ int Pareto(std::vector<std::string> args) {
   if (g_cluster) {
     if (const std::optional<int> status = g_cluster->Serve(study.tuning->threads)) return *status;
   }
-  const scaratune::OutputLock lock(out, "pareto");
+  const scaratune::OutputLock lock(out, "pareto", /*create=*/!resume);
   const std::unique_ptr<scaratune::Journal> journal = OpenJournal("pareto", study, out, resume);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
