@@ -24,6 +24,7 @@
 
 #include "bench_cases.h"
 #include "scaratune/cost.h"
+#include "scaratune/executor.h"
 #include "scaratune/spec.h"
 #ifdef SCARATUNE_HAVE_CVODE
 #include "cvode_integrator.h"
@@ -159,13 +160,13 @@ void BM_Generation64(benchmark::State& state) {
                                 {"path": "/controllers/0/backstepping/k1/0", "lower": 100, "upper": 5000, "scale": "log"},
                                 {"path": "/controllers/0/backstepping/k1/1", "lower": 100, "upper": 5000, "scale": "log"}],
                  "objective": [{"metric": "itae", "joint": "sum"}]}})"), "bench");
-  static const scaratune::Evaluator evaluator(study);
+  const scaratune::Evaluator evaluator(study, std::make_shared<scaratune::ThreadExecutor>(threads));
   std::vector<std::vector<double>> batch;
   for (int i = 0; i < 64; ++i) {
     batch.push_back({0.05 + 0.55 * (i % 8) / 7.0, 500.0 + 100.0 * (i / 8), 500.0 + 100.0 * (i / 8)});
   }
   for (auto _ : state) {
-    std::vector<scaratune::CostResult> r = evaluator.EvaluateBatch(batch, threads);
+    std::vector<scaratune::CostResult> r = evaluator.EvaluateBatch(batch);
     benchmark::DoNotOptimize(r);
   }
   state.counters["candidates_per_s"] =

@@ -370,7 +370,7 @@ CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const
 
 std::vector<CostResult> JournaledEvaluateBatch(const Evaluator& evaluator, Journal* journal,
                                                const std::vector<std::string>& keys,
-                                               const std::vector<std::vector<double>>& batch, int threads) {
+                                               const std::vector<std::vector<double>>& batch) {
   std::vector<CostResult> out(batch.size());
   std::vector<std::size_t> misses;
   std::vector<std::vector<double>> todo;
@@ -385,10 +385,10 @@ std::vector<CostResult> JournaledEvaluateBatch(const Evaluator& evaluator, Journ
     todo.push_back(batch[i]);
   }
   if (todo.empty()) return out;
-  std::vector<CostResult> fresh = evaluator.EvaluateBatch(todo, threads);
+  std::vector<CostResult> fresh = evaluator.EvaluateBatch(todo);
   for (std::size_t k = 0; k < misses.size(); ++k) {
     out[misses[k]] = std::move(fresh[k]);
-    if (journal) journal->Append(keys[misses[k]], batch[misses[k]], out[misses[k]]);
+    if (journal && out[misses[k]].failure_kind != "cancelled") journal->Append(keys[misses[k]], batch[misses[k]], out[misses[k]]);
   }
   return out;
 }

@@ -67,9 +67,13 @@ class Context {
     }
     std::vector<CostResult> results;
     if (batch) {
-      results = JournaledEvaluateBatch(evaluator_, control_.journal, keys, values, tuning_.threads);
+      results = JournaledEvaluateBatch(evaluator_, control_.journal, keys, values);
     } else {
       results.push_back(JournaledEvaluate(evaluator_, control_.journal, keys[0], values[0], /*parallel_runs=*/true));
+    }
+    // A stopped executor cancels what it had not run: the generation is not ranked.
+    for (const CostResult& r : results) {
+      if (r.failure_kind == "cancelled") throw StopRequested{};
     }
     const std::size_t first = records_->size();
     for (std::size_t i = 0; i < results.size(); ++i) {

@@ -113,10 +113,11 @@ CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const
                              const std::vector<double>& values, bool parallel_runs = true);
 
 // The batch form: each key is looked up, the misses are evaluated as one
-// Evaluator::EvaluateBatch on `threads` and appended in batch order once the
-// batch is done, so the journal's lines do not depend on the thread count.
+// Evaluator::EvaluateBatch and appended in batch order once the batch is done,
+// so the journal's lines do not depend on the thread or rank count. Cancelled
+// results (a stopped executor) are not appended.
 std::vector<CostResult> JournaledEvaluateBatch(const Evaluator& evaluator, Journal* journal,
                                                const std::vector<std::string>& keys,
-                                               const std::vector<std::vector<double>>& batch, int threads);
+                                               const std::vector<std::vector<double>>& batch);
 
 }  // namespace scaratune
