@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(scaratune VERSION 0.1.0 LANGUAGES CXX)
+project(scaratune VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -40,12 +40,24 @@ if(SCARATUNE_SANITIZE)
   endif()
 endif()
 
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(Ceres 2.1 REQUIRED)
-find_package(NLopt 2.7 REQUIRED)
-find_package(nlohmann_json 3.11 REQUIRED)
-find_package(OpenMP REQUIRED)
-find_package(Pagmo 2.18 REQUIRED)
+# Packages of the library's public link interface: found here and, through the
+# installed scaratuneConfig.cmake, in every project that links scaratune::scaratune
+# (arguments as for find_package, without REQUIRED).
+set(SCARATUNE_CONFIG_DEPENDENCIES "")
+macro(scaratune_dependency)
+  find_package(${ARGV} REQUIRED)
+  set(_scaratune_dependency ${ARGV})
+  list(JOIN _scaratune_dependency " " _scaratune_dependency)
+  string(APPEND SCARATUNE_CONFIG_DEPENDENCIES "find_dependency(${_scaratune_dependency})\n")
+endmacro()
+scaratune_dependency(Eigen3 3.4 NO_MODULE)
+scaratune_dependency(Ceres 2.1)
+scaratune_dependency(NLopt 2.7)
+scaratune_dependency(nlohmann_json 3.11)
+scaratune_dependency(OpenMP)
+scaratune_dependency(Pagmo 2.18)
+
+include(GNUInstallDirs)
 
 execute_process(COMMAND git rev-parse --short HEAD
                 WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
@@ -87,7 +99,8 @@ add_library(scaratune
   src/tuning_report.cc
   src/journal.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
-target_include_directories(scaratune PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(scaratune PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(scaratune PUBLIC cxx_std_17)
 target_compile_definitions(scaratune PUBLIC JSON_DIAGNOSTICS=1)
 # Only the files that print them see the version and revision, so a new commit
@@ -115,6 +128,8 @@ endif()
 if(MPI_CXX_FOUND)
   target_sources(scaratune PRIVATE src/cluster_mpi.cc)
   target_link_libraries(scaratune PRIVATE MPI::MPI_CXX)
+  # PRIVATE to the sources, yet a static library's consumers link it too.
+  string(APPEND SCARATUNE_CONFIG_DEPENDENCIES "find_dependency(MPI COMPONENTS CXX)\n")
 else()
   target_sources(scaratune PRIVATE src/cluster_none.cc)
 endif()
@@ -123,6 +138,22 @@ add_executable(scaratune_cli src/cli/main.cc)
 set_target_properties(scaratune_cli PROPERTIES OUTPUT_NAME scaratune)
 target_link_libraries(scaratune_cli PRIVATE scaratune::scaratune)
 target_compile_options(scaratune_cli PRIVATE -Wall -Wextra)
+
+# Install and export (README "Use as a library"): library, headers, CLI and
+# the CMake package, so that find_package(scaratune 0.2) works from the prefix.
+include(CMakePackageConfigHelpers)
+set(SCARATUNE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/scaratune)
+install(TARGETS scaratune EXPORT scaratuneTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS scaratune_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/scaratune DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT scaratuneTargets NAMESPACE scaratune:: DESTINATION ${SCARATUNE_CMAKE_DIR})
+configure_package_config_file(cmake/scaratuneConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/scaratuneConfig.cmake
+                              INSTALL_DESTINATION ${SCARATUNE_CMAKE_DIR})
+# 0.x: a minor version may change the API, so 0.2 accepts 0.2.* only.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/scaratuneConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/scaratuneConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/scaratuneConfigVersion.cmake
+        DESTINATION ${SCARATUNE_CMAKE_DIR})
 
 option(SCARATUNE_BUILD_BENCH "Build the Google Benchmark programs" ON)
 if(SCARATUNE_BUILD_BENCH)
@@ -166,6 +197,15 @@ if(SCARATUNE_BUILD_TESTS)
     add_dependencies(${test_name} scaratune_cli)
     gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
   endforeach()
+  # tests/consumer/: a separate project built against an install of this build
+  # (not in sanitized builds: the consumer is not built with the sanitizers).
+  if(NOT SCARATUNE_SANITIZE)
+    add_test(NAME install.consumer_project
+             COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+                     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_test
+                     -DCOMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/consumer/run_consumer_test.cmake)
+  endif()
   # The project's own cost regression files (data/regression/README.md).
   file(GLOB SCARATUNE_REGRESSION_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/regression/*.json)
   foreach(regression_file ${SCARATUNE_REGRESSION_FILES})
