@@ -167,6 +167,10 @@ std::vector<std::vector<double>> WeightLattice(std::size_t m, int divisions) {
 
 }  // namespace
 
+void CheckParetoStudy(const Study& study) {
+  if (!study.pareto) throw SpecError(study.file, "/pareto", "missing; pareto needs a \"pareto\" block");
+}
+
 ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   const auto start = std::chrono::steady_clock::now();
   const ParetoOptions& pareto = *study.pareto;

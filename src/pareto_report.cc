@@ -24,6 +24,12 @@ std::string ObjectiveName(const Study& study, const MetricTerm& t) {
   return name;
 }
 
+json ObjectiveNames(const Study& study) {
+  json names = json::array();
+  for (const MetricTerm& t : study.pareto->objectives) names.push_back(ObjectiveName(study, t));
+  return names;
+}
+
 json MetricsJson(const Study& study, const CostResult& r) {
   json m = json::object();
   for (const auto& [key, metrics] : r.metrics) {
@@ -34,6 +40,40 @@ json MetricsJson(const Study& study, const CostResult& r) {
 
 }  // namespace
 
+json ParetoResultJson(const Study& study, const ParetoResult& result) {
+  const ParameterSpace space(study.tuning->parameters);
+  json front = json::array();
+  for (const EvaluationRecord& e : result.front) {
+    front.push_back({{"parameters", space.ValuesJson(e.values)},
+                     {"objectives", e.result.objective_terms},
+                     {"evaluation", e.evaluation},
+                     {"metrics", MetricsJson(study, e.result)}});
+  }
+  json baseline = ToJson(result.baseline.result);
+  baseline["parameters"] = space.ValuesJson(result.baseline.values);
+  baseline["objectives"] = result.baseline.result.objective_terms;
+  baseline["dominated_by_front"] = result.baseline_dominated;
+  baseline["additive_epsilon"] = result.baseline_epsilon;
+  baseline["dominating_point"] = result.dominating_point;
+  baseline["relative_improvement"] = result.relative_improvement;
+  return {{"name", study.name},
+          {"status", result.status},
+          {"method", ToString(study.pareto->method)},
+          {"objectives", ObjectiveNames(study)},
+          {"reference_point", result.reference_point},
+          {"reference_point_source", result.reference_given ? "given" : "derived from the baseline and the front"},
+          {"hypervolume", result.hypervolume},
+          {"feasible_found", !result.front.empty()},
+          {"front", front},
+          {"knee", result.knee},
+          {"evaluations", result.evaluations},
+          {"failed_evaluations", result.failures},
+          {"baseline", baseline},
+          {"sub_runs", result.sub_runs},
+          {"wall_time_s", result.wall_time_s},
+          {"provenance", Provenance(study)}};
+}
+
 std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResult& result, const std::string& dir,
                                             std::string* warnings) {
   EnsureDirectory(dir);
@@ -43,9 +83,7 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
   std::vector<std::string> written;
   const std::size_t m = study.pareto->objectives.size();
 
-  json objectives = json::array();
-  for (const MetricTerm& t : study.pareto->objectives) objectives.push_back(ObjectiveName(study, t));
-  json front = json::array();
+  const json objectives = ObjectiveNames(study);
   std::ostringstream csv;
   csv << "index";
   for (std::size_t k = 0; k < m; ++k) csv << ",f" << k + 1;
@@ -53,10 +91,6 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
   csv << "\n";
   for (std::size_t i = 0; i < result.front.size(); ++i) {
     const EvaluationRecord& e = result.front[i];
-    front.push_back({{"parameters", space.ValuesJson(e.values)},
-                     {"objectives", e.result.objective_terms},
-                     {"evaluation", e.evaluation},
-                     {"metrics", MetricsJson(study, e.result)}});
     csv << i;
     for (double v : e.result.objective_terms) csv << ',' << FormatNumber(v, "%.17g");
     for (double v : e.values) csv << ',' << FormatNumber(v, "%.17g");
@@ -65,32 +99,9 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
     WriteFileAtomic(spec, space.WriteInto(study.source, resolved, e.values).dump(2) + "\n");
     written.push_back(spec);
   }
-  json baseline = ToJson(result.baseline.result);
-  baseline["parameters"] = space.ValuesJson(result.baseline.values);
-  baseline["objectives"] = result.baseline.result.objective_terms;
-  baseline["dominated_by_front"] = result.baseline_dominated;
-  baseline["additive_epsilon"] = result.baseline_epsilon;
-  baseline["dominating_point"] = result.dominating_point;
-  baseline["relative_improvement"] = result.relative_improvement;
-  json out = {{"name", study.name},
-              {"status", result.status},
-              {"method", ToString(study.pareto->method)},
-              {"objectives", objectives},
-              {"reference_point", result.reference_point},
-              {"reference_point_source", result.reference_given ? "given" : "derived from the baseline and the front"},
-              {"hypervolume", result.hypervolume},
-              {"feasible_found", !result.front.empty()},
-              {"front", front},
-              {"knee", result.knee},
-              {"evaluations", result.evaluations},
-              {"failed_evaluations", result.failures},
-              {"baseline", baseline},
-              {"sub_runs", result.sub_runs},
-              {"wall_time_s", result.wall_time_s},
-              {"provenance", Provenance(study)}};
   WriteFileAtomic(dir + "/front.csv", csv.str());
   written.push_back(dir + "/front.csv");
-  WriteFileAtomic(dir + "/pareto.json", out.dump(2) + "\n");
+  WriteFileAtomic(dir + "/pareto.json", ParetoResultJson(study, result).dump(2) + "\n");
   written.push_back(dir + "/pareto.json");
 
   if (!result.front.empty()) {

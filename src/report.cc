@@ -184,16 +184,19 @@ json SummaryJson(const Study& study, const std::vector<RunRecord>& runs) {
   return out;
 }
 
-std::string RunCsv(const Study& study, const RunRecord& run) {
+RunTrajectory SampleTrajectory(const Study& study, const RunRecord& run) {
   const ScenarioOptions& scenario = study.scenarios[run.scenario];
   const ClosedLoop<double> loop(study.controller_model, study.controllers[run.controller].params, scenario);
-  std::ostringstream out;
-  out << "t,q1,q2,dq1,dq2,q1d,q2d,tau1,tau2\n";
+  RunTrajectory out;
   const auto& sol = run.result.solution;
-  if (sol.segments.empty()) return out.str();
+  if (sol.segments.empty()) return out;
   const double dt = study.simulation.output_step;
   const double t_last = sol.t_end();
   const long n = static_cast<long>(std::floor(t_last / dt + 1e-9));
+  out.t.reserve(n + 2);
+  out.x.reserve(n + 2);
+  out.qd.reserve(n + 2);
+  out.tau.reserve(n + 2);
   for (long k = 0; k <= n + 1; ++k) {
     double t = k * dt;
     if (k == n + 1) {
@@ -205,11 +208,24 @@ std::string RunCsv(const Study& study, const RunRecord& run) {
     const Segment<double, 4>& seg = sol.segments[i];
     const Eigen::Vector4d x = seg.Evaluate(t);
     const ReferenceSample ref = EvaluateReference(scenario.reference, t);
-    const Eigen::Vector2d tau = loop.AppliedTorque(t, x, run.result.modes[seg.mode]);
-    out << FormatNumber(t, kCsvFormat);
-    for (int c = 0; c < 4; ++c) out << ',' << FormatNumber(x(c), kCsvFormat);
-    out << ',' << FormatNumber(ref.qd(0), kCsvFormat) << ',' << FormatNumber(ref.qd(1), kCsvFormat) << ',' << FormatNumber(tau(0), kCsvFormat) << ',' << FormatNumber(tau(1), kCsvFormat)
-        << '\n';
+    out.t.push_back(t);
+    out.x.push_back(x);
+    out.qd.push_back(ref.qd);
+    out.tau.push_back(loop.AppliedTorque(t, x, run.result.modes[seg.mode]));
+  }
+  return out;
+}
+
+std::string RunCsv(const Study& study, const RunRecord& run) {
+  const RunTrajectory trajectory = SampleTrajectory(study, run);
+  std::ostringstream out;
+  out << "t,q1,q2,dq1,dq2,q1d,q2d,tau1,tau2\n";
+  for (std::size_t k = 0; k < trajectory.t.size(); ++k) {
+    out << FormatNumber(trajectory.t[k], kCsvFormat);
+    for (int c = 0; c < 4; ++c) out << ',' << FormatNumber(trajectory.x[k](c), kCsvFormat);
+    for (int j = 0; j < 2; ++j) out << ',' << FormatNumber(trajectory.qd[k](j), kCsvFormat);
+    for (int j = 0; j < 2; ++j) out << ',' << FormatNumber(trajectory.tau[k](j), kCsvFormat);
+    out << '\n';
   }
   return out.str();
 }

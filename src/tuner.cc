@@ -492,6 +492,13 @@ void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, cons
 
 }  // namespace
 
+void CheckTunable(const Study& study) {
+  if (!study.tuning) throw SpecError(study.file, "/tuning", "missing; tune needs a \"tuning\" block");
+  if (study.tuning->objective.empty()) {
+    throw SpecError(study.file, "/tuning/objective", "missing; tune needs objective terms");
+  }
+}
+
 TuningResult Tune(const Study& study, const TuneControl& control) {
   const auto start = std::chrono::steady_clock::now();
   const TuningOptions& tuning = *study.tuning;

@@ -18,6 +18,22 @@ json RecordJson(const ParameterSpace& space, const EvaluationRecord& r) {
   return j;
 }
 
+// best_cost of each history entry: least cost so far among feasible candidates
+// (among all while none is feasible).
+std::vector<double> BestCostSoFar(const std::vector<EvaluationRecord>& history) {
+  std::vector<double> out;
+  double best = std::numeric_limits<double>::infinity();
+  bool best_feasible = false;
+  for (const EvaluationRecord& r : history) {
+    if ((r.result.feasible && (!best_feasible || r.result.cost < best)) || (!best_feasible && r.result.cost < best)) {
+      best = r.result.cost;
+      best_feasible = best_feasible || r.result.feasible;
+    }
+    out.push_back(best);
+  }
+  return out;
+}
+
 }  // namespace
 
 json ToJson(const CostResult& c) {
@@ -62,33 +78,15 @@ json ToJson(const OptimizerOptions& o, const TuningOptions& t) {
   return j;
 }
 
-std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResult& result, const std::string& status,
-                                            const std::string& dir, std::string* warnings) {
-  EnsureDirectory(dir);
+json TuningResultJson(const Study& study, const TuningResult& result, const std::string& status) {
   const ParameterSpace space(study.tuning->parameters);
-  std::vector<std::string> written;
-
+  const std::vector<double> best = BestCostSoFar(result.history);
   json history = json::array();
-  std::ostringstream csv;
-  csv << "evaluation,cost,best_cost,feasible";
-  for (std::size_t i = 0; i < space.size(); ++i) csv << ",\"" << space[i].path << "\"";
-  csv << "\n";
-  double best = std::numeric_limits<double>::infinity();
-  bool best_feasible = false;
-  for (const EvaluationRecord& r : result.history) {
-    // best_cost: least cost so far among feasible candidates (among all while none is feasible).
-    if ((r.result.feasible && (!best_feasible || r.result.cost < best)) || (!best_feasible && r.result.cost < best)) {
-      best = r.result.cost;
-      best_feasible = best_feasible || r.result.feasible;
-    }
-    history.push_back({{"evaluation", r.evaluation}, {"cost", Number(r.result.cost)}, {"best_cost", Number(best)}});
+  for (std::size_t k = 0; k < result.history.size(); ++k) {
+    const EvaluationRecord& r = result.history[k];
+    history.push_back({{"evaluation", r.evaluation}, {"cost", Number(r.result.cost)}, {"best_cost", Number(best[k])}});
     if (r.result.failed) history.back()["failure"] = r.result.failure;
-    csv << r.evaluation << ',' << FormatNumber(r.result.cost, "%.17g") << ',' << FormatNumber(best, "%.17g") << ','
-        << (r.result.feasible ? 1 : 0);
-    for (double v : r.values) csv << ',' << FormatNumber(v, "%.17g");
-    csv << "\n";
   }
-
   json out;
   out["name"] = study.name;
   out["status"] = status;
@@ -105,6 +103,29 @@ std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResu
   out["wall_time_s"] = result.summary.wall_time_s;
   out["details"] = result.summary.details;
   out["provenance"] = Provenance(study);
+  return out;
+}
+
+std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResult& result, const std::string& status,
+                                            const std::string& dir, std::string* warnings) {
+  EnsureDirectory(dir);
+  const ParameterSpace space(study.tuning->parameters);
+  std::vector<std::string> written;
+
+  std::ostringstream csv;
+  csv << "evaluation,cost,best_cost,feasible";
+  for (std::size_t i = 0; i < space.size(); ++i) csv << ",\"" << space[i].path << "\"";
+  csv << "\n";
+  const std::vector<double> best_so_far = BestCostSoFar(result.history);
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < result.history.size(); ++k) {
+    const EvaluationRecord& r = result.history[k];
+    best = best_so_far[k];
+    csv << r.evaluation << ',' << FormatNumber(r.result.cost, "%.17g") << ',' << FormatNumber(best, "%.17g") << ','
+        << (r.result.feasible ? 1 : 0);
+    for (double v : r.values) csv << ',' << FormatNumber(v, "%.17g");
+    csv << "\n";
+  }
 
   const std::string best_spec = dir + "/best_spec.json";
   json spec = space.WriteInto(study.source, ResolvedJson(study), result.best.values);
@@ -114,7 +135,7 @@ std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResu
   written.push_back(dir + "/best_gains.csv");
   WriteFileAtomic(dir + "/history.csv", csv.str());
   written.push_back(dir + "/history.csv");
-  WriteFileAtomic(dir + "/result.json", out.dump(2) + "\n");
+  WriteFileAtomic(dir + "/result.json", TuningResultJson(study, result, status).dump(2) + "\n");
   written.push_back(dir + "/result.json");
 
   if (!result.history.empty()) {

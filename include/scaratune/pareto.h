@@ -74,6 +74,9 @@ struct ParetoResult {
 
 ParetoResult RunPareto(const Study& study, const TuneControl& control = TuneControl());
 
+// Throws SpecError at /pareto unless the study has a "pareto" block.
+void CheckParetoStudy(const Study& study);
+
 // The reference point used when none is given: per objective,
 // r_k = m_k + 0.1 (m_k − min_front_k) with m_k = max(baseline_k, max_front_k)
 // (+ 1e-12 · max(1, |m_k|) if that range is 0).

@@ -9,6 +9,9 @@
 
 namespace scaratune {
 
+// The pareto.json document.
+nlohmann::json ParetoResultJson(const Study& study, const ParetoResult& result);
+
 std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResult& result, const std::string& dir,
                                             std::string* warnings);
 std::string ParetoTable(const Study& study, const ParetoResult& result);

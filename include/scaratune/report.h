@@ -26,7 +26,17 @@ void EnsureDirectory(const std::string& path);
 // The whole summary.json document.
 nlohmann::json SummaryJson(const Study& study, const std::vector<RunRecord>& runs);
 
-// Time series on the output grid: t,q1,q2,dq1,dq2,q1d,q2d,tau1,tau2.
+// A run's solution sampled on the output grid (every output_step from 0, and
+// the end of the run if it is off the grid), read from the dense output.
+struct RunTrajectory {
+  std::vector<double> t;            // s
+  std::vector<Eigen::Vector4d> x;   // q1, q2 (rad), dq1, dq2 (rad/s)
+  std::vector<Eigen::Vector2d> qd;  // reference, rad
+  std::vector<Eigen::Vector2d> tau;  // applied torque (after saturation and hold, without disturbances), N·m
+};
+RunTrajectory SampleTrajectory(const Study& study, const RunRecord& run);
+
+// RunTrajectory as CSV: t,q1,q2,dq1,dq2,q1d,q2d,tau1,tau2.
 std::string RunCsv(const Study& study, const RunRecord& run);
 
 // "0.1.0 (git 672cea3)".

@@ -84,6 +84,10 @@ struct TuneControl {
 
 TuningResult Tune(const Study& study, const TuneControl& control = TuneControl());
 
+// Throws SpecError (at /tuning or /tuning/objective) unless the study has a
+// tuning block with objective terms, as Tune and a tuning cost need.
+void CheckTunable(const Study& study);
+
 // Failed evaluations by CostResult::failure_kind, and "total".
 std::map<std::string, long> CountFailures(const std::vector<EvaluationRecord>& records);
 

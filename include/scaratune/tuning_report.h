@@ -21,9 +21,11 @@ nlohmann::json ToJson(const CostResult& cost);
 std::string FailureLine(const std::map<std::string, long>& failures, double failure_cost);
 nlohmann::json ToJson(const OptimizerOptions& optimizer, const TuningOptions& tuning);
 
-// result.json (status "complete" or "interrupted"; "feasible_found"),
-// best_spec.json (the input spec with the best parameters written in),
-// best_gains.csv, history.csv, history.png.
+// The result.json document (status "complete" or "interrupted"; "feasible_found").
+nlohmann::json TuningResultJson(const Study& study, const TuningResult& result, const std::string& status);
+
+// result.json, best_spec.json (the input spec with the best parameters
+// written in), best_gains.csv, history.csv, history.png.
 std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResult& result, const std::string& status,
                                             const std::string& dir, std::string* warnings);
 

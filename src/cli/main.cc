@@ -375,13 +375,8 @@ int Tune(std::vector<std::string> args) {
   if (out.empty()) return Usage("tune needs --out DIR");
   scaratune::Study study = LoadAgreed("tune", positional[0]);
   CapEvaluations(cap, &study);
-  if (!study.tuning) {
-    throw scaratune::SpecError(positional[0], "/tuning", "missing; tune needs a \"tuning\" block");
-  }
+  scaratune::CheckTunable(study);
   if (threads >= 0) study.tuning->threads = threads;
-  if (study.tuning->objective.empty()) {
-    throw scaratune::SpecError(positional[0], "/tuning/objective", "missing; tune needs objective terms");
-  }
   if (g_cluster) {
     if (const std::optional<int> status = g_cluster->Serve(study.tuning->threads)) return *status;
   }
@@ -428,7 +423,7 @@ int Pareto(std::vector<std::string> args) {
   if (out.empty()) return Usage("pareto needs --out DIR");
   scaratune::Study study = LoadAgreed("pareto", positional[0]);
   CapEvaluations(cap, &study);
-  if (!study.pareto) throw scaratune::SpecError(positional[0], "/pareto", "missing; pareto needs a \"pareto\" block");
+  scaratune::CheckParetoStudy(study);
   if (threads >= 0) study.tuning->threads = threads;
   if (g_cluster) {
     if (const std::optional<int> status = g_cluster->Serve(study.tuning->threads)) return *status;
