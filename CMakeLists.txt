@@ -134,6 +134,12 @@ else()
   target_sources(scaratune PRIVATE src/cluster_none.cc)
 endif()
 
+# Position-independent, so that shared objects (the Python module, a user's
+# plugin) can link the static library; without semantic interposition GCC
+# still inlines and calls the library's own functions directly.
+set_target_properties(scaratune PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(scaratune PRIVATE "$<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>")
+
 add_executable(scaratune_cli src/cli/main.cc)
 set_target_properties(scaratune_cli PROPERTIES OUTPUT_NAME scaratune)
 target_link_libraries(scaratune_cli PRIVATE scaratune::scaratune)
@@ -163,6 +169,10 @@ if(SCARATUNE_BUILD_BENCH)
   # Per-candidate cost of the Evaluator besides the integration.
   add_executable(scaratune_evaluator_bench bench/evaluator_bench.cc)
   target_link_libraries(scaratune_evaluator_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+  # The C++ baseline of bench/python_batch_bench.py (README "Use as a library").
+  add_executable(scaratune_batch_bench bench/evaluator_batch_bench.cc)
+  target_link_libraries(scaratune_batch_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+  target_compile_definitions(scaratune_batch_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   # SUNDIALS CVODE, benchmark-only: the reference the benchmark compares with.
   # Without it the benchmark builds without its CVODE cases.
   find_package(SUNDIALS 6 QUIET COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
@@ -224,4 +234,10 @@ if(SCARATUNE_BUILD_TESTS)
                      SCARATUNE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/study_script/${study_id} SCARATUNE_MAX_EVALUATIONS=5
                      bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/study ${study_file})
   endforeach()
+endif()
+
+# python/: the module `scaratune` (pybind11), if found; not in sanitized builds.
+option(SCARATUNE_BUILD_PYTHON "Build the Python module (needs pybind11-dev and python3-dev)" ON)
+if(SCARATUNE_BUILD_PYTHON AND NOT SCARATUNE_SANITIZE)
+  add_subdirectory(python)
 endif()
