@@ -105,7 +105,7 @@ class Interruptible {
  public:
   Interruptible() {
     control.stop = &stop_;
-    control.progress = [this](long, double) { Poll(); };
+    control.progress = [this](const scaratune::TuneProgress&) { Poll(); };
   }
   // Re-raises the handler's exception, after the partial results are written.
   void RaiseIfInterrupted() {
