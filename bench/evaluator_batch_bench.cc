@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "scaratune/cost.h"
+#include "scaratune/executor.h"
 #include "scaratune/spec.h"
 
 namespace {
@@ -29,10 +30,10 @@ void BM_EvaluatorBatch256(benchmark::State& state) {
   static const scaratune::Study study = scaratune::LoadStudy(SCARATUNE_SOURCE_DIR "/bench/hybrid_step_batch.json");
   static const scaratune::Evaluator evaluator(study);
   static const std::vector<std::vector<double>> candidates = Candidates();
-  const int threads = static_cast<int>(state.range(0));
+  const scaratune::ThreadExecutor executor(static_cast<int>(state.range(0)));
   double cost_sum = 0.0;
   for (auto _ : state) {
-    const std::vector<scaratune::CostResult> results = evaluator.EvaluateBatch(candidates, threads);
+    const std::vector<scaratune::CostResult> results = evaluator.EvaluateBatch(candidates, executor);
     cost_sum = 0.0;
     for (const auto& r : results) cost_sum += r.cost;
     benchmark::DoNotOptimize(cost_sum);

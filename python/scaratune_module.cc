@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "scaratune/cost.h"
+#include "scaratune/executor.h"
 #include "scaratune/pareto.h"
 #include "scaratune/pareto_report.h"
 #include "scaratune/report.h"
@@ -253,8 +254,8 @@ class PyStudy {
     double* costs = out.mutable_data();
     {
       py::gil_scoped_release release;
-      const std::vector<scaratune::CostResult> results =
-          evaluator.EvaluateBatch(candidates, threads ? *threads : study_.tuning->threads);
+      const scaratune::ThreadExecutor executor(threads ? *threads : study_.tuning->threads);
+      const std::vector<scaratune::CostResult> results = evaluator.EvaluateBatch(candidates, executor);
       for (std::size_t i = 0; i < m; ++i) costs[i] = results[i].cost;
     }
     return out;

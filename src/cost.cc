@@ -179,6 +179,11 @@ std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<d
   return Run(batch, task_, *executor_);
 }
 
+std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<double>>& batch,
+                                                 const RunExecutor& executor) const {
+  return Run(batch, task_, executor);
+}
+
 CostResult Evaluator::EvaluateWithAllMetrics(const std::vector<double>& values) const {
   return Run({values}, all_metrics_task_, *executor_).front();
 }

@@ -71,6 +71,9 @@ class Evaluator {
   CostResult Evaluate(const std::vector<double>& values, bool parallel_runs = true) const;
   // Every run of every candidate as one batch on the executor; costs in batch order.
   std::vector<CostResult> EvaluateBatch(const std::vector<std::vector<double>>& batch) const;
+  // The same batch on another executor (a caller's thread count, say).
+  std::vector<CostResult> EvaluateBatch(const std::vector<std::vector<double>>& batch,
+                                        const RunExecutor& executor) const;
   // Evaluate with every metric of the runs, not only the cost's (for reports
   // of a chosen point: same cost, more metrics).
   CostResult EvaluateWithAllMetrics(const std::vector<double>& values) const;
