@@ -100,7 +100,10 @@ class CvodeIntegrator {
     stats->jacobian_evaluations += nje;
     stats->lu_decompositions += nsetups;
     if (flag < 0) {
-      result.status = flag == CV_TOO_MUCH_WORK ? SolverStatus::kMaxSteps : SolverStatus::kDiverged;
+      result.status = flag == CV_TOO_MUCH_WORK   ? SolverStatus::kMaxSteps
+                      : flag == CV_CONV_FAILURE ? SolverStatus::kNewtonFailure
+                      : flag == CV_ERR_FAILURE  ? SolverStatus::kStepSizeUnderflow
+                                                : SolverStatus::kInternalError;
       result.t = t;
       result.message = std::string("CVODE flag ") + std::to_string(flag);
       return result;

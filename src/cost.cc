@@ -41,7 +41,33 @@ CostResult FailedCost(const TuningOptions& tuning, const std::string& kind, cons
   return out;
 }
 
+// The larger of two metric values, or a non-finite one if either is: std::max
+// drops a NaN (std::max(3.0, NaN) is 3) and a −inf, which must instead reach
+// CostFromRuns' finiteness check and fail the candidate as non_finite.
+double Worse(double a, double b) {
+  if (!std::isfinite(a)) return a;
+  if (!std::isfinite(b)) return b;
+  return std::max(a, b);
+}
+
 }  // namespace
+
+const char* FailureKind(SolverStatus status) {
+  switch (status) {
+    case SolverStatus::kNonFiniteState:
+    case SolverStatus::kBoundExceeded:
+    case SolverStatus::kStepSizeUnderflow:
+    case SolverStatus::kNewtonFailure:
+    case SolverStatus::kSingularSensitivity:
+      return "diverged";
+    case SolverStatus::kMaxSteps:
+      return "max_steps";
+    case SolverStatus::kOk:  // ok without metrics: the run's own code failed
+    case SolverStatus::kInternalError:
+      return "internal";
+  }
+  return "internal";
+}
 
 std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRecord>& runs, std::size_t) {
   double aggregate = 0.0;
@@ -50,7 +76,7 @@ std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRec
     if (!run || !run->metrics) return std::nullopt;
     const auto joint_value = [&](int j) {
       const std::optional<double> v = MetricValue(*run->metrics, term.metric, j);
-      // A null metric takes the penalty; a non-finite one makes the cost non-finite (a failure below).
+      // A null metric takes the penalty; a non-finite one makes the term non-finite (a failure).
       return v ? *v : term.penalty;
     };
     double v = 0.0;
@@ -62,14 +88,14 @@ std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRec
         v = joint_value(1);
         break;
       case JointSelector::kMax:
-        v = std::max(joint_value(0), joint_value(1));
+        v = Worse(joint_value(0), joint_value(1));
         break;
       case JointSelector::kSum:
         v = term.metric == "control_energy" ? joint_value(0) : joint_value(0) + joint_value(1);
         break;
     }
     if (term.aggregate == Aggregate::kWorst) {
-      aggregate = k == 0 ? v : std::max(aggregate, v);
+      aggregate = k == 0 ? v : Worse(aggregate, v);
     } else {
       aggregate += v / static_cast<double>(term.scenarios.size());
     }
@@ -87,9 +113,7 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
   for (const auto& [s, c] : NeededRuns(tuning)) {
     const RunRecord* run = FindRun(runs, s, c);
     if (!run || run->result.status != SolverStatus::kOk || !run->metrics) {
-      const std::string kind = !run || run->result.status == SolverStatus::kOk ? "internal"
-                               : run->result.status == SolverStatus::kMaxSteps ? "max_steps"
-                                                                                : "diverged";
+      const std::string kind = run ? FailureKind(run->result.status) : "internal";
       CostResult failed = FailedCost(
           tuning, kind, "run " + study.scenarios[s].name + " x " + study.controllers[c].name + ": " +
                       (run ? std::string(ToString(run->result.status)) + " at t = " +
@@ -99,22 +123,27 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
       return failed;
     }
   }
+  // Every term's value must be finite: a NaN or ±inf one would otherwise be
+  // hidden by a max below, or turn a constraint into g = −inf (satisfied).
+  bool finite = true;
   out.cost = 0.0;
   for (const MetricTerm& term : tuning.objective) {
-    const double v = term.weight * *TermValue(term, runs, study.controllers.size()) / term.scale;
+    const double value = *TermValue(term, runs, study.controllers.size());
+    const double v = term.weight * value / term.scale;
+    finite = finite && std::isfinite(value) && std::isfinite(v);
     out.objective_terms.push_back(v);
     out.cost += v;
   }
   for (const MetricTerm& term : tuning.constraints) {
     const double v = *TermValue(term, runs, study.controllers.size());
+    finite = finite && std::isfinite(v);
     double g = -std::numeric_limits<double>::infinity();
     if (term.max) g = std::max(g, (v - *term.max) / term.scale);
     if (term.min) g = std::max(g, (*term.min - v) / term.scale);
     out.constraint_values.push_back(g);
     if (g > 0.0) out.feasible = false;
   }
-  bool finite = std::isfinite(out.cost);
-  for (double g : out.constraint_values) finite = finite && !std::isnan(g) && g != std::numeric_limits<double>::infinity();
+  finite = finite && std::isfinite(out.cost);
   if (!finite) {
     CostResult failed = FailedCost(tuning, "non_finite", "non-finite metric in an objective term or constraint");
     failed.metrics = std::move(out.metrics);

@@ -29,35 +29,42 @@ const char* ToString(SolverStatus status) {
   switch (status) {
     case SolverStatus::kOk:
       return "ok";
-    case SolverStatus::kDiverged:
-      return "diverged";
+    case SolverStatus::kNonFiniteState:
+      return "non_finite_state";
+    case SolverStatus::kBoundExceeded:
+      return "bound_exceeded";
+    case SolverStatus::kStepSizeUnderflow:
+      return "step_size_underflow";
+    case SolverStatus::kNewtonFailure:
+      return "newton_failure";
+    case SolverStatus::kSingularSensitivity:
+      return "singular_sensitivity";
     case SolverStatus::kMaxSteps:
       return "max_steps";
+    case SolverStatus::kInternalError:
+      return "internal_error";
   }
   return "unknown";
 }
 
-bool IntegratorOptions::IsValid(std::string* error) const {
-  if (!(rtol > 0.0) || !(rtol < 1.0)) {
-    *error = "rtol must be in (0, 1)";
+bool IntegratorOptions::IsValid(std::string* error, std::string* field) const {
+  const auto fail = [&](const char* name, const char* rule) {
+    *error = rule;
+    if (field) *field = name;
     return false;
-  }
-  if (!(atol > 0.0) || !std::isfinite(atol)) {
-    *error = "atol must be a positive finite number";
-    return false;
-  }
+  };
+  // Below 1e-13 the error test asks for less than ~500 ulp per step: the step
+  // size collapses into round-off instead of meeting it.
+  if (!(rtol >= 1e-13 && rtol < 1.0)) return fail("rtol", "rtol must be a number in [1e-13, 1)");
+  if (!(atol > 0.0) || !std::isfinite(atol)) return fail("atol", "atol must be a positive finite number");
   if (type == IntegratorType::kRk4 && (!(rk4_step > 0.0) || !std::isfinite(rk4_step))) {
-    *error = "the rk4 step must be a positive finite number";
-    return false;
+    return fail("rk4_step", "the rk4 step must be a positive finite number");
   }
-  if (max_steps <= 0) {
-    *error = "max_steps must be positive";
-    return false;
+  if (!(radau_fixed_step >= 0.0) || !std::isfinite(radau_fixed_step)) {
+    return fail("radau_fixed_step", "radau_fixed_step must be 0 (adaptive) or a positive finite step");
   }
-  if (!(divergence_bound > 0.0)) {
-    *error = "divergence_bound must be positive";
-    return false;
-  }
+  if (max_steps < 1 || max_steps > 1000000000L) return fail("max_steps", "max_steps must be an integer in [1, 1e9]");
+  if (!(divergence_bound > 0.0)) return fail("divergence_bound", "divergence_bound must be positive");
   return true;
 }
 

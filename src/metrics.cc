@@ -3,6 +3,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <stdexcept>
 
 namespace scaratune {
 namespace {
@@ -182,14 +183,15 @@ void TorqueActivity::Sign(double v) {
 
 }  // namespace internal
 
-bool MetricsOptions::IsValid(std::string* error) const {
-  if (!(settling_band > 0.0 && settling_band < 1.0)) {
-    *error = "settling_band must be in (0, 1)";
+bool MetricsOptions::IsValid(std::string* error, std::string* field) const {
+  const auto fail = [&](const char* name, const char* rule) {
+    *error = rule;
+    if (field) *field = name;
     return false;
-  }
+  };
+  if (!(settling_band > 0.0 && settling_band < 1.0)) return fail("settling_band", "settling_band must be a fraction in (0, 1)");
   if (!(disturbance_band > 0.0) || !std::isfinite(disturbance_band)) {
-    *error = "disturbance_band must be a positive finite number";
-    return false;
+    return fail("disturbance_band", "disturbance_band must be a positive finite number");
   }
   return true;
 }
@@ -291,6 +293,8 @@ std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, 
 
 RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
                           const MetricsOptions& options, const MetricSet& wanted) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("ComputeMetrics: " + error);
   RunMetrics m;
   m.computed = wanted;
   const auto want = [&](const char* name) { return wanted.Has(name); };

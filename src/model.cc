@@ -59,36 +59,45 @@ bool FromString(const std::string& name, ReferenceType* type) {
   return true;
 }
 
-bool PlantOptions::IsValid(std::string* error) const {
-  if (!(inertia_scale > 0.0) || !std::isfinite(inertia_scale)) {
-    *error = "inertia_scale must be a positive finite number";
+bool PlantOptions::IsValid(std::string* error, std::string* field) const {
+  const auto fail = [&](const std::string& name, const char* rule) {
+    *error = rule;
+    if (field) *field = name;
     return false;
+  };
+  if (!(inertia_scale > 0.0) || !std::isfinite(inertia_scale)) {
+    return fail("inertia_scale", "inertia_scale must be a positive finite number");
   }
   for (int j = 0; j < 2; ++j) {
-    if (!(viscous_friction[j] >= 0.0) || !(coulomb_friction[j] >= 0.0)) {
-      *error = "friction coefficients must be non-negative";
-      return false;
+    if (!(viscous_friction[j] >= 0.0) || !std::isfinite(viscous_friction[j])) {
+      return fail("viscous_friction/" + std::to_string(j), "friction coefficients must be non-negative and finite");
+    }
+    if (!(coulomb_friction[j] >= 0.0) || !std::isfinite(coulomb_friction[j])) {
+      return fail("coulomb_friction/" + std::to_string(j), "friction coefficients must be non-negative and finite");
     }
   }
-  if (!(coulomb_velocity > 0.0)) {
-    *error = "coulomb_velocity must be positive";
-    return false;
+  if (!(coulomb_velocity > 0.0) || !std::isfinite(coulomb_velocity)) {
+    return fail("coulomb_velocity", "coulomb_velocity must be a positive finite number");
   }
   return true;
 }
 
-bool ActuatorOptions::IsValid(std::string* error) const {
+bool ActuatorOptions::IsValid(std::string* error, std::string* field) const {
+  const auto fail = [&](const std::string& name, const char* rule) {
+    *error = rule;
+    if (field) *field = name;
+    return false;
+  };
   if (torque_limit) {
-    for (double limit : *torque_limit) {
+    for (int j = 0; j < 2; ++j) {
+      const double limit = (*torque_limit)[j];
       if (!(limit > 0.0) || !std::isfinite(limit)) {
-        *error = "torque_limit must be positive and finite";
-        return false;
+        return fail("torque_limit/" + std::to_string(j), "torque_limit must be positive and finite");
       }
     }
   }
   if (sample_time && (!(*sample_time > 0.0) || !std::isfinite(*sample_time))) {
-    *error = "sample_time must be positive and finite";
-    return false;
+    return fail("sample_time", "sample_time must be positive and finite");
   }
   return true;
 }

@@ -48,7 +48,8 @@ RegressionFile LoadRegressionFile(const std::string& path) {
     for (std::size_t k = 0; k < c["expect"].size(); ++k) {
       json& e = c["expect"][k];
       const std::string ep = cp + "/expect/" + std::to_string(k);
-      r.CheckObject(e, ep, {"scenario", "controller", "metric", "joint", "value", "rtol", "atol"});
+      r.CheckObject(e, ep, {"scenario", "controller", "metric", "joint", "value", "rtol", "atol", "drift"});
+      if (e.contains("drift")) r.NonNegative(e["drift"], ep + "/drift");  // the measurement behind atol
       RegressionExpectation x;
       for (const char* key : {"scenario", "controller", "metric"}) {
         if (!e.contains(key)) r.Fail(ep + "/" + key, std::string("missing; expected the ") + key + " name");
@@ -158,11 +159,54 @@ std::string RegressionTable(const std::vector<RegressionRow>& rows) {
   return out.str();
 }
 
+namespace {
+
+// Round-off floor of a metric's value: e = q − qd is resolved to ~40 ulp of
+// |q| ≈ 1 rad at best (1e-14 rad; data/regression/README.md has the measurement),
+// so its integrals over [0, T], its square, and overshoot in percent of a unit
+// step have floors to match. Other metrics (times, torques) have rtol.
+double RoundingFloor(const std::string& metric, const JointMetrics& m, double duration) {
+  constexpr double kE = 1e-14;
+  if (metric == "steady_state_error" || metric == "max_abs_error" || metric == "peak_deviation") return kE;
+  if (metric == "iae" || metric == "iae_after") return kE * duration;
+  if (metric == "itae") return kE * duration * duration;
+  if (metric == "ise") return (2.0 * m.max_abs_error * kE + kE * kE) * duration;
+  if (metric == "overshoot") return 100.0 * kE;
+  return 0.0;
+}
+
+}  // namespace
+
+Study TightenedStudy(const Study& study, double factor) {
+  Study tight = study;
+  tight.simulation.integrator.rtol /= factor;
+  tight.simulation.integrator.atol /= factor;
+  return tight;
+}
+
 json RecordRegression(const Study& study, const std::vector<RunRecord>& runs, const std::string& spec_ref, double rtol,
-                      double atol, const std::string& command) {
+                      double atol, const std::string& command, const std::vector<RunRecord>* tight_runs,
+                      double drift_factor) {
   json expect = json::array();
+  const auto tight_metrics = [&](const RunRecord& r) -> const RunMetrics* {
+    if (!tight_runs) return nullptr;
+    for (const RunRecord& t : *tight_runs) {
+      if (t.scenario == r.scenario && t.controller == r.controller && t.metrics) return &*t.metrics;
+    }
+    return nullptr;
+  };
+  // With tight runs each entry's atol is drift_factor × its drift, the change
+  // of its value when the integrator's tolerances are tightened: the size of the
+  // solver's error in it at the study's tolerances.
+  const auto set_drift = [&](json* e, std::optional<double> v, std::optional<double> v_tight, double floor) {
+    if (!tight_runs || !v || !v_tight) return;
+    const double drift = std::abs(*v - *v_tight);
+    (*e)["drift"] = drift;
+    (*e)["atol"] = std::max({atol, floor, drift_factor * drift});
+  };
   for (const RunRecord& r : runs) {
     if (!r.metrics) continue;
+    const RunMetrics* tight = tight_metrics(r);
     const std::string& s = study.scenarios[r.scenario].name;
     const std::string& c = study.controllers[r.controller].name;
     for (int j = 0; j < 2; ++j) {
@@ -173,14 +217,21 @@ json RecordRegression(const Study& study, const std::vector<RunRecord>& runs, co
         const std::optional<double> v = MetricValue(*r.metrics, n, j);
         json e = {{"scenario", s}, {"controller", c}, {"metric", n}, {"joint", j + 1},
                   {"value", v ? json(*v) : json(nullptr)}};
-        // Overshoot is max(q − target) in percent of the step, with q ≈ target: it
-        // moves with the solver's error on q (≈ rtol·|q|), not with atol.
-        if (n == "overshoot") e["atol"] = std::max(atol, 100.0 * study.simulation.integrator.rtol);
+        if (tight_runs) {
+          set_drift(&e, v, tight ? MetricValue(*tight, n, j) : std::nullopt,
+                    RoundingFloor(n, r.metrics->joints[j], study.simulation.duration));
+        } else if (n == "overshoot") {
+          // Overshoot is max(q − target) in percent of the step, with q ≈ target: it
+          // moves with the solver's error on q (≈ rtol·|q|), not with atol.
+          e["atol"] = std::max(atol, 100.0 * study.simulation.integrator.rtol);
+        }
         expect.push_back(e);
       }
     }
-    expect.push_back({{"scenario", s}, {"controller", c}, {"metric", "control_energy"}, {"joint", nullptr},
-                      {"value", r.metrics->control_energy}});
+    json e = {{"scenario", s}, {"controller", c}, {"metric", "control_energy"}, {"joint", nullptr},
+              {"value", r.metrics->control_energy}};
+    set_drift(&e, r.metrics->control_energy, tight ? std::optional<double>(tight->control_energy) : std::nullopt, 0.0);
+    expect.push_back(e);
   }
   return json{{"version", 1},
               {"command", command},

@@ -17,7 +17,7 @@ void SimulateRun(const Study& study, RunRecord* run, const MetricSet& wanted) {
       run->metrics = ComputeMetrics(loop, run->result, study.metrics, wanted);
     }
   } catch (const std::exception& e) {  // never let an exception leave a parallel region
-    run->result.status = SolverStatus::kDiverged;
+    run->result.status = SolverStatus::kInternalError;
     run->result.message = std::string("internal error: ") + e.what();
     run->metrics.reset();
   }

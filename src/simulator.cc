@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace scaratune {
 
@@ -28,6 +30,13 @@ std::vector<double> Breakpoints(const ScenarioOptions& scenario, const Controlle
   }
   unique.back() = duration;
   return unique;
+}
+
+void CheckSimulationOptions(const ScenarioOptions& scenario, const SimulationOptions& options) {
+  std::string error;
+  if (!options.integrator.IsValid(&error)) throw std::invalid_argument("Simulate: integrator options: " + error);
+  if (!scenario.plant.IsValid(&error)) throw std::invalid_argument("Simulate: plant options: " + error);
+  if (!scenario.actuator.IsValid(&error)) throw std::invalid_argument("Simulate: actuator options: " + error);
 }
 
 // The double instantiation is used everywhere; build it once here.

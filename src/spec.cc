@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -59,16 +60,48 @@ std::string NloptNames(bool local_only) {
   return list;
 }
 
+// Reports the library's own rule for an options struct (its IsValid, which the
+// library also checks on entry) at the pointer of the field it names, with the
+// value found there. `keys` maps a member name to its JSON key where they differ.
+template <typename Options>
+void CheckOptions(const JsonReader& r, const Options& options, const json& j, const std::string& p,
+                  const std::map<std::string, std::string>& keys = {}) {
+  std::string error, field;
+  if (options.IsValid(&error, &field)) return;
+  const std::size_t slash = field.find('/');
+  const std::string member = field.substr(0, slash);
+  const auto key = keys.find(member);
+  std::string token = key == keys.end() ? member : key->second;
+  if (slash != std::string::npos) {
+    // "torque_limit/1" addresses an element only where the JSON holds an array.
+    const json::json_pointer element("/" + token + field.substr(slash));
+    if (j.is_object() && j.contains(element)) token += field.substr(slash);
+  }
+  const json::json_pointer at("/" + token);
+  r.Fail(p + "/" + token, error + (j.is_object() && j.contains(at) ? ", got " + Shown(j[at]) : std::string()));
+}
+
+// A per-joint pair of finite numbers ([j1, j2] or one for both); their range is the options' IsValid.
+std::array<double, 2> NumberPair(const JsonReader& r, const json& j, const std::string& p) {
+  if (j.is_number()) {
+    const double v = r.Number(j, p);
+    return {v, v};
+  }
+  if (!j.is_array() || j.size() != 2) r.Expected(p, j, "a number or an array of 2 (one per joint)");
+  return r.Array<2>(j, p, [&](const json& v, const std::string& q) { return r.Number(v, q); });
+}
+
 void ReadPlant(const JsonReader& r, const json& j, const std::string& p, PlantOptions* plant) {
   r.CheckObject(j, p, {"model", "inertia_scale", "viscous_friction", "coulomb_friction", "coulomb_velocity"});
   if (JsonReader::Has(j, "model")) plant->model = r.Choice<ModelType>(j["model"], p + "/model", "\"paper\", \"consistent\"");
-  if (JsonReader::Has(j, "inertia_scale")) plant->inertia_scale = r.Positive(j["inertia_scale"], p + "/inertia_scale");
+  if (JsonReader::Has(j, "inertia_scale")) plant->inertia_scale = r.Number(j["inertia_scale"], p + "/inertia_scale");
   if (JsonReader::Has(j, "viscous_friction"))
-    plant->viscous_friction = r.Pair(j["viscous_friction"], p + "/viscous_friction", false);
+    plant->viscous_friction = NumberPair(r, j["viscous_friction"], p + "/viscous_friction");
   if (JsonReader::Has(j, "coulomb_friction"))
-    plant->coulomb_friction = r.Pair(j["coulomb_friction"], p + "/coulomb_friction", false);
+    plant->coulomb_friction = NumberPair(r, j["coulomb_friction"], p + "/coulomb_friction");
   if (JsonReader::Has(j, "coulomb_velocity"))
-    plant->coulomb_velocity = r.Positive(j["coulomb_velocity"], p + "/coulomb_velocity");
+    plant->coulomb_velocity = r.Number(j["coulomb_velocity"], p + "/coulomb_velocity");
+  CheckOptions(r, *plant, j, p);
 }
 
 void ReadSimulation(const JsonReader& r, const json& j, const std::string& p, SimulationOptions* sim) {
@@ -82,21 +115,23 @@ void ReadSimulation(const JsonReader& r, const json& j, const std::string& p, Si
     r.Fail(p + "/output_step", "output_step " + Shown(sim->output_step) + " gives more than 1e7 output rows");
   }
   IntegratorOptions& in = sim->integrator;
-  if (JsonReader::Has(j, "rtol")) {
-    in.rtol = r.Number(j["rtol"], p + "/rtol");
-    if (!(in.rtol >= 1e-13 && in.rtol < 1.0)) r.Expected(p + "/rtol", j["rtol"], "a number in [1e-13, 1)");
-  }
-  if (JsonReader::Has(j, "atol")) in.atol = r.Positive(j["atol"], p + "/atol");
+  if (JsonReader::Has(j, "rtol")) in.rtol = r.Number(j["rtol"], p + "/rtol");
+  if (JsonReader::Has(j, "atol")) in.atol = r.Number(j["atol"], p + "/atol");
   if (JsonReader::Has(j, "integrator"))
     in.type = r.Choice<IntegratorType>(j["integrator"], p + "/integrator", "\"adaptive\", \"rk4\"");
   if (JsonReader::Has(j, "step")) {
     if (in.type != IntegratorType::kRk4) r.Fail(p + "/step", "a fixed step applies only to \"integrator\": \"rk4\"");
-    in.rk4_step = r.Positive(j["step"], p + "/step");
-    if (sim->duration / in.rk4_step > 1e8) r.Fail(p + "/step", "step " + Shown(in.rk4_step) + " gives more than 1e8 steps");
+    in.rk4_step = r.Number(j["step"], p + "/step");
   } else if (in.type == IntegratorType::kRk4) {
     r.Fail(p + "/step", "\"integrator\": \"rk4\" needs a fixed \"step\" in seconds");
   }
-  if (JsonReader::Has(j, "max_steps")) in.max_steps = r.Integer(j["max_steps"], p + "/max_steps", 1, 1000000000L);
+  // Any integer a double holds exactly; the range is IntegratorOptions::IsValid's.
+  constexpr long kExact = 1L << 53;
+  if (JsonReader::Has(j, "max_steps")) in.max_steps = r.Integer(j["max_steps"], p + "/max_steps", -kExact, kExact);
+  CheckOptions(r, in, j, p, {{"rk4_step", "step"}});
+  if (in.type == IntegratorType::kRk4 && sim->duration / in.rk4_step > 1e8) {
+    r.Fail(p + "/step", "step " + Shown(in.rk4_step) + " gives more than 1e8 steps");
+  }
   if (in.type == IntegratorType::kRk4) {
     in.max_steps = std::max<long>(in.max_steps, static_cast<long>(std::ceil(sim->duration / in.rk4_step)) + 16);
   }
@@ -104,11 +139,9 @@ void ReadSimulation(const JsonReader& r, const json& j, const std::string& p, Si
 
 void ReadMetrics(const JsonReader& r, const json& j, const std::string& p, MetricsOptions* m) {
   r.CheckObject(j, p, {"settling_band", "disturbance_band"});
-  if (JsonReader::Has(j, "settling_band")) {
-    m->settling_band = r.Positive(j["settling_band"], p + "/settling_band");
-    if (m->settling_band >= 1.0) r.Expected(p + "/settling_band", j["settling_band"], "a fraction in (0, 1)");
-  }
-  if (JsonReader::Has(j, "disturbance_band")) m->disturbance_band = r.Positive(j["disturbance_band"], p + "/disturbance_band");
+  if (JsonReader::Has(j, "settling_band")) m->settling_band = r.Number(j["settling_band"], p + "/settling_band");
+  if (JsonReader::Has(j, "disturbance_band")) m->disturbance_band = r.Number(j["disturbance_band"], p + "/disturbance_band");
+  CheckOptions(r, *m, j, p);
 }
 
 void ReadReference(const JsonReader& r, const json& j, const std::string& p, ReferenceOptions* ref) {
@@ -168,13 +201,12 @@ void ReadScenario(const JsonReader& r, const json& j, const std::string& p, cons
     const json& t = j["torque_limit"];
     const std::string tp = p + "/torque_limit";
     if (!t.is_array() && !t.is_number()) r.Expected(tp, t, "null, a positive number or an array of 2 positive numbers");
-    s->actuator.torque_limit = r.Pair(t, tp, true);
+    s->actuator.torque_limit = NumberPair(r, t, tp);
   }
-  if (JsonReader::Has(j, "sample_time")) {
-    s->actuator.sample_time = r.Positive(j["sample_time"], p + "/sample_time");
-    if (study.simulation.duration / *s->actuator.sample_time > 1e7) {
-      r.Fail(p + "/sample_time", "sample_time " + Shown(*s->actuator.sample_time) + " gives more than 1e7 samples");
-    }
+  if (JsonReader::Has(j, "sample_time")) s->actuator.sample_time = r.Number(j["sample_time"], p + "/sample_time");
+  CheckOptions(r, s->actuator, j, p);
+  if (s->actuator.sample_time && study.simulation.duration / *s->actuator.sample_time > 1e7) {
+    r.Fail(p + "/sample_time", "sample_time " + Shown(*s->actuator.sample_time) + " gives more than 1e7 samples");
   }
   if (JsonReader::Has(j, "sensor")) {
     s->sensor.emplace();

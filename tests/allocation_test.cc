@@ -158,8 +158,11 @@ TEST(AllocationTest, SimulateAllocationsDoNotGrowWithSteps) {
     counts[i] = counting.count();
     steps[i] = r.stats.accepted_steps;
     ASSERT_EQ(r.status, SolverStatus::kOk);
-    // The test relies on the run fitting the reserved segment vector.
-    ASSERT_LE(r.solution.segments.size(), r.solution.segments.capacity());
+    // The test relies on the run fitting the reserved segment vector: no more
+    // segments than were reserved, and the capacity still the reserved one (a
+    // reallocation would have grown it).
+    ASSERT_LE(r.solution.segments.size(), kReservedSegments);
+    ASSERT_EQ(r.solution.segments.capacity(), kReservedSegments);
   }
   EXPECT_GT(steps[1], 2 * steps[0]);
   EXPECT_EQ(counts[0], counts[1]) << "steps " << steps[0] << " and " << steps[1];

@@ -186,15 +186,15 @@ const std::vector<BadInput>& BadStudies() {
       {"NegativeDuration", R"("duration": 0.05)", R"("duration": -0.05)", "/simulation/duration", "-0.05",
        "expected a positive number"},
       {"ZeroAtol", R"("output_step": 0.01})", R"("output_step": 0.01, "atol": 0})", "/simulation/atol", "got 0",
-       "expected a positive number"},
+       "atol must be a positive finite number"},
       {"NegativeRtol", R"("output_step": 0.01})", R"("output_step": 0.01, "rtol": -1e-6})", "/simulation/rtol",
-       "-1e-06", "expected a number in [1e-13, 1)"},
+       "-1e-06", "rtol must be a number in [1e-13, 1)"},
       {"MdNotPositiveDefinite", R"("a": [0.05, 0.0001, 0.0001])", R"("a": [1, 2, 1])", "/controllers/1/a",
        "[[1, 2], [2, 1]]", "need a1 > 0 and a1*a3 - a2^2 > 0"},
       {"ZeroTorqueLimit", R"("torque_limit": 50)", R"("torque_limit": 0)", "/scenarios/0/torque_limit", "got 0",
-       "expected a positive number"},
+       "torque_limit must be positive and finite"},
       {"NegativeTorqueLimitOfAJoint", R"("torque_limit": 50)", R"("torque_limit": [50, -1])",
-       "/scenarios/0/torque_limit/1", "-1", "expected a positive number"},
+       "/scenarios/0/torque_limit/1", "-1", "torque_limit must be positive and finite"},
       {"ParameterPointsToANonNumber", R"("path": "/controllers/0/k1/1")", R"("path": "/controllers/0/name")",
        "/tuning/parameters/0/path", "\"/controllers/0/name\"", "a pointer to a numeric field"},
       {"ParameterPointsNowhere", R"("path": "/controllers/0/k1/1")", R"("path": "/controllers/0/k3/1")",
@@ -622,6 +622,91 @@ TEST_F(Cli, CsvEndsOnceAtAHorizonOnTheGrid) {
   for (int i = 0; i < 4; ++i) {
     EXPECT_NEAR(std::stod(Split(lines[1 + i], ',')[0]), expected[i], 1e-12) << lines[1 + i];  // %.10g printing
   }
+}
+
+}  // namespace
+
+namespace {
+
+// A run that fails is a status in summary.json, not an error of the program:
+// backstepping with a 10 ms zero-order hold and k2·T_s = 100 blows up (the
+// held command overshoots; tuner_test's DivergingSimulation case).
+TEST_F(Cli, FailedRunIsAStatusWithNullMetricsAndExitZero) {
+  const std::string spec = Write("fails.json", R"({
+    "name": "fails",
+    "simulation": {"duration": 1.0, "output_step": 0.01, "max_steps": 20000},
+    "scenarios": [{"name": "step", "reference": {"type": "step", "target": [0, 1]}, "sample_time": 0.01}],
+    "controllers": [{"name": "bad", "type": "backstepping", "k1": [5, 5], "k2": [10, 10000]},
+                    {"name": "good", "type": "backstepping", "k1": [5, 5], "k2": [10, 50]}]})");
+  const CliResult r = Run("simulate " + Quote(spec) + " --out out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json summary = json::parse(ReadText(dir_ + "/out/summary.json"));
+  ASSERT_EQ(summary["runs"].size(), 2u);
+  const json& bad = summary["runs"][0];
+  ASSERT_EQ(bad["controller"], "bad");
+  const std::set<std::string> failures{"non_finite_state", "bound_exceeded", "step_size_underflow", "max_steps"};
+  EXPECT_EQ(failures.count(bad["status"].get<std::string>()), 1u) << bad["status"];
+  EXPECT_TRUE(bad["metrics"].is_null());
+  ASSERT_TRUE(bad.contains("failure"));
+  EXPECT_GT(bad["failure"]["time"].get<double>(), 0.0);
+  EXPECT_LT(bad["failure"]["time"].get<double>(), 1.0);
+  EXPECT_FALSE(bad["failure"]["reason"].get<std::string>().empty());
+  EXPECT_EQ(bad["solver"]["t_end"], bad["failure"]["time"]);
+  const json& good = summary["runs"][1];
+  EXPECT_EQ(good["status"], "ok");
+  EXPECT_TRUE(good["metrics"].is_object());
+  EXPECT_FALSE(good.contains("failure"));
+}
+
+// Exit status 1: an output file that cannot be written (its folder's parent is
+// a regular file), after a message naming the path; not 0 and not 2.
+TEST_F(Cli, UnwritableOutputExitsOne) {
+  const std::string spec = Write("good.json", kGoodStudy);
+  Write("blocker", "a file, not a folder\n");
+  const CliResult r = Run("simulate " + Quote(spec) + " --out blocker/out");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("blocker"), std::string::npos) << r.err;
+}
+
+// The CSV's tau columns are the applied torque: after saturation (|tau_j| ≤
+// torque_limit_j; joint 1's 0.5 N·m is reached at the start of the step, about
+// M11·k1·k2 = 7 N·m demanded; joint 2's 100 N·m never) and the zero-order hold
+// (constant within each sample interval), without the disturbance torque
+// (which would push |tau_1| to 0.7 N·m, past the limit).
+TEST_F(Cli, CsvTorqueIsSaturatedHeldAndWithoutDisturbance) {
+  const std::string spec = Write("tau.json", R"({
+    "name": "tau",
+    "simulation": {"duration": 0.1, "output_step": 0.001},
+    "scenarios": [{"name": "s", "reference": {"type": "step", "target": [1, 1]},
+                   "torque_limit": [0.5, 100], "sample_time": 0.01,
+                   "disturbances": [{"joint": 1, "start": 0.0, "torque": 0.2},
+                                    {"joint": 2, "start": 0.0, "torque": -0.2}]}],
+    "controllers": [{"name": "bs", "type": "backstepping", "k1": [5, 5], "k2": [20, 20]}]})");
+  const CliResult r = Run("simulate " + Quote(spec) + " --out out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = Lines(ReadText(dir_ + "/out/s__bs.csv"));
+  ASSERT_EQ(lines[0], "t,q1,q2,dq1,dq2,q1d,q2d,tau1,tau2");
+  ASSERT_EQ(lines.size(), 102u);  // t = 0, 0.001, ..., 0.1
+  const double limit[2] = {0.5, 100.0};
+  std::vector<std::vector<double>> rows;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    std::vector<double> row;
+    for (const std::string& f : Split(lines[i], ',')) row.push_back(std::stod(f));
+    rows.push_back(row);
+  }
+  EXPECT_EQ(std::abs(rows[0][7]), limit[0]) << "joint 1 saturated at t = 0";
+  for (int j = 0; j < 2; ++j) {
+    for (const auto& row : rows) EXPECT_LE(std::abs(row[7 + j]), limit[j]) << "t = " << row[0];
+  }
+  // Rows 10k+1 ... 10k+9 lie inside the sample interval [0.01k, 0.01(k+1)): the held value of row 10k.
+  int changes = 0;
+  for (std::size_t k = 0; k < 10; ++k) {
+    for (std::size_t i = 10 * k + 1; i < 10 * k + 10; ++i) {
+      for (int j = 0; j < 2; ++j) EXPECT_EQ(rows[i][7 + j], rows[10 * k][7 + j]) << "t = " << rows[i][0];
+    }
+    if (k > 0) changes += rows[10 * k][7] != rows[10 * k - 10][7] || rows[10 * k][8] != rows[10 * k - 10][8];
+  }
+  EXPECT_GT(changes, 0);  // the held command is updated at the sample instants
 }
 
 }  // namespace

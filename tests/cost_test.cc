@@ -169,16 +169,58 @@ TEST(CostReduction, PenaltyDefaultFollowsTheDuration) {
   EXPECT_EQ(study.tuning->objective[0].penalty, 3.5);
 }
 
-// An infinite metric from a run that reports success must not make a
-// candidate look better than a finite one.
-TEST(CostReduction, NonFiniteMetricIsNotRewarded) {
-  const json objective = json::array({{{"metric", "iae"}, {"scenario", "s0"}, {"joint", 1}}});
-  const Study study = StudyWith(objective);
-  const CostResult finite = CostFromRuns(study, *study.tuning, {MakeRun(0, 0, 1e3, 0.0)});
-  const CostResult infinite =
-      CostFromRuns(study, *study.tuning, {MakeRun(0, 0, std::numeric_limits<double>::infinity(), 0.0)});
-  EXPECT_GE(infinite.cost, finite.cost) << "an infinite iae costs " << infinite.cost << ", a finite one " << finite.cost;
-  EXPECT_FALSE(infinite.feasible && infinite.cost < finite.cost);
+// A NaN or ±inf metric from a run that reports success fails the candidate as
+// non_finite (failure_cost, infeasible) whenever a term reads it: through every
+// joint selector, both aggregates, as an objective and as a constraint. A
+// std::max in a reduction would drop a NaN (std::max(3.0, NaN) is 3) or a −inf.
+TEST(CostReduction, NonFiniteMetricFailsTheCandidate) {
+  const double kInf = std::numeric_limits<double>::infinity();
+  const double kNan = std::numeric_limits<double>::quiet_NaN();
+  const struct {
+    json joint;
+    bool reads1, reads2;
+  } selectors[] = {{1, true, false}, {2, false, true}, {"max", true, true}, {"sum", true, true}};
+  for (double bad : {kNan, kInf, -kInf}) {
+    for (const auto& sel : selectors) {
+      for (const char* aggregate : {"mean", "worst"}) {
+        for (int bad_joint : {0, 1}) {
+          for (std::size_t bad_scenario : {0u, 1u}) {
+            for (const char* role : {"objective", "max", "min"}) {
+              SCOPED_TRACE(testing::Message() << "value " << bad << ", joint " << sel.joint.dump() << ", "
+                                              << aggregate << ", bad joint " << bad_joint + 1 << " of s"
+                                              << bad_scenario << ", as " << role);
+              const json term = {{"metric", "iae"}, {"scenario", json::array({"s0", "s1"})},
+                                 {"joint", sel.joint}, {"aggregate", aggregate}};
+              json doc = json::parse(kStudy);
+              doc["tuning"]["failure_cost"] = 321.0;
+              if (std::string(role) == "objective") {
+                doc["tuning"]["objective"] = json::array({term});
+              } else {
+                json constraint = term;
+                constraint[role] = 5.0;  // every finite value here satisfies it
+                doc["tuning"]["constraints"] = json::array({constraint});
+              }
+              const Study study = ParseStudy(doc, "nonfinite.json");
+              std::vector<RunRecord> runs = {MakeRun(0, 0, 5.0, 5.0), MakeRun(1, 0, 5.0, 5.0)};
+              runs[bad_scenario].metrics->joints[bad_joint].iae = bad;
+              const CostResult c = CostFromRuns(study, *study.tuning, runs);
+              const bool read = bad_joint == 0 ? sel.reads1 : sel.reads2;
+              if (!read) {
+                EXPECT_FALSE(c.failed) << c.failure;
+                EXPECT_TRUE(std::isfinite(c.cost));
+                continue;
+              }
+              EXPECT_TRUE(c.failed);
+              EXPECT_EQ(c.failure_kind, "non_finite");
+              EXPECT_EQ(c.cost, 321.0);
+              EXPECT_FALSE(c.feasible);
+              for (double g : c.constraint_values) EXPECT_GT(g, 0.0);
+            }
+          }
+        }
+      }
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------
@@ -193,7 +235,7 @@ TEST(CostFailures, FailedOrMissingRunCostsFailureCost) {
   const TuningOptions& t = *study.tuning;
 
   RunRecord diverged = MakeRun(1, 0, 1.0, 1.0);
-  diverged.result.status = SolverStatus::kDiverged;
+  diverged.result.status = SolverStatus::kBoundExceeded;
   diverged.result.t_stop = 0.125;
   diverged.result.message = "state magnitude exceeded";
   diverged.metrics.reset();
@@ -216,7 +258,8 @@ TEST(CostFailures, FailedOrMissingRunCostsFailureCost) {
     EXPECT_NE(c.failure.find("s1"), std::string::npos) << c.failure;  // names the run
   }
   const CostResult d = CostFromRuns(study, t, {MakeRun(0, 0, 1, 1), diverged, MakeRun(2, 0, 1, 1)});
-  EXPECT_NE(d.failure.find("diverged"), std::string::npos) << d.failure;
+  EXPECT_NE(d.failure.find("bound_exceeded"), std::string::npos) << d.failure;
+  EXPECT_EQ(d.failure_kind, "diverged");
   EXPECT_NE(d.failure.find("state magnitude exceeded"), std::string::npos) << d.failure;
 }
 

@@ -3,7 +3,10 @@
 // polynomial h⁴ inside steps), a stiff Prothero–Robinson problem, tolerance
 // proportionality, status reporting, event location and the small LU solver.
 #include <cmath>
+#include <limits>
 #include <random>
+#include <set>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -134,7 +137,7 @@ TEST(IntegratorTest, RadauFixedStepHasOrderFiveAtStepEndsAndCollocationOrderInsi
   std::vector<double> hs, end_err, mid_err;
   // h = 0.05 … 0.00625: the largest step at which the simplified Newton iteration
   // still meets its tolerance within 6 iterations from a zero start on the first
-  // step (at h = 0.1 it does not: Advance reports kDiverged), down to node errors
+  // step (at h = 0.1 it does not: Advance reports kNewtonFailure), down to node errors
   // ~1e-14, still ~10× above rounding.
   for (double h = 0.05; h > 0.005; h *= 0.5) {
     IntegratorOptions options;
@@ -302,7 +305,7 @@ TEST(IntegratorTest, BlowUpEndsDivergedNearSingularity) {
   Eigen::Matrix<double, 1, 1> x;
   x << 1.0;
   const AdvanceResult r = integ.Advance(Blowup(), 0.0, 2.0, 0, &x, &sol, &stats);
-  EXPECT_EQ(r.status, SolverStatus::kDiverged) << r.message;
+  EXPECT_EQ(r.status, SolverStatus::kBoundExceeded) << r.message;
   // The solution 1/(1 − t) passes the 1e10 bound at t = 1 − 1e-10; the stopping step
   // starts before that and after the solution is already large (≥ 1e3 ⇔ t ≥ 0.999).
   // Past the 1e10 bound only once the computed solution is ~1e10, i.e. within ~1e-10 of
@@ -322,7 +325,7 @@ TEST(IntegratorTest, BlowUpEndsDivergedNearSingularity) {
   SolverStats stats_rk;
   x << 1.0;
   const AdvanceResult r_rk = rk4.Advance(Blowup(), 0.0, 2.0, 0, &x, &sol_rk, &stats_rk);
-  EXPECT_EQ(r_rk.status, SolverStatus::kDiverged);
+  EXPECT_EQ(r_rk.status, SolverStatus::kBoundExceeded) << r_rk.message;
   // With h = 1e-3 the numerical blow-up lags the true one by a few steps.
   EXPECT_GT(r_rk.t, 0.99);
   EXPECT_LT(r_rk.t, 1.05);
@@ -355,6 +358,138 @@ TEST(IntegratorTest, StepBudgetEndsWithMaxSteps) {
   EXPECT_EQ(r_rk.status, SolverStatus::kMaxSteps);
   EXPECT_EQ(stats_rk.accepted_steps, 10);
   EXPECT_NEAR(r_rk.t, 0.1, 1e-15);  // ten steps of 0.01
+}
+
+// x' = NaN from t_nan on (x' = 0 before): a right-hand side that stops being finite.
+struct NanAfter {
+  double t_nan = 0.0;
+  template <typename T>
+  void Derivative(double t, const Eigen::Matrix<T, 1, 1>&, Eigen::Matrix<T, 1, 1>* dx) const {
+    (*dx)(0) = T(t >= t_nan ? std::numeric_limits<double>::quiet_NaN() : 0.0);
+  }
+};
+
+TEST(IntegratorStatus, NonFiniteDerivativeAtTheStartIsNonFiniteState) {
+  IntegratorOptions options;
+  Radau5Integrator<double, 1> integ(options);
+  DenseSolution<double, 1> sol;
+  SolverStats stats;
+  Eigen::Matrix<double, 1, 1> x;
+  x << 1.0;
+  const AdvanceResult r = integ.Advance(NanAfter{0.0}, 0.0, 1.0, 0, &x, &sol, &stats);
+  EXPECT_EQ(r.status, SolverStatus::kNonFiniteState) << r.message;
+  EXPECT_STREQ(ToString(r.status), "non_finite_state");
+  EXPECT_EQ(r.t, 0.0);
+
+  IntegratorOptions rk;
+  rk.type = IntegratorType::kRk4;
+  rk.rk4_step = 0.01;
+  Rk4Integrator<double, 1> rk4(rk);
+  DenseSolution<double, 1> sol_rk;
+  SolverStats stats_rk;
+  x << 1.0;
+  const AdvanceResult r_rk = rk4.Advance(NanAfter{0.5}, 0.0, 1.0, 0, &x, &sol_rk, &stats_rk);
+  EXPECT_EQ(r_rk.status, SolverStatus::kNonFiniteState) << r_rk.message;
+  EXPECT_NEAR(r_rk.t, 0.49, 1e-12);  // the step from 0.49 evaluates f at 0.495 and 0.5
+}
+
+// Every stage of a step past t_nan sees NaN: the Newton iteration fails, h is
+// halved towards the last finite point and the controller runs out of h.
+TEST(IntegratorStatus, StepsThatNeverConvergeEndInStepSizeUnderflow) {
+  IntegratorOptions options;
+  Radau5Integrator<double, 1> integ(options);
+  DenseSolution<double, 1> sol;
+  SolverStats stats;
+  Eigen::Matrix<double, 1, 1> x;
+  x << 1.0;
+  const AdvanceResult r = integ.Advance(NanAfter{0.5}, 0.0, 1.0, 0, &x, &sol, &stats);
+  EXPECT_EQ(r.status, SolverStatus::kStepSizeUnderflow) << r.message;
+  EXPECT_STREQ(ToString(r.status), "step_size_underflow");
+  EXPECT_LT(r.t, 0.5);
+  EXPECT_NEAR(r.t, 0.5, 1e-12);
+}
+
+// Riccati at a fixed step of 0.1: the simplified Newton iteration does not
+// meet its tolerance on the first step (see the order test above).
+TEST(IntegratorStatus, NewtonFailureAtAFixedStep) {
+  IntegratorOptions options;
+  options.radau_fixed_step = 0.1;
+  options.rtol = 1e-10;
+  options.atol = 1e-12;
+  Radau5Integrator<double, 1> integ(options);
+  DenseSolution<double, 1> sol;
+  SolverStats stats;
+  Eigen::Matrix<double, 1, 1> x;
+  x << 1.0;
+  const AdvanceResult r = integ.Advance(Riccati(), 0.0, 2.0, 0, &x, &sol, &stats);
+  EXPECT_EQ(r.status, SolverStatus::kNewtonFailure) << r.message;
+  EXPECT_STREQ(ToString(r.status), "newton_failure");
+}
+
+// x' = λ(t) x with x(0) = 0 (value) and ∂x(0)/∂x0 = 1 (derivative part): the
+// value stage equations are solved by Z = 0, but λ is 1/(h a11) at the first
+// stage time and 0 elsewhere, so the first row of I − h (A ⊗ I) diag(J_1, J_2, J_3)
+// is 1 − h a11 J_1 = 0: the sensitivity matrix is singular.
+struct StageSingular {
+  double h = 0.1;
+  double j1 = 0.0;
+  double Lambda(double t) const { return std::abs(t - radau5::kC[0] * h) < 1e-6 ? j1 : 0.0; }
+  template <typename T>
+  void Derivative(double t, const Eigen::Matrix<T, 1, 1>& x, Eigen::Matrix<T, 1, 1>* dx) const {
+    (*dx)(0) = Lambda(t) * x(0);
+  }
+  void ValueJacobian(double t, const Eigen::Matrix<double, 1, 1>&, Eigen::Matrix<double, 1, 1>* jac) const {
+    (*jac)(0) = Lambda(t);
+  }
+};
+
+TEST(IntegratorStatus, SingularSensitivityMatrixInAJetRun) {
+  using J = ceres::Jet<double, 1>;
+  StageSingular system;
+  // The J_1 whose product with −h a11 the integrator rounds to exactly −1.
+  double j1 = 1.0 / (system.h * radau5::kA[0][0]);
+  for (int k = 0; k < 8 && (-system.h * radau5::kA[0][0]) * j1 + 1.0 != 0.0; ++k) {
+    j1 = std::nextafter(j1, (-system.h * radau5::kA[0][0]) * j1 + 1.0 > 0.0 ? 1e300 : 0.0);
+  }
+  ASSERT_EQ((-system.h * radau5::kA[0][0]) * j1 + 1.0, 0.0);
+  system.j1 = j1;
+  IntegratorOptions options;
+  options.radau_fixed_step = system.h;
+  Radau5Integrator<J, 1> integ(options);
+  DenseSolution<J, 1> sol;
+  SolverStats stats;
+  Eigen::Matrix<J, 1, 1> x;
+  x(0) = J(0.0, 0);
+  const AdvanceResult r = integ.Advance(system, 0.0, 1.0, 0, &x, &sol, &stats);
+  EXPECT_EQ(r.status, SolverStatus::kSingularSensitivity) << r.message;
+  EXPECT_STREQ(ToString(r.status), "singular_sensitivity");
+  EXPECT_EQ(r.t, 0.0);
+
+  // The same step in double has no sensitivities to solve for and succeeds.
+  Radau5Integrator<double, 1> integ_d(options);
+  DenseSolution<double, 1> sol_d;
+  SolverStats stats_d;
+  Eigen::Matrix<double, 1, 1> xd;
+  xd << 0.0;
+  EXPECT_EQ(integ_d.Advance(system, 0.0, 1.0, 0, &xd, &sol_d, &stats_d).status, SolverStatus::kOk);
+}
+
+TEST(IntegratorStatus, EveryStatusHasItsOwnName) {
+  const SolverStatus all[] = {SolverStatus::kOk,
+                              SolverStatus::kNonFiniteState,
+                              SolverStatus::kBoundExceeded,
+                              SolverStatus::kStepSizeUnderflow,
+                              SolverStatus::kNewtonFailure,
+                              SolverStatus::kSingularSensitivity,
+                              SolverStatus::kMaxSteps,
+                              SolverStatus::kInternalError};
+  std::set<std::string> names;
+  for (SolverStatus s : all) {
+    const std::string name = ToString(s);
+    EXPECT_NE(name, "unknown");
+    names.insert(name);
+  }
+  EXPECT_EQ(names.size(), std::size(all));
 }
 
 TEST(IntegratorTest, EventLocatesKnownRoot) {

@@ -671,3 +671,54 @@ TEST(MetricsApi, EveryMetricAloneEqualsItsValueAmongAll) {
 }
 
 }  // namespace scaratune
+
+namespace scaratune {
+namespace {
+
+// The golden study itself (studies/paper/methods_step.json, whose values the
+// README quotes): its backstepping run uses the exact model from rest on a unit
+// step, so its metrics are the closed forms above with the study's gains, not
+// recordings. Integrals of e to within the study's rtol (relative); crossing
+// times to within (atol + rtol)/|de/dt| at the crossing (the solver's error on
+// q moved along the slope).
+TEST(MetricsOnPaperStudy, BacksteppingStepMatchesTheLinearErrorDynamics) {
+  const Study study = LoadStudy(std::string(SCARATUNE_SOURCE_DIR) + "/studies/paper/methods_step.json");
+  const int bs = ControllerIndex(study, "bs");
+  ASSERT_GE(bs, 0);
+  const ControllerParams<double>& c = study.controllers[bs].params;
+  const ScenarioOptions& scenario = study.scenarios[0];
+  ASSERT_EQ(study.controller_model, scenario.plant.model);  // exact model
+  ASSERT_EQ(scenario.plant.inertia_scale, 1.0);
+  const double rtol = study.simulation.integrator.rtol, atol = study.simulation.integrator.atol;
+  const double T = study.simulation.duration;
+  const SimulationResult<double> r = Simulate<double>(study.controller_model, c, scenario, study.simulation);
+  ASSERT_EQ(r.status, SolverStatus::kOk) << r.message;
+  const RunMetrics m = ComputeMetrics(ClosedLoop<double>(study.controller_model, c, scenario), r, study.metrics);
+  for (int j = 0; j < 2; ++j) {
+    SCOPED_TRACE("joint " + std::to_string(j + 1));
+    const Gains k{c.backstepping.k1(j), c.backstepping.k2(j)};
+    const double S = scenario.reference.target[j] - scenario.initial_state[j];
+    ASSERT_EQ(S, 1.0);
+    const JointMetrics& jm = m.joints[j];
+    // IAE = ∫|e| = S (1/k1 + 1/k2) up to the tail beyond T: 0.001005 for the paper's gains.
+    ExpectRel(jm.iae, S * IntG(k, T), rtol, "iae");
+    if (k.k1 == 1000.0 && k.k2 == 200000.0) EXPECT_NEAR(IntG(k, T), 0.001005, 1e-15);
+    ExpectRel(jm.ise, S * S * IntG2(k, T), rtol, "ise");
+    ExpectRel(jm.itae, S * IntTG(k, T), rtol, "itae");
+    EXPECT_EQ(jm.max_abs_error, std::abs(S));  // at t = 0, g decreasing
+    EXPECT_LE(jm.steady_state_error, atol + rtol * std::abs(S) * G0(k, T));
+    ASSERT_TRUE(jm.overshoot.has_value());
+    EXPECT_LE(*jm.overshoot, 100.0 * (atol + rtol) / std::abs(S));  // g > 0: no overshoot
+    const auto crossing = [&](double level) { return Bisect([&](double t) { return G0(k, t) - level; }, 0.0, T); };
+    const auto slack = [&](double t) { return (atol + rtol) / std::abs(S * G0Rate(k, t)); };
+    const double t_settle = crossing(study.metrics.settling_band);
+    ASSERT_TRUE(jm.settling_time.has_value());
+    EXPECT_NEAR(*jm.settling_time, t_settle, slack(t_settle));
+    const double t10 = crossing(0.9), t90 = crossing(0.1);
+    ASSERT_TRUE(jm.rise_time.has_value());
+    EXPECT_NEAR(*jm.rise_time, t90 - t10, slack(t10) + slack(t90));
+  }
+}
+
+}  // namespace
+}  // namespace scaratune

@@ -52,6 +52,36 @@ TEST(ModelTest, InertiaMatchesPrintedCoefficientsForBothModels) {
   }
 }
 
+// Every entry of C of both models pinned to READING.md's printed coefficients
+// at many states (the exact-model closed-loop tests use one C in plant and
+// controller, so an error in C12 or C21 would cancel there).
+TEST(ModelTest, CoriolisMatchesPrintedCoefficientsForBothModels) {
+  StateSampler s;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector2d q = s.Q(), dq = s.DQ();
+    const double s2 = std::sin(q(1));
+    Eigen::Matrix2d paper;
+    paper << -0.01788 * s2 * dq(1), -0.0008934 * s2 * dq(1), 0.0008934 * s2 * dq(0), 0.0;
+    const double h = H(q(1));
+    Eigen::Matrix2d consistent;
+    consistent << -h * dq(1), -h * (dq(0) + dq(1)), h * dq(0), 0.0;
+    const ModelTerms<double> tp = EvaluateModel<double>(ModelType::kPaper, q, dq);
+    const ModelTerms<double> tc = EvaluateModel<double>(ModelType::kConsistent, q, dq);
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 2; ++c) {
+        SCOPED_TRACE(testing::Message() << "C" << r + 1 << c + 1 << " at q2 = " << q(1) << ", dq = " << dq.transpose());
+        // A product of three numbers in another order: a few ulps of entries up to ~0.4.
+        EXPECT_NEAR(tp.C(r, c), paper(r, c), 1e-16 * (1.0 + std::abs(paper(r, c))));
+        EXPECT_NEAR(tc.C(r, c), consistent(r, c), 1e-16 * (1.0 + std::abs(consistent(r, c))));
+      }
+    }
+    // dH/dq of the consistent model: h (dq1² + dq1 dq2) in the second row (READING.md).
+    EXPECT_EQ(tc.dHdq(0), 0.0);
+    const double dh2 = h * (dq(0) * dq(0) + dq(0) * dq(1));
+    EXPECT_NEAR(tc.dHdq(1), dh2, 1e-15 * (1.0 + std::abs(dh2)));
+  }
+}
+
 TEST(ModelTest, ConsistentModelHasSkewSymmetricMdotMinus2C) {
   StateSampler s;
   for (int i = 0; i < 1000; ++i) {

@@ -103,6 +103,38 @@ TEST_F(RegressTest, NullMustStayNull) {
   EXPECT_EQ(Misses(RunRegression(LoadRegressionFile(path))), 1);
 }
 
+// With the runs of the 100x tightened study, each entry stores its drift
+// |value − tight value| and gets atol = factor·drift (at least the file's atol).
+TEST_F(RegressTest, DriftSetsEachEntrysAbsoluteTolerance) {
+  const Study tight = TightenedStudy(study_, 100.0);
+  EXPECT_EQ(tight.simulation.integrator.rtol, study_.simulation.integrator.rtol / 100.0);
+  EXPECT_EQ(tight.simulation.integrator.atol, study_.simulation.integrator.atol / 100.0);
+  const std::vector<RunRecord> tight_runs = SimulateStudy(tight);
+  const json doc = RecordRegression(study_, runs_, "spec.json", 1e-6, 1e-300, "test", &tight_runs, 10.0);
+  int moved = 0;
+  for (const json& e : doc["cases"][0]["expect"]) {
+    SCOPED_TRACE(e.dump());
+    const std::string metric = e["metric"].get<std::string>();
+    const int joint = e["joint"].is_null() ? 0 : e["joint"].get<int>() - 1;
+    const std::optional<double> v = MetricValue(*runs_[0].metrics, metric, joint);
+    const std::optional<double> vt = MetricValue(*tight_runs[0].metrics, metric, joint);
+    ASSERT_EQ(v.has_value(), vt.has_value());
+    if (!v) {
+      EXPECT_FALSE(e.contains("drift"));
+      continue;
+    }
+    ASSERT_TRUE(e.contains("drift"));
+    EXPECT_EQ(e["drift"].get<double>(), std::abs(*v - *vt));
+    EXPECT_GE(e["atol"].get<double>(), 10.0 * std::abs(*v - *vt));
+    EXPECT_LE(e["atol"].get<double>(), std::max(10.0 * std::abs(*v - *vt), 1e-12));  // round-off floors ≤ 1e-12 (overshoot, %)
+    moved += *v != *vt;
+  }
+  EXPECT_GT(moved, 5);  // the tighter run really differs
+  const std::string path = dir_ + "/drift.json";
+  std::ofstream(path) << doc.dump(2);
+  EXPECT_EQ(Misses(RunRegression(LoadRegressionFile(path))), 0);
+}
+
 TEST_F(RegressTest, BadFilesAreSpecErrorsWithPointers) {
   const std::string path = dir_ + "/bad.json";
   std::ofstream(path) << R"({"cases": [{"spec": "spec.json", "expect": [{"scenario": "step", "controller": "bs",

@@ -139,17 +139,22 @@ TEST(SimulatorTest, JetRunHasSameValuesAsDoubleRun) {
   const SimulationResult<Jet12> j = Simulate<Jet12>(ModelType::kPaper, Lift(c), scenario, options);
   ASSERT_EQ(d.status, SolverStatus::kOk);
   ASSERT_EQ(j.status, SolverStatus::kOk);
-  double worst = 0.0;
-  for (int i = 0; i <= 1000; ++i) {
-    const double t = options.duration * i / 1000.0;
-    const Vec4<double> xd = d.solution.Evaluate(t);
-    const Vec4<Jet12> xj = j.solution.Evaluate(t);
-    for (int k = 0; k < 4; ++k) worst = std::max(worst, std::abs(xd(k) - xj(k).a) / (1.0 + std::abs(xd(k))));
+  // The stage equations are solved on values in double (integrator.h), so the
+  // Jet run takes the double run's steps and its value parts are the double
+  // run's numbers, bit for bit (README, Integrators).
+  EXPECT_EQ(j.stats.accepted_steps, d.stats.accepted_steps);
+  EXPECT_EQ(j.stats.rejected_steps, d.stats.rejected_steps);
+  ASSERT_EQ(j.solution.segments.size(), d.solution.segments.size());
+  for (std::size_t i = 0; i < d.solution.segments.size(); ++i) {
+    const auto& sd = d.solution.segments[i];
+    const auto& sj = j.solution.segments[i];
+    ASSERT_EQ(sj.t0, sd.t0) << "segment " << i;
+    ASSERT_EQ(sj.h, sd.h) << "segment " << i;
+    ASSERT_EQ(sj.t_end, sd.t_end) << "segment " << i;
+    for (int r = 0; r < 4; ++r) {
+      for (int k = 0; k < 4; ++k) ASSERT_EQ(sj.coeff(r, k).a, sd.coeff(r, k)) << "segment " << i;
+    }
   }
-  // The value parts follow the double arithmetic up to ulp-level differences in Jet
-  // division; even if those changed the step sequence the runs would differ only by
-  // the global error, ≲ 10 × rtol.
-  EXPECT_LT(worst, 10.0 * options.integrator.rtol);
 }
 
 TEST(SimulatorTest, JetDerivativesMatchCentralDifferences) {
@@ -190,6 +195,61 @@ TEST(SimulatorTest, JetDerivativesMatchCentralDifferences) {
     // anywhere in the loop is off by O(1).
     EXPECT_NEAR(ad, fd, 1e-3 * std::abs(fd)) << p.name;
     EXPECT_GT(std::abs(fd), 1e-6) << p.name << ": q1(0.3) does not depend on it";
+  }
+}
+
+// All 12 parameters against central differences on a plant beyond the exact,
+// frictionless one: a mismatched inertia with viscous and Coulomb friction and
+// a disturbance. Every state component at t_probe.
+// Tolerance: 1e-3·|fd| (truncation (δ/p)² = 1e-8, as above) plus the
+// integration noise of a difference quotient, 10·(atol + rtol·|x|)/δ.
+// (A torque limit and β make the derivative undefined where the clamp or the
+// re-trigger switches; they, and the zero-order hold, are not covered here.)
+TEST(SimulatorTest, JetDerivativesOfAllParametersOnRealisticPlants) {
+  ScenarioOptions mismatch;
+  mismatch.plant.inertia_scale = 1.3;
+  mismatch.plant.viscous_friction = {0.02, 0.01};
+  mismatch.plant.coulomb_friction = {0.05, 0.02};
+  mismatch.disturbances.push_back(Disturbance{0, 0.1, 0.2, 0.3});
+  const SimulationOptions options = TightOptions(0.5);
+  const double t_probe = 0.3;
+  const ControllerParams<double> c = ModerateHybrid();
+  {
+    const ScenarioOptions& scenario = mismatch;
+    const SimulationResult<Jet12> j = Simulate<Jet12>(ModelType::kPaper, Lift(c), scenario, options);
+    ASSERT_EQ(j.status, SolverStatus::kOk) << j.message;
+    const Vec4<Jet12> xj = j.solution.Evaluate(t_probe);
+    int dependent = 0;
+    for (int index = 0; index < 12; ++index) {
+      ControllerParams<double> plus = c, minus = c;
+      const auto field = [index](ControllerParams<double>* p) -> double* {
+        if (index < 2) return &p->backstepping.k1(index);
+        if (index < 4) return &p->backstepping.k2(index - 2);
+        if (index < 6) return &p->pch.KP(index - 4);
+        if (index < 8) return &p->pch.KD(index - 6);
+        if (index < 11) return &p->pch.a(index - 8);
+        return &p->T_C;
+      };
+      const double value = *field(&plus);
+      const double delta = 1e-4 * std::abs(value);
+      *field(&plus) = value + delta;
+      *field(&minus) = value - delta;
+      const SimulationResult<double> rp = Simulate<double>(ModelType::kPaper, plus, scenario, options);
+      const SimulationResult<double> rm = Simulate<double>(ModelType::kPaper, minus, scenario, options);
+      ASSERT_EQ(rp.status, SolverStatus::kOk);
+      ASSERT_EQ(rm.status, SolverStatus::kOk);
+      const Vec4<double> xp = rp.solution.Evaluate(t_probe), xm = rm.solution.Evaluate(t_probe);
+      bool depends = false;
+      for (int k = 0; k < 4; ++k) {
+        const double fd = (xp(k) - xm(k)) / (2.0 * delta);
+        const double noise =
+            10.0 * (options.integrator.atol + options.integrator.rtol * std::abs(xj(k).a)) / delta;
+        EXPECT_NEAR(xj(k).v(index), fd, 1e-3 * std::abs(fd) + noise) << "parameter " << index << ", state " << k;
+        depends = depends || std::abs(fd) > 100.0 * noise;
+      }
+      dependent += depends;
+    }
+    EXPECT_GE(dependent, 10) << "most parameters move the state at t = 0.3 s";
   }
 }
 
@@ -436,7 +496,7 @@ TEST(SimulatorTest, UnstableLoopEndsDivergedWithFiniteData) {
   SimulationOptions options;
   options.duration = 2.0;
   const SimulationResult<double> r = Simulate<double>(ModelType::kPaper, c, scenario, options);
-  EXPECT_EQ(r.status, SolverStatus::kDiverged) << r.message;
+  EXPECT_EQ(r.status, SolverStatus::kBoundExceeded) << r.message;
   EXPECT_FALSE(r.message.empty());
   const double t_star = std::log(7e8) / 20.0;
   // The run stops at the start of the step that crosses the bound: before t*, and
@@ -456,7 +516,7 @@ TEST(SimulatorTest, UnstableLoopEndsDivergedWithFiniteData) {
   bad_pch.pch.a << -0.05, 1e-4, 1e-4;
   ASSERT_FALSE(IsMdPositiveDefinite(bad_pch.pch));
   const SimulationResult<double> r2 = Simulate<double>(ModelType::kPaper, bad_pch, scenario, options);
-  EXPECT_EQ(r2.status, SolverStatus::kDiverged) << r2.message;
+  EXPECT_EQ(r2.status, SolverStatus::kBoundExceeded) << r2.message;
   EXPECT_LT(r2.t_stop, options.duration);
   for (const auto& seg : r2.solution.segments) EXPECT_TRUE(seg.coeff.allFinite());
 }

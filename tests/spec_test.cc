@@ -10,9 +10,12 @@
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "scaratune/cost.h"
+#include "scaratune/runs.h"
 #include "test_util.h"
 
 namespace scaratune {
@@ -732,6 +735,161 @@ TEST(SpecRoundTrip, ControllerToJsonParsesBack) {
   }
   EXPECT_EQ(second.controllers[3].name, "pch");
   EXPECT_FALSE(second.controllers[1].params.beta.has_value());
+}
+
+}  // namespace
+}  // namespace scaratune
+
+namespace scaratune {
+namespace {
+
+// One rule per option: the spec reader accepts a value exactly when the
+// options struct's IsValid (which Simulate and ComputeMetrics check on entry)
+// accepts it, and reports IsValid's own message at the field's pointer.
+struct OptionCase {
+  const char* block;   // "/simulation", "/plant", "/metrics" or "/scenarios/0"
+  const char* key;     // JSON key (an array element: "viscous_friction" with element 1)
+  int element;         // -1 for a scalar
+  std::function<bool(double, std::string*)> is_valid;  // IsValid of the struct with that value set
+};
+
+json DocWith(const OptionCase& c, double value) {
+  return With([&](json& d) {
+    json* block = nullptr;
+    if (std::string(c.block) == "/scenarios/0") {
+      block = &Scenario(d);
+    } else {
+      block = &d[std::string(c.block).substr(1)];
+    }
+    if (c.element < 0) {
+      (*block)[c.key] = value;
+    } else {
+      (*block)[c.key] = {1.0, 1.0};
+      (*block)[c.key][c.element] = value;
+    }
+  });
+}
+
+TEST(SpecOptions, ReaderAppliesTheLibrarysIsValidAtThePointer) {
+  const auto integrator = [](void (*set)(IntegratorOptions*, double)) {
+    return [set](double v, std::string* error) {
+      IntegratorOptions o;
+      set(&o, v);
+      return o.IsValid(error);
+    };
+  };
+  const auto plant = [](void (*set)(PlantOptions*, double)) {
+    return [set](double v, std::string* error) {
+      PlantOptions o;
+      set(&o, v);
+      return o.IsValid(error);
+    };
+  };
+  const auto metrics = [](void (*set)(MetricsOptions*, double)) {
+    return [set](double v, std::string* error) {
+      MetricsOptions o;
+      set(&o, v);
+      return o.IsValid(error);
+    };
+  };
+  const auto actuator = [](void (*set)(ActuatorOptions*, double)) {
+    return [set](double v, std::string* error) {
+      ActuatorOptions o;
+      set(&o, v);
+      return o.IsValid(error);
+    };
+  };
+  const std::vector<OptionCase> cases = {
+      {"/simulation", "rtol", -1, integrator([](IntegratorOptions* o, double v) { o->rtol = v; })},
+      {"/simulation", "atol", -1, integrator([](IntegratorOptions* o, double v) { o->atol = v; })},
+      {"/simulation", "max_steps", -1,
+       integrator([](IntegratorOptions* o, double v) { o->max_steps = static_cast<long>(v); })},
+      {"/plant", "inertia_scale", -1, plant([](PlantOptions* o, double v) { o->inertia_scale = v; })},
+      {"/plant", "viscous_friction", 1, plant([](PlantOptions* o, double v) { o->viscous_friction[1] = v; })},
+      {"/plant", "coulomb_friction", 0, plant([](PlantOptions* o, double v) { o->coulomb_friction[0] = v; })},
+      {"/plant", "coulomb_velocity", -1, plant([](PlantOptions* o, double v) { o->coulomb_velocity = v; })},
+      {"/metrics", "settling_band", -1, metrics([](MetricsOptions* o, double v) { o->settling_band = v; })},
+      {"/metrics", "disturbance_band", -1, metrics([](MetricsOptions* o, double v) { o->disturbance_band = v; })},
+      {"/scenarios/0", "torque_limit", 1,
+       actuator([](ActuatorOptions* o, double v) { o->torque_limit = std::array<double, 2>{1.0, v}; })},
+      {"/scenarios/0", "torque_limit", -1,
+       actuator([](ActuatorOptions* o, double v) { o->torque_limit = std::array<double, 2>{v, v}; })},
+      {"/scenarios/0", "sample_time", -1, actuator([](ActuatorOptions* o, double v) { o->sample_time = v; })},
+  };
+  // Boundaries of every rule above and values on both sides of them.
+  const double values[] = {-1.0, -1e-300, 0.0, 1e-300, 1e-14, 1e-13, 5e-13, 1e-6, 0.02, 0.5, 0.999999, 1.0, 1.5,
+                           2.0, 1e9, 1e9 + 1, 1e12};
+  int accepted = 0, rejected = 0;
+  for (const OptionCase& c : cases) {
+    for (double v : values) {
+      if (std::string(c.key) == "max_steps" && std::floor(v) != v) continue;  // not an integer: a type error
+      std::string error;
+      const bool valid = c.is_valid(v, &error);
+      // The reader's own limit on the number of samples (duration 2 s / 1e7), not a range of the option.
+      if (std::string(c.key) == "sample_time" && valid && 2.0 / v > 1e7) continue;
+      const std::string pointer =
+          std::string(c.block) + "/" + c.key + (c.element >= 0 ? "/" + std::to_string(c.element) : "");
+      SCOPED_TRACE(pointer + " = " + json(v).dump());
+      const json doc = DocWith(c, v);
+      if (valid) {
+        ++accepted;
+        EXPECT_NO_THROW(ParseStudy(doc, kFile));
+      } else {
+        ++rejected;
+        EXPECT_TRUE(FailsAt(doc, pointer, json(v).dump()));
+        try {
+          ParseStudy(doc, kFile);
+        } catch (const SpecError& e) {
+          EXPECT_NE(std::string(e.what()).find(error), std::string::npos) << e.what() << " vs IsValid: " << error;
+        }
+      }
+    }
+  }
+  EXPECT_GT(accepted, 40);  // both sides of every rule were exercised
+  EXPECT_GT(rejected, 40);
+}
+
+// The library checks its options on entry: invalid ones reaching Simulate or
+// ComputeMetrics (past no spec reader) are an error, not a silent run; inside
+// SimulateRun that error becomes the run's internal_error status, which the
+// cost reports as failure kind "internal".
+TEST(SpecOptions, LibraryChecksOptionsOnEntry) {
+  const ControllerParams<double> controller;
+  {
+    ScenarioOptions scenario;
+    SimulationOptions options;
+    options.integrator.rtol = 1e-14;
+    EXPECT_THROW(Simulate<double>(ModelType::kPaper, controller, scenario, options), std::invalid_argument);
+    options.integrator.rtol = 1e-6;
+    options.integrator.radau_fixed_step = -1e-3;
+    EXPECT_THROW(Simulate<double>(ModelType::kPaper, controller, scenario, options), std::invalid_argument);
+    options.integrator.radau_fixed_step = 0.0;
+    scenario.plant.coulomb_velocity = 0.0;
+    EXPECT_THROW(Simulate<double>(ModelType::kPaper, controller, scenario, options), std::invalid_argument);
+    scenario.plant.coulomb_velocity = 0.01;
+    scenario.actuator.sample_time = -0.01;
+    EXPECT_THROW(Simulate<double>(ModelType::kPaper, controller, scenario, options), std::invalid_argument);
+  }
+  {
+    Study study = ParseStudy(With([](json& d) { d["simulation"] = {{"duration", 0.05}}; }), kFile);
+    RunRecord ok;
+    SimulateRun(study, &ok);
+    ASSERT_EQ(ok.result.status, SolverStatus::kOk) << ok.result.message;
+    ASSERT_TRUE(ok.metrics.has_value());
+    const ClosedLoop<double> loop(study.controller_model, study.controllers[0].params, study.scenarios[0]);
+    MetricsOptions bad;
+    bad.settling_band = 1.0;
+    EXPECT_THROW(ComputeMetrics(loop, ok.result, bad), std::invalid_argument);
+
+    study.simulation.integrator.atol = -1.0;  // past the spec reader
+    RunRecord run;
+    SimulateRun(study, &run);
+    EXPECT_EQ(run.result.status, SolverStatus::kInternalError);
+    EXPECT_STREQ(ToString(run.result.status), "internal_error");
+    EXPECT_NE(run.result.message.find("atol"), std::string::npos) << run.result.message;
+    EXPECT_FALSE(run.metrics.has_value());
+    EXPECT_STREQ(FailureKind(run.result.status), "internal");
+  }
 }
 
 }  // namespace

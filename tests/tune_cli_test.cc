@@ -149,7 +149,7 @@ TEST_F(TuneCli, TuneWritesTheResultFiles) {
 
   // best_spec.json: the input spec with the best value written in. Simulating
   // it gives the best cost by the same code path (CostFromRuns on the same
-  // runs; JSON keeps doubles exactly), so only rounding could differ: 1e-9 relative.
+  // runs; JSON keeps doubles exactly): the same double, as the README says.
   const json best_spec = json::parse(ReadText(dir_ + "/out/best_spec.json"));
   EXPECT_EQ(best_spec["controllers"][0]["k1"][1], res["best"]["parameters"][pointer]);
   EXPECT_EQ(best_spec["controllers"][0]["k1"][0], kK1Initial);
@@ -159,7 +159,7 @@ TEST_F(TuneCli, TuneWritesTheResultFiles) {
   const json summary = json::parse(ReadText(dir_ + "/sim/summary.json"));
   ASSERT_TRUE(summary.contains("tuning_cost")) << summary.dump().substr(0, 500);
   const double best_cost = res["best"]["cost"].get<double>();
-  EXPECT_NEAR(summary["tuning_cost"]["cost"].get<double>(), best_cost, 1e-9 * best_cost);
+  EXPECT_EQ(summary["tuning_cost"]["cost"].get<double>(), best_cost);
 }
 
 // A study none of whose evaluations is feasible (a peak torque bound no

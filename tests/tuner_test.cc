@@ -558,7 +558,9 @@ TEST(TunerFailures, DivergingSimulationIsPenalisedAndTheStudyContinues) {
       ++failed;
       EXPECT_EQ(rec.result.cost, 777);
       EXPECT_FALSE(rec.result.feasible);
-      EXPECT_TRUE(rec.result.failure.find("diverged") != std::string::npos ||
+      EXPECT_TRUE(rec.result.failure.find("bound_exceeded") != std::string::npos ||
+                  rec.result.failure.find("non_finite_state") != std::string::npos ||
+                  rec.result.failure.find("step_size_underflow") != std::string::npos ||
                   rec.result.failure.find("max_steps") != std::string::npos)
           << rec.result.failure;
       EXPECT_TRUE(rec.result.failure_kind == "diverged" || rec.result.failure_kind == "max_steps")

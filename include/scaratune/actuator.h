@@ -15,7 +15,9 @@ struct ActuatorOptions {
   std::optional<std::array<double, 2>> torque_limit;  // N·m per joint, > 0
   std::optional<double> sample_time;                  // s, > 0
 
-  bool IsValid(std::string* error) const;
+  // The one rule (Simulate checks it, the spec reader reports it); *field
+  // "torque_limit/<j>" or "sample_time".
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 template <typename T>

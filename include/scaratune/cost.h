@@ -43,6 +43,12 @@ struct CostResult {
   std::map<std::pair<std::size_t, std::size_t>, RunMetrics> metrics;
 };
 
+// The failure kind of a run that ended with `status`: "diverged" (non-finite
+// state, bound exceeded, step size underflow, Newton failure at a fixed step,
+// singular sensitivity matrix), "max_steps", or "internal" (an exception in
+// the run, or ok without metrics).
+const char* FailureKind(SolverStatus status);
+
 // Reduces the metrics of the runs of a study to the cost of its tuning block.
 // `runs` must hold every (scenario, controller) pair the terms name.
 CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const std::vector<RunRecord>& runs);

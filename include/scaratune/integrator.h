@@ -46,7 +46,17 @@ enum class IntegratorType { kAdaptive, kRk4 };
 const char* ToString(IntegratorType type);
 bool FromString(const std::string& name, IntegratorType* type);
 
-enum class SolverStatus { kOk, kDiverged, kMaxSteps };
+// How a run ended; each failure has its own cause (ToString names it).
+enum class SolverStatus {
+  kOk,
+  kNonFiniteState,       // NaN or inf in the state or its derivative
+  kBoundExceeded,        // |x_i| > divergence_bound
+  kStepSizeUnderflow,    // the step controller asked for h below round-off
+  kNewtonFailure,        // the stage equations did not converge at radau_fixed_step
+  kSingularSensitivity,  // the Jet run's sensitivity matrix is singular
+  kMaxSteps,             // step budget spent
+  kInternalError,        // an exception inside the run (a bug, not the dynamics)
+};
 const char* ToString(SolverStatus status);
 
 struct IntegratorOptions {
@@ -60,7 +70,10 @@ struct IntegratorOptions {
   long max_steps = 1000000;         // accepted + rejected, per simulation
   double divergence_bound = 1e10;   // |x_i| above this is a blow-up
 
-  bool IsValid(std::string* error) const;
+  // The one rule for these options: Simulate checks it on entry and the spec
+  // reader reports it at the field's pointer. On false, *error says the rule
+  // and *field (if given) names the member ("rtol", "rk4_step", ...).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 struct SolverStats {
@@ -478,7 +491,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
   eval_s(t, xs, &fx);
   ++stats->rhs_evaluations;
   if (!AllFinite(fx)) {
-    result.status = SolverStatus::kDiverged;
+    result.status = SolverStatus::kNonFiniteState;
     result.t = t;
     result.message = "non-finite state derivative";
     return result;
@@ -542,7 +555,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
       h_step = 0.5 * remaining;
     }
     if (h_step < 16.0 * eps * std::max(1.0, std::abs(t))) {
-      result.status = SolverStatus::kDiverged;
+      result.status = SolverStatus::kStepSizeUnderflow;
       result.t = t;
       result.message = "step size underflow (h = " + std::to_string(h_step) + " s)";
       return result;
@@ -595,7 +608,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
     if (!converged) {
       ++stats->rejected_steps;
       if (options_.radau_fixed_step > 0.0) {
-        result.status = SolverStatus::kDiverged;
+        result.status = SolverStatus::kNewtonFailure;
         result.t = t;
         result.message = "Newton iteration failed at the fixed step size";
         return result;
@@ -682,7 +695,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
       }
       k_mat.diagonal().array() += 1.0;
       if (!sensitivity_lu_.Factor(k_mat)) {
-        result.status = SolverStatus::kDiverged;
+        result.status = SolverStatus::kSingularSensitivity;
         result.t = t;
         result.message = "singular sensitivity matrix";
         return result;
@@ -700,7 +713,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
 
     const Vec x_new = *x + Z.col(2);
     if (!internal::WithinBound<T, N>(x_new, options_.divergence_bound)) {
-      result.status = SolverStatus::kDiverged;
+      result.status = AllFinite(x_new) ? SolverStatus::kBoundExceeded : SolverStatus::kNonFiniteState;
       result.t = t;
       result.message = AllFinite(x_new) ? "state magnitude exceeded " + std::to_string(options_.divergence_bound)
                                         : "non-finite state";
@@ -797,7 +810,7 @@ AdvanceResult Rk4Integrator<T, N>::Advance(const System& system, double t_a, dou
     stats->rhs_evaluations += 4;
     ++stats->accepted_steps;
     if (!internal::WithinBound<T, N>(x_new, options_.divergence_bound)) {
-      result.status = SolverStatus::kDiverged;
+      result.status = AllFinite(x_new) ? SolverStatus::kBoundExceeded : SolverStatus::kNonFiniteState;
       result.t = t;
       result.message = AllFinite(x_new) ? "state magnitude exceeded " + std::to_string(options_.divergence_bound)
                                         : "non-finite state";

@@ -36,7 +36,8 @@ struct MetricsOptions {
   double settling_band = 0.02;     // fraction of |S_j|
   double disturbance_band = 1e-3;  // rad
 
-  bool IsValid(std::string* error) const;
+  // The one rule (ComputeMetrics checks it, the spec reader reports it).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 struct JointMetrics {

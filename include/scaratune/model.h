@@ -100,7 +100,9 @@ struct PlantOptions {
   std::array<double, 2> coulomb_friction{0, 0};  // N·m per joint
   double coulomb_velocity = 0.01;               // rad/s, tanh smoothing v_s
 
-  bool IsValid(std::string* error) const;
+  // The one rule (Simulate checks it, the spec reader reports it); *field as
+  // in IntegratorOptions::IsValid ("inertia_scale", "viscous_friction/1", ...).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 // Plant acceleration: M ddq = tau + tau_disturbance − C dq − friction(dq).

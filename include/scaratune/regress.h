@@ -3,7 +3,8 @@
 //   {"version": 1, "command": "how it was made", "tolerances": {"rtol", "atol"},
 //    "cases": [{"spec": "path relative to this file",
 //               "expect": [{"scenario", "controller", "metric", "joint": 1 | 2 | null,
-//                           "value": number | null, "rtol", "atol"}]}]}
+//                           "value": number | null, "rtol", "atol", "drift"}]}]}
+// ("drift", optional, documents the measurement an entry's atol was set from).
 // A value passes if |got − value| ≤ atol + rtol·|value| (null must stay
 // null; a failed run passes nothing).
 #pragma once
@@ -54,8 +55,15 @@ struct RegressionRow {
 std::vector<RegressionRow> RunRegression(const RegressionFile& file);
 std::string RegressionTable(const std::vector<RegressionRow>& rows);
 
-// Every metric of every run of a study, with the given tolerances.
+// The study with its integrator's rtol and atol divided by `factor`.
+Study TightenedStudy(const Study& study, double factor);
+
+// Every metric of every run of a study, with the given tolerances. With
+// `tight_runs` (the runs of TightenedStudy) each entry also records its
+// "drift" |value − tight value| and gets atol = max(atol, drift_factor·drift,
+// the round-off floor of its metric: 1e-14 rad for errors, integrals to match).
 nlohmann::json RecordRegression(const Study& study, const std::vector<RunRecord>& runs, const std::string& spec_ref,
-                                double rtol, double atol, const std::string& command);
+                                double rtol, double atol, const std::string& command,
+                                const std::vector<RunRecord>* tight_runs = nullptr, double drift_factor = 10.0);
 
 }  // namespace scaratune

@@ -194,6 +194,10 @@ class ClosedLoop {
   const DiscreteState<T>* mode_ = nullptr;
 };
 
+// Segments reserved for a run's dense solution before its first step, so that
+// a run of up to this many steps appends without reallocating.
+inline constexpr std::size_t kReservedSegments = 1024;
+
 // Every time at which the right-hand side may jump, sorted, within [0, duration].
 std::vector<double> Breakpoints(const ScenarioOptions& scenario, const ControllerParams<double>& controller_values,
                                 double duration);
@@ -215,7 +219,7 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
   mode.t1 = controller.t1;
   result->blend_starts.push_back(controller.t1);
   result->modes.reserve(breaks.size() + 8);
-  result->solution.segments.reserve(1024);
+  result->solution.segments.reserve(kReservedSegments);
 
   for (std::size_t b = 0; b + 1 < breaks.size(); ++b) {
     double t = breaks[b];
@@ -258,9 +262,14 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
   result->t_stop = options.duration;
 }
 
+// Throws std::invalid_argument if the integrator, plant or actuator options
+// fail their IsValid (the spec reader rejects such input first, at its pointer).
+void CheckSimulationOptions(const ScenarioOptions& scenario, const SimulationOptions& options);
+
 template <typename T>
 SimulationResult<T> Simulate(ModelType controller_model, const ControllerParams<T>& controller,
                              const ScenarioOptions& scenario, const SimulationOptions& options) {
+  CheckSimulationOptions(scenario, options);
   const auto start = std::chrono::steady_clock::now();
   SimulationResult<T> result;
   ClosedLoop<T> loop(controller_model, controller, scenario);

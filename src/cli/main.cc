@@ -34,6 +34,8 @@ constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitNoFeasible = 3;
+// regress --drift: the reference runs use the study's rtol and atol divided by this.
+constexpr double kDriftTightening = 100.0;
 
 const char* kUsage =
     "usage:\n"
@@ -56,8 +58,10 @@ const char* kUsage =
     "                                           two robustness results side by side\n"
     "  (simulate, tune, pareto and robustness take --threads N: 0 = all cores, the default)\n"
     "  scaratune regress FILE.json              re-simulate and check stored metric values (exit 1 on a miss)\n"
-    "  scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A]\n"
-    "                                           write such a file from a spec\n"
+    "  scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A] [--drift F]\n"
+    "                                           write such a file from a spec; --drift F: each\n"
+    "                                           entry's atol is F x its change at 100x tighter\n"
+    "                                           integrator tolerances\n"
     "  scaratune --version | --help\n";
 
 int Usage(const std::string& message) {
@@ -464,17 +468,17 @@ int Pareto(std::vector<std::string> args) {
 int Regress(const std::vector<std::string>& args) {
   std::vector<std::string> rest;
   bool record = false;
-  double rtol = 1e-6, atol = 1e-9;
+  double rtol = 1e-6, atol = 1e-9, drift = 0.0;
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--record") {
       record = true;
-    } else if ((args[i] == "--rtol" || args[i] == "--atol") && i + 1 < args.size()) {
+    } else if ((args[i] == "--rtol" || args[i] == "--atol" || args[i] == "--drift") && i + 1 < args.size()) {
       char* end = nullptr;
       const double v = std::strtod(args[i + 1].c_str(), &end);
       if (end == args[i + 1].c_str() || *end != '\0' || !std::isfinite(v) || !(v >= 0.0)) {
         return Usage(args[i] + " needs a finite non-negative number, got \"" + args[i + 1] + "\"");
       }
-      (args[i] == "--rtol" ? rtol : atol) = v;
+      (args[i] == "--rtol" ? rtol : args[i] == "--atol" ? atol : drift) = v;
       ++i;
     } else {
       rest.push_back(args[i]);
@@ -507,7 +511,12 @@ int Regress(const std::vector<std::string>& args) {
     std::free(real_spec);
     std::free(real_dir);
     const std::string command = CommandLine();
-    scaratune::WriteFileAtomic(out, scaratune::RecordRegression(study, runs, spec, rtol, atol, command).dump(2) + "\n");
+    std::vector<scaratune::RunRecord> tight_runs;
+    if (drift > 0.0) tight_runs = scaratune::SimulateStudy(scaratune::TightenedStudy(study, kDriftTightening));
+    scaratune::WriteFileAtomic(out, scaratune::RecordRegression(study, runs, spec, rtol, atol, command,
+                                                                drift > 0.0 ? &tight_runs : nullptr, drift)
+                                            .dump(2) +
+                                        "\n");
     std::cout << "recorded " << runs.size() << " runs of " << positional[0] << " into " << out << "\n";
     return kExitOk;
   }
