@@ -234,6 +234,8 @@ if(SCARATUNE_BUILD_TESTS)
                      SCARATUNE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/study_script/${study_id} SCARATUNE_MAX_EVALUATIONS=5
                      bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/study ${study_file})
   endforeach()
+  # The README's result tables are the values of those files (scripts/readme_tables).
+  add_test(NAME readme_tables COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_tables --check)
 endif()
 
 # python/: the module `scaratune` (pybind11), if found; not in sanitized builds.
