@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -45,21 +46,12 @@ long LineCount(const std::string& path) {
   return n;
 }
 
-// The document without its timing fields (wall_time_s at any depth).
+// The file's text with the value of every "wall_time_s" member replaced by
+// "T", textually: every other byte (formatting, key order, number digits) must
+// match the uninterrupted run's.
 std::string WithoutTiming(const std::string& text) {
-  json doc = json::parse(text);
-  std::vector<json*> stack{&doc};
-  while (!stack.empty()) {
-    json* j = stack.back();
-    stack.pop_back();
-    if (j->is_object()) {
-      j->erase("wall_time_s");
-      for (auto& [key, value] : j->items()) stack.push_back(&value);
-    } else if (j->is_array()) {
-      for (json& value : *j) stack.push_back(&value);
-    }
-  }
-  return doc.dump(1);
+  static const std::regex timing("(\"wall_time_s\": )[-+0-9.eE]+");
+  return std::regex_replace(text, timing, "$1T");
 }
 
 std::set<std::string> JournalKeys(const std::string& path) {
@@ -204,9 +196,21 @@ class Resume : public scaratune_test::TempDirTest {
   void ExpectSameFiles(const std::string& a, const std::string& b, const std::vector<std::string>& json_files,
                        const std::vector<std::string>& text_files) {
     for (const std::string& f : json_files) {
-      EXPECT_EQ(WithoutTiming(ReadText(a + "/" + f)), WithoutTiming(ReadText(b + "/" + f))) << f;
+      const std::string text_a = ReadText(a + "/" + f), text_b = ReadText(b + "/" + f);
+      ASSERT_FALSE(text_a.empty()) << f;
+      EXPECT_EQ(WithoutTiming(text_a), WithoutTiming(text_b)) << f;
     }
     for (const std::string& f : text_files) EXPECT_EQ(ReadText(a + "/" + f), ReadText(b + "/" + f)) << f;
+  }
+
+  // pareto.json, front.csv and every front/<i>.json (the specs of the front).
+  void ExpectSameParetoFiles(const std::string& a, const std::string& b) {
+    std::vector<std::string> json_files{"pareto.json"};
+    const std::size_t n = json::parse(ReadText(a + "/pareto.json")).at("front").size();
+    EXPECT_GT(n, 1u);
+    for (std::size_t i = 0; i < n; ++i) json_files.push_back("front/" + std::to_string(i) + ".json");
+    EXPECT_FALSE(std::filesystem::exists(b + "/front/" + std::to_string(n) + ".json"));
+    ExpectSameFiles(a, b, json_files, {"front.csv"});
   }
 
 };
@@ -298,7 +302,7 @@ TEST_F(Resume, ParetoKilledAndResumedGivesTheUninterruptedFront) {
   EXPECT_EQ(SignalAt({"pareto", spec, "--out", out}, out + "/journal.jsonl", total / 2, SIGKILL), -SIGKILL);
   std::string err;
   ASSERT_EQ(RunToEnd({"pareto", spec, "--out", out, "--resume"}, &err), 0) << err;
-  ExpectSameFiles(ref, out, {"pareto.json"}, {"front.csv"});
+  ExpectSameParetoFiles(ref, out);
   EXPECT_EQ(JournalKeys(out + "/journal.jsonl"), JournalKeys(ref + "/journal.jsonl"));
 }
 
@@ -313,7 +317,7 @@ TEST_F(Resume, ParetoStopsOnSigtermWithPartialResultsAndResumes) {
   const json partial = json::parse(ReadText(out + "/pareto.json"));
   EXPECT_EQ(partial["status"], "interrupted");
   ASSERT_EQ(RunToEnd({"pareto", spec, "--out", out, "--resume"}, &err), 0) << err;
-  ExpectSameFiles(ref, out, {"pareto.json"}, {"front.csv"});
+  ExpectSameParetoFiles(ref, out);
 }
 
 TEST_F(Resume, ResumeOfAnotherStudyIsRefusedAndChangesNothing) {
