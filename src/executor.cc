@@ -20,7 +20,7 @@ void RunChecked(const RunTask& task, const std::vector<double>& values, const Ru
   try {
     task.Run(values, request, out);
   } catch (const std::exception& e) {  // never let an exception leave an executor
-    out->result.status = SolverStatus::kDiverged;
+    out->result.status = SolverStatus::kInternalError;
     out->result.message = std::string("internal error: ") + e.what();
     out->metrics.reset();
   }
