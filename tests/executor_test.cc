@@ -82,7 +82,7 @@ TEST(Executor, AnExceptionBecomesAnInternalErrorRecord) {
   ASSERT_EQ(records.size(), 4u);
   EXPECT_NE(records[3].result.message.find("internal error: planted"), std::string::npos);
   EXPECT_FALSE(records[3].metrics.has_value());
-  EXPECT_NE(records[3].result.status, SolverStatus::kOk);
+  EXPECT_EQ(records[3].result.status, SolverStatus::kInternalError);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(records[i].result.status, SolverStatus::kOk);
 }
 
