@@ -107,6 +107,22 @@ TEST_F(Mpi, TuneGivesTheSameFilesOnAnyRankAndThreadCount) {
   }
 }
 
+// A pagmo generation is one batch: 16 candidates x 2 scenarios = 32 requests,
+// handed out in chunks of several requests, most ranks taking several chunks.
+TEST_F(Mpi, PagmoTuneGivesTheSameFilesOnOneTwoAndThreeRanks) {
+  json study = Study(1);
+  study["tuning"]["optimizer"] = {{"library", "pagmo"}, {"algorithm", "gaco"}, {"population", 16},
+                                  {"generations", 4}, {"seed", 3}};
+  Write("g.json", study.dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " tune g.json --out plain", &err), 0) << err;
+  for (int np : {1, 2, 3}) {
+    const std::string out = "np" + std::to_string(np);
+    ASSERT_EQ(Shell(Mpirun(np) + Cli() + " tune g.json --out " + out, &err), 0) << out << ": " << err;
+    ExpectSameResults("plain", out);
+  }
+}
+
 TEST_F(Mpi, ParetoGivesTheSameFrontOnOneAndThreeRanks) {
   json study = Study(1);
   study["tuning"]["optimizer"]["max_evaluations"] = 30;
