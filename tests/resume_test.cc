@@ -348,7 +348,11 @@ TEST_F(Resume, CorruptJournalLineIsRefusedAndChangesNothing) {
   std::string text;
   for (const std::string& l : lines) text += l + "\n";
   std::ofstream(journal, std::ios::binary | std::ios::trunc) << text;
-  const auto before = Snapshot(out);
+  // The killed run's note in the lock file names a dead holder; whichever run
+  // takes the lock next clears it, so the note is not a result to compare.
+  auto before = Snapshot(out);
+  EXPECT_NE(before[".scaratune.lock"], "");
+  before[".scaratune.lock"] = "";
   std::string err;
   EXPECT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 2);
   EXPECT_NE(err.find(journal + " line 4: not valid JSON"), std::string::npos) << err;
