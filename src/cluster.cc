@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "scaratune/candidate.h"
+#include "scaratune/robustness.h"
 
 namespace scaratune {
 
@@ -28,6 +29,7 @@ json ClusterStats::ToJson() const {
 std::unique_ptr<RunTask> RebuildRunTask(const json& description) {
   const std::string kind = description.at("kind").get<std::string>();
   if (kind == "candidate") return CandidateTask::FromDescription(description);
+  if (kind == "sample") return SampleTask::FromDescription(description);
   throw std::invalid_argument("unknown run task kind \"" + kind + "\"");
 }
 

@@ -110,7 +110,7 @@ class ClusterExecutor : public RunExecutor {
   ClusterExecutor(Cluster* cluster, Cluster::Impl* impl, int threads, const std::atomic<bool>* stop)
       : cluster_(cluster), impl_(impl), local_(threads), stop_(stop) {}
   std::string Name() const override { return "mpi"; }
-  int Workers() const override { return cluster_->size(); }
+  int Workers() const override { return cluster_->size() * local_.Workers(); }  // the same threads on every rank
   void Execute(const RunTask& task, const std::vector<std::vector<double>>& candidates,
                const std::vector<RunRequest>& requests, std::vector<RunRecord>* records) const override;
 

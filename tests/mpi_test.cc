@@ -1,7 +1,7 @@
 // Studies under mpirun (cluster.h), on localhost, each run bounded by
-// `timeout`: the result files are byte-identical (timing and thread-count
-// fields masked) without mpirun and with -np 1, 2 and 3 at 1 or 2 threads per
-// rank; a worker killed with SIGKILL ends the job naming the rank, and
+// `timeout`: the result files of tune (NLopt and pagmo), pareto and
+// robustness are byte-identical (timing and thread-count fields masked)
+// without mpirun and with -np 1, 2 and 3 at 1 or 2 threads per rank; a worker killed with SIGKILL ends the job naming the rank, and
 // --resume under another rank count gives the uninterrupted result; a rank
 // that reads another study file is refused before any evaluation. Skipped
 // when this build has no MPI or mpirun is missing.
@@ -137,6 +137,24 @@ TEST_F(Mpi, ParetoGivesTheSameFrontOnOneAndThreeRanks) {
   for (const auto& e : fs::directory_iterator(dir_ + "/plain/front")) {
     const std::string name = e.path().filename().string();
     EXPECT_EQ(ReadText(e.path().string()), ReadText(dir_ + "/np3/front/" + name)) << name;
+  }
+}
+
+// 100 samples x 2 scenarios in two batches of whole samples.
+TEST_F(Mpi, RobustnessGivesTheSameFilesOnOneAndThreeRanks) {
+  json study = Study(1);
+  study.erase("tuning");
+  study["uncertainty"] = {
+      {"samples", 100}, {"sampling", "lhs"}, {"seed", 5},
+      {"parameters", json::array({{{"path", "/plant/inertia_scale"}, {"distribution", "uniform"}, {"min", 0.8}, {"max", 1.2}},
+                                  {{"path", "/plant/viscous_friction/0"}, {"distribution", "uniform"}, {"min", 0.0}, {"max", 0.05}}})}};
+  Write("r.json", study.dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " robustness r.json --out plain", &err), 0) << err;
+  ASSERT_EQ(Shell(Mpirun(3) + Cli() + " robustness r.json --out np3 --threads 2", &err), 0) << err;
+  EXPECT_NE(err.find("mpi: 3 ranks"), std::string::npos) << err;
+  for (const char* f : {"robustness.json", "samples.csv"}) {
+    EXPECT_EQ(Masked(ReadText(dir_ + "/plain/" + f)), Masked(ReadText(dir_ + "/np3/" + f))) << f;
   }
 }
 

@@ -52,7 +52,7 @@ class RunExecutor {
  public:
   virtual ~RunExecutor() = default;
   virtual std::string Name() const = 0;
-  // Processes (or threads) that simulate; for reports.
+  // Runs that can simulate at once (threads, or ranks x threads).
   virtual int Workers() const = 0;
   // records->size() == requests.size() on return; (*records)[i] is the
   // outcome of requests[i]. Never throws.

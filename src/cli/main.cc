@@ -550,15 +550,20 @@ int Robustness(std::vector<std::string> args) {
   if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
   if (positional.size() != 1) return Usage("robustness takes one SPEC.json");
   if (out.empty()) return Usage("robustness needs --out DIR");
-  scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  scaratune::Study study = LoadAgreed("robustness", positional[0]);
   if (!study.uncertainty) {
     throw scaratune::SpecError(positional[0], "/uncertainty", "missing; robustness needs an \"uncertainty\" block");
   }
   // A smaller plan of the same kind and seed, for a quick look.
   if (max_samples > 0) study.uncertainty->samples = std::min(study.uncertainty->samples, max_samples);
+  if (g_cluster) {
+    if (const std::optional<int> status = g_cluster->Serve(std::max(threads, 0))) return *status;
+  }
+  const scaratune::OutputLock lock(out, "robustness", /*create=*/true);
   const scaratune::SampleSet samples(study);
   scaratune::RobustnessOptions options;
   options.threads = std::max(threads, 0);
+  if (g_cluster) options.executor = g_cluster->Executor(options.threads, &g_stop);
   const bool tty = ::isatty(STDERR_FILENO) == 1;
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
@@ -573,6 +578,7 @@ int Robustness(std::vector<std::string> args) {
   }
   const scaratune::RobustnessResult result = scaratune::RunRobustness(study, samples, options);
   if (tty) std::fprintf(stderr, "\n");
+  ReportCluster(/*stopped=*/false);
   std::string warnings;
   scaratune::WriteRobustnessOutputs(study, samples, result, out, &warnings);
   std::cerr << warnings;
@@ -649,7 +655,7 @@ int main(int argc, char** argv) {
   const std::string command = args[0];
   args.erase(args.begin());
   // Only these commands spread over ranks; the others run on rank 0 alone.
-  if (IsWorker() && command != "tune" && command != "pareto") return kExitOk;
+  if (IsWorker() && command != "tune" && command != "pareto" && command != "robustness") return kExitOk;
   try {
     if (command == "--help" || command == "-h" || command == "help") {
       std::cout << kUsage;
