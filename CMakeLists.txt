@@ -24,13 +24,15 @@ if(SCARATUNE_SANITIZE)
   endif()
   # Every error aborts the test that met it (no recovery), so ctest sees it fail.
   set(SCARATUNE_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  if(SCARATUNE_BUILD_FUZZERS)
-    # Coverage instrumentation in every translation unit, not only the loader's:
-    # nlohmann-json's parser is inline header code, and the linker keeps one copy
-    # of it from whichever object comes first, instrumented or not.
-    list(APPEND SCARATUNE_SANITIZE_FLAGS -fsanitize=fuzzer-no-link)
-  endif()
   add_compile_options(${SCARATUNE_SANITIZE_FLAGS})
+  if(SCARATUNE_BUILD_FUZZERS)
+    # Coverage instrumentation of everything the fuzzer links (the library and
+    # its own source, see spec_fuzzer below), not only the loader: nlohmann-json's
+    # parser is inline header code, and the linker keeps one copy of it from
+    # whichever object comes first, instrumented or not.
+    set(SCARATUNE_FUZZ_COVERAGE -fsanitize=fuzzer-no-link)
+    list(APPEND SCARATUNE_SANITIZE_FLAGS ${SCARATUNE_FUZZ_COVERAGE})
+  endif()
   add_link_options(${SCARATUNE_SANITIZE_FLAGS})
   # -O1 with line tables: readable sanitizer stacks, half the build time of -O2 -g;
   # no NDEBUG, so Eigen's index and size assertions are on as well.
@@ -169,6 +171,7 @@ if(SCARATUNE_BUILD_BENCH)
   # Per-candidate cost of the Evaluator besides the integration.
   add_executable(scaratune_evaluator_bench bench/evaluator_bench.cc)
   target_link_libraries(scaratune_evaluator_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+  target_compile_definitions(scaratune_evaluator_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   # The C++ baseline of bench/python_batch_bench.py (README "Use as a library").
   add_executable(scaratune_batch_bench bench/evaluator_batch_bench.cc)
   target_link_libraries(scaratune_batch_bench PRIVATE scaratune::scaratune benchmark::benchmark)
@@ -188,6 +191,8 @@ endif()
 if(SCARATUNE_BUILD_FUZZERS)
   # tests/fuzz/spec_fuzzer.cc; run it as scripts/test does (README "Testing").
   add_executable(spec_fuzzer tests/fuzz/spec_fuzzer.cc)
+  target_compile_options(scaratune PRIVATE ${SCARATUNE_FUZZ_COVERAGE})
+  target_compile_options(spec_fuzzer PRIVATE ${SCARATUNE_FUZZ_COVERAGE})
   target_link_libraries(spec_fuzzer PRIVATE scaratune::scaratune)
   target_link_options(spec_fuzzer PRIVATE -fsanitize=fuzzer)
 endif()
@@ -201,6 +206,15 @@ if(SCARATUNE_BUILD_TESTS)
     get_filename_component(test_name ${test_source} NAME_WE)
     add_executable(${test_name} ${test_source})
     target_link_libraries(${test_name} PRIVATE scaratune::scaratune GTest::gtest_main)
+    # The tests' own code is compiled for compile time (they test the library,
+    # built with the build type's flags): spec_test.cc takes 0.64x its -O3 time
+    # at -O1, and under the sanitizers 0.28x at -O0 without the fuzzer's coverage
+    # of its -O1 time with it (README "Testing").
+    if(SCARATUNE_SANITIZE)
+      target_compile_options(${test_name} PRIVATE -O0)
+    else()
+      target_compile_options(${test_name} PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O1>)
+    endif()
     target_compile_definitions(${test_name} PRIVATE
       SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
       SCARATUNE_CLI="$<TARGET_FILE:scaratune_cli>")

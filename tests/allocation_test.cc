@@ -77,7 +77,8 @@ TEST(AllocationTest, CounterSeesAllocations) {
   long n = 0;
   {
     Counting c;
-    auto* p = new std::vector<double>(10);
+    // Through a volatile pointer, or the compiler may elide the pair (it does at -O1).
+    std::vector<double>* volatile p = new std::vector<double>(10);
     delete p;
     n = c.count();
   }
