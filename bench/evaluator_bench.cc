@@ -2,16 +2,24 @@
 // hybrid unit step (one scenario, rtol 1e-6, objective ITAE of the slower
 // joint, 12 tuned gains): the parts timed one by one, beside the whole
 // Evaluate, in the same run. The summary prints each part as a fraction of
-// the integration (BM_EvalPart/simulate), the baseline.
+// the integration (BM_EvalPart/simulate), the baseline. BM_CandidateSpread
+// measures the spread of candidate costs over a population study's space.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
+#include <random>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "scaratune/cost.h"
+#include "scaratune/executor.h"
 #include "scaratune/runs.h"
 
 namespace {
@@ -85,6 +93,39 @@ void BM_EvalPart(benchmark::State& state, const std::string& part) {
   }
 }
 
+// Per-candidate compute time and its spread, the inputs of the scaling model
+// (README "Running on a cluster"): 64 candidates drawn uniformly in the unit
+// cube of bench/mpi_pop64.json's space, each evaluated alone on one thread;
+// counters: mean, coefficient of variation, min and max of the per-candidate
+// wall times.
+void BM_CandidateSpread(benchmark::State& state) {
+  static const Study study = LoadStudy(SCARATUNE_SOURCE_DIR "/bench/mpi_pop64.json");
+  static const Evaluator evaluator(study, std::make_shared<SerialExecutor>());
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::vector<std::vector<double>> candidates(64);
+  for (std::vector<double>& c : candidates) {
+    std::vector<double> unit(evaluator.space().size());
+    for (double& u : unit) u = uniform(rng);
+    c = evaluator.space().Values(unit);
+  }
+  std::vector<double> ms(candidates.size(), 0.0);
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const auto start = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(evaluator.Evaluate(candidates[i], /*parallel_runs=*/false));
+      ms[i] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    }
+  }
+  double mean = 0.0, var = 0.0;
+  for (double& m : ms) mean += (m /= static_cast<double>(state.iterations())) / static_cast<double>(ms.size());
+  for (double m : ms) var += (m - mean) * (m - mean) / static_cast<double>(ms.size() - 1);
+  state.counters["mean_ms"] = mean;
+  state.counters["cv"] = std::sqrt(var) / mean;
+  state.counters["min_ms"] = *std::min_element(ms.begin(), ms.end());
+  state.counters["max_ms"] = *std::max_element(ms.begin(), ms.end());
+}
+
 // Keeps the median (or the only) time per benchmark for the summary.
 class Summary : public benchmark::ConsoleReporter {
  public:
@@ -123,6 +164,7 @@ BENCHMARK_CAPTURE(BM_EvalPart, candidate_study, std::string("candidate_study"))-
 BENCHMARK_CAPTURE(BM_EvalPart, metrics_all, std::string("metrics_all"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_EvalPart, metrics_needed, std::string("metrics_needed"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_EvalPart, evaluate, std::string("evaluate"))->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CandidateSpread)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
