@@ -155,7 +155,6 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
   const std::size_t chunk = std::clamp<std::size_t>(n / (4 * static_cast<std::size_t>(ranks)), 1, 8);
   std::size_t next = 0;
   std::vector<bool> done(n, false);
-  std::vector<long> at_worker(static_cast<std::size_t>(ranks), -1);
   int busy = 0;
   const auto send = [&](int w) {
     const std::size_t end = std::min(n, next + chunk);
@@ -170,7 +169,6 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
     MpiTimer timer(&stats.mpi_time_s);
     SendText(work.dump(), w, kWork, &stats.bytes_sent);
     ++stats.chunks_sent;
-    at_worker[static_cast<std::size_t>(w)] = static_cast<long>(next);
     next = end;
     ++busy;
   };
@@ -199,13 +197,12 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
         RecordFrom(recs[k], &r);
         done[first + k] = true;
       }
-      at_worker[static_cast<std::size_t>(status.MPI_SOURCE)] = -1;
       --busy;
       if (next < n) send(status.MPI_SOURCE);
       continue;
     }
-    if (next < n) {
-      const std::size_t end = std::min(n, next + chunk);
+    if (next < n) {  // one run at a time, so that rank 0 answers the workers between runs
+      const std::size_t end = next + 1;
       const std::vector<RunRequest> mine(requests.begin() + static_cast<long>(next),
                                          requests.begin() + static_cast<long>(end));
       std::vector<RunRecord> out;
