@@ -472,6 +472,26 @@ std::string StudySummary(const Study& study) {
         << " points per secondary objective\n";
     for (const MetricTerm& term : p.objectives) out << "    objective " << TermName(study, term) << "\n";
   }
+  if (study.uncertainty) {
+    const UncertaintyOptions& u = *study.uncertainty;
+    out << "  uncertainty: " << u.parameters.size() << " parameters, " << u.samples << " samples, "
+        << ToString(u.sampling) << ", seed " << u.seed << "\n";
+    for (const UncertainParameter& p : u.parameters) {
+      out << "    parameter " << p.path << " " << ToString(p.distribution);
+      if (p.distribution == Distribution::kUniform) {
+        out << " [" << FormatNumber(p.a) << ", " << FormatNumber(p.b) << "]";
+      } else if (p.distribution == Distribution::kNormal) {
+        out << " mean " << FormatNumber(p.a) << ", std " << FormatNumber(p.b);
+      } else {
+        out << " mu " << FormatNumber(p.a) << ", sigma " << FormatNumber(p.b) << " (of the log)";
+      }
+      if (p.lower || p.upper) {
+        out << ", truncated to [" << (p.lower ? FormatNumber(*p.lower) : std::string("-inf")) << ", "
+            << (p.upper ? FormatNumber(*p.upper) : std::string("inf")) << "]";
+      }
+      out << "; nominal " << FormatNumber(p.nominal) << "\n";
+    }
+  }
   return out.str();
 }
 

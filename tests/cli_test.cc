@@ -461,6 +461,20 @@ TEST_F(Cli, VersionResolveAndValidateSummary) {
   ASSERT_EQ(val.code, 0) << val.err;
   EXPECT_NE(val.out.find("  scenario step: step to [1, 0.5] rad, 1 disturbance(s)"), std::string::npos) << val.out;
   EXPECT_NE(val.out.find("  controller bs_soft: backstepping"), std::string::npos) << val.out;
+  // The uncertainty block: plan, and each parameter's distribution and nominal value.
+  json uncertain = json::parse(kGoodStudy);
+  uncertain["uncertainty"] = {
+      {"samples", 40}, {"sampling", "random"}, {"seed", 9},
+      {"parameters", json::array({{{"path", "/plant/inertia_scale"}, {"distribution", "uniform"}, {"min", 0.8}, {"max", 1.2}},
+                                  {{"path", "/plant/viscous_friction/0"}, {"distribution", "normal"}, {"mean", 0.01},
+                                   {"std", 0.002}, {"lower", 0.0}}})}};
+  Write("uncertain.json", uncertain.dump());
+  const CliResult u = Run("validate uncertain.json");
+  ASSERT_EQ(u.code, 0) << u.err;
+  EXPECT_NE(u.out.find("  uncertainty: 2 parameters, 40 samples, random, seed 9\n"), std::string::npos) << u.out;
+  EXPECT_NE(u.out.find("    parameter /plant/inertia_scale uniform [0.8, 1.2]; nominal 1\n"), std::string::npos) << u.out;
+  EXPECT_NE(u.out.find("    parameter /plant/viscous_friction/0 normal mean 0.01, std 0.002, truncated to [0, inf]; nominal "),
+            std::string::npos) << u.out;
 }
 
 // A saturated, chattering run: the applied-torque figures and a warning.
