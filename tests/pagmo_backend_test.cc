@@ -18,9 +18,12 @@
 #include "scaratune/pareto.h"
 #include "scaratune/spec.h"
 #include "scaratune/tuner.h"
+#include "test_util.h"
 
 namespace scaratune {
 namespace {
+
+using scaratune_test::GoldenMin;
 
 using nlohmann::json;
 
@@ -35,21 +38,6 @@ double Ise(double k1) {
   return (1 + c) * (1 + c) / (2 * k1) + c * c / (2 * kK2) - 2 * c * (1 + c) / (k1 + kK2);
 }
 double PeakTorque(double k1) { return kM22 * k1 * kK2; }
-
-double GoldenMin(const std::function<double(double)>& f, double lo, double hi) {
-  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-  double a = std::log(lo), b = std::log(hi);
-  double c = b - g * (b - a), d = a + g * (b - a);
-  double fc = f(std::exp(c)), fd = f(std::exp(d));
-  for (int i = 0; i < 200 && b - a > 1e-15; ++i) {
-    if (fc < fd) {
-      b = d, d = c, fd = fc, c = b - g * (b - a), fc = f(std::exp(c));
-    } else {
-      a = c, c = d, fc = fd, d = a + g * (b - a), fd = f(std::exp(d));
-    }
-  }
-  return std::exp(0.5 * (a + b));
-}
 
 json Study1(double k1_initial, double upper, const json& tuning) {
   json d = {{"name", "pagmo_exact"},

@@ -7,9 +7,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <string>
@@ -17,6 +19,23 @@
 #include <vector>
 
 namespace scaratune_test {
+
+// Golden-section minimum of a unimodal f on [lo, hi] (searched in log x).
+inline double GoldenMin(const std::function<double(double)>& f, double lo, double hi) {
+  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
+  double a = std::log(lo), b = std::log(hi);
+  double c = b - g * (b - a), d = a + g * (b - a);
+  double fc = f(std::exp(c)), fd = f(std::exp(d));
+  for (int i = 0; i < 200 && b - a > 1e-15; ++i) {
+    if (fc < fd) {
+      b = d, d = c, fd = fc, c = b - g * (b - a), fc = f(std::exp(c));
+    } else {
+      a = c, c = d, fc = fd, d = a + g * (b - a), fd = f(std::exp(d));
+    }
+  }
+  return std::exp(0.5 * (a + b));
+}
+
 
 // Single-quoted for the shell.
 inline std::string Quote(const std::string& s) {

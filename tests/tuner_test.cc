@@ -45,8 +45,11 @@
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"
 #include "scaratune/tuner.h"
+#include "test_util.h"
 
 namespace {
+
+using scaratune_test::GoldenMin;
 
 using nlohmann::json;
 using namespace scaratune;
@@ -89,22 +92,6 @@ StepResponse Response(double k1, double k2, double S) {
   r.e.terms = {{A, k1}, {B, k2}};
   r.u.terms = {{k1 * (k1 + k2) * S + k1 * k1 * B, k2}, {k1 * k1 * A, k1}};
   return r;
-}
-
-// Golden-section minimum of a unimodal f on [lo, hi] (searched in log x).
-double GoldenMin(const std::function<double(double)>& f, double lo, double hi) {
-  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-  double a = std::log(lo), b = std::log(hi);
-  double c = b - g * (b - a), d = a + g * (b - a);
-  double fc = f(std::exp(c)), fd = f(std::exp(d));
-  for (int i = 0; i < 200 && b - a > 1e-15; ++i) {
-    if (fc < fd) {
-      b = d, d = c, fd = fc, c = b - g * (b - a), fc = f(std::exp(c));
-    } else {
-      a = c, c = d, fc = fd, d = a + g * (b - a), fd = f(std::exp(d));
-    }
-  }
-  return std::exp(0.5 * (a + b));
 }
 
 // Second derivative by central differences with a relative step.
