@@ -116,8 +116,13 @@ target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>
 # ceres::Jet's derivative vector: forcing them inline makes a Jet<double, 12>
 # simulation about 2x faster and a double one about 15 % (results unchanged bit for
 # bit). PUBLIC, so that every translation unit that sees Eigen agrees on it.
-target_compile_definitions(scaratune PUBLIC
-  "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
+# Not in the sanitized build, which is for memory errors, not speed: there the
+# forced inlining made src/simulator.cc take 1.6x as long to compile and
+# tests/controllers_test.cc 3.2x at -O0.
+if(NOT SCARATUNE_SANITIZE)
+  target_compile_definitions(scaratune PUBLIC
+    "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
+endif()
 target_link_libraries(scaratune PUBLIC
   Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Pagmo::pagmo)
 
