@@ -78,6 +78,7 @@ add_library(scaratune
   src/spec.cc
   src/spec_sensor.cc
   src/spec_uncertainty.cc
+  src/spec_term.cc
   src/sensor.cc
   src/distributions.cc
   src/uncertainty.cc

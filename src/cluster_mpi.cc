@@ -53,6 +53,7 @@ json RecordJson(const RunRecord& r) {
           {"stats", ToJson(r.result.stats)},
           {"metrics", r.metrics ? JournalJson(*r.metrics) : json()},
           {"rejection", r.rejection},
+          {"sample_rejected", r.sample_rejected},
           {"cancelled", r.cancelled}};
 }
 
@@ -68,6 +69,7 @@ void RecordFrom(const json& j, RunRecord* r) {
   r->result.stats.lu_decompositions = s.at("lu_decompositions").get<long>();
   if (!j.at("metrics").is_null()) r->metrics = RunMetricsFromJournal(j.at("metrics"));
   r->rejection = j.at("rejection").get<std::string>();
+  r->sample_rejected = j.at("sample_rejected").get<bool>();
   r->cancelled = j.at("cancelled").get<bool>();
 }
 
@@ -135,6 +137,7 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
     for (; i < n; ++i) {
       (*records)[i].scenario = requests[i].scenario;
       (*records)[i].controller = requests[i].controller;
+      (*records)[i].sample = requests[i].sample;
       (*records)[i].cancelled = true;
     }
   };
@@ -194,6 +197,7 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
         RunRecord& r = (*records)[first + k];
         r.scenario = requests[first + k].scenario;
         r.controller = requests[first + k].controller;
+        r.sample = requests[first + k].sample;
         RecordFrom(recs[k], &r);
         done[first + k] = true;
       }
@@ -223,6 +227,7 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
       (*records)[i] = RunRecord();
       (*records)[i].scenario = requests[i].scenario;
       (*records)[i].controller = requests[i].controller;
+      (*records)[i].sample = requests[i].sample;
       (*records)[i].cancelled = true;
     }
   }

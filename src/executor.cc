@@ -17,6 +17,7 @@ RunTask::RunTask(const RunTask&) : id_(next_task_id++) {}
 void RunChecked(const RunTask& task, const std::vector<double>& values, const RunRequest& request, RunRecord* out) {
   out->scenario = request.scenario;
   out->controller = request.controller;
+  out->sample = request.sample;
   try {
     task.Run(values, request, out);
   } catch (const std::exception& e) {  // never let an exception leave an executor

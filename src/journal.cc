@@ -150,14 +150,21 @@ json JournalJson(const CostResult& r) {
     entry.update(JournalJson(m));
     metrics.push_back(entry);
   }
-  return {{"cost", Exact(r.cost)},
-          {"objective_terms", ExactArray(r.objective_terms)},
-          {"constraint_values", ExactArray(r.constraint_values)},
-          {"feasible", r.feasible},
-          {"failed", r.failed},
-          {"failure", r.failure},
-          {"failure_kind", r.failure_kind},
-          {"metrics", metrics}};
+  json j = {{"cost", Exact(r.cost)},
+            {"objective_terms", ExactArray(r.objective_terms)},
+            {"constraint_values", ExactArray(r.constraint_values)},
+            {"feasible", r.feasible},
+            {"failed", r.failed},
+            {"failure", r.failure},
+            {"failure_kind", r.failure_kind},
+            {"metrics", metrics}};
+  if (!r.uncertain_values.empty()) {  // only studies with terms over the uncertainty set
+    json values = json::array();
+    for (const std::optional<double>& v : r.uncertain_values) values.push_back(ExactOptional(v));
+    j["uncertain_values"] = values;
+    j["failed_samples"] = r.failed_samples;
+  }
+  return j;
 }
 
 CostResult CostResultFromJournal(const json& j) {
@@ -172,6 +179,10 @@ CostResult CostResultFromJournal(const json& j) {
     r.failure_kind = j.at("failure_kind").get<std::string>();
     for (const json& m : j.at("metrics")) {
       r.metrics[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = RunMetricsFromJournal(m);
+    }
+    if (j.contains("uncertain_values")) {
+      for (const json& v : j.at("uncertain_values")) r.uncertain_values.push_back(ExactOptionalFrom(v));
+      r.failed_samples = j.at("failed_samples").get<long>();
     }
     return r;
   } catch (const json::exception& e) {

@@ -20,6 +20,12 @@ std::string ObjectiveName(const Study& study, const MetricTerm& t) {
   std::string name = t.metric;
   if (t.metric != "control_energy") name += "[" + joint + "]";
   name += " " + std::string(t.aggregate == Aggregate::kWorst ? "worst " : "") + scenarios;
+  if (t.over_uncertainty) {
+    name = t.statistic == SampleStatistic::kFailureRate ? "failure_rate " + scenarios
+           : t.statistic == SampleStatistic::kQuantile  ? "Q" + FormatNumber(t.q) + " " + name
+           : t.statistic == SampleStatistic::kCvar      ? "CVaR" + FormatNumber(t.q) + " " + name
+                                                        : std::string(ToString(t.statistic)) + " " + name;
+  }
   if (t.weight != 1.0 || t.scale != 1.0) name += " x" + FormatNumber(t.weight / t.scale);
   return name;
 }

@@ -56,7 +56,7 @@ json ConstraintYield(const Study& study, const RobustnessRun& run) {
   if (!study.tuning) return nullptr;
   std::vector<MetricTerm> terms;
   for (const MetricTerm& t : study.tuning->constraints) {
-    if (t.controller != run.controller) continue;
+    if (t.controller != run.controller || t.metric.empty()) continue;  // failure_rate: no per-sample bound
     if (std::find(t.scenarios.begin(), t.scenarios.end(), run.scenario) == t.scenarios.end()) continue;
     MetricTerm one = t;
     one.scenarios = {run.scenario};

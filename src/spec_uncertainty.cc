@@ -131,6 +131,8 @@ json UncertaintyJson(const UncertaintyOptions& u) {
   return json{{"samples", u.samples}, {"sampling", ToString(u.sampling)}, {"seed", u.seed}, {"parameters", params}};
 }
 
+json ToJson(const UncertaintyOptions& u) { return UncertaintyJson(u); }
+
 const char* ToString(Sampling sampling) {
   return sampling == Sampling::kRandom ? "random" : sampling == Sampling::kSobol ? "sobol" : "lhs";
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 #include <Eigen/Dense>
 
@@ -80,6 +81,49 @@ double ConditionalValueAtRisk(const std::vector<double>& values, double q) {
   double tail = 0.0;
   for (double v : values) tail += std::max(0.0, v - var);
   return var + tail / ((1.0 - q) * static_cast<double>(values.size()));
+}
+
+double ReduceSamples(SampleStatistic statistic, double q, const std::vector<double>& values) {
+  switch (statistic) {
+    case SampleStatistic::kMean:
+      return std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+    case SampleStatistic::kWorst:
+      return *std::max_element(values.begin(), values.end());
+    case SampleStatistic::kQuantile:
+      return Quantile(values, q);
+    case SampleStatistic::kCvar:
+      return ConditionalValueAtRisk(values, q);
+    case SampleStatistic::kFailureRate:
+      break;
+  }
+  throw std::invalid_argument(std::string("ReduceSamples: ") + ToString(statistic) + " is not a statistic of values");
+}
+
+const char* ToString(SampleStatistic statistic) {
+  switch (statistic) {
+    case SampleStatistic::kWorst:
+      return "worst";
+    case SampleStatistic::kQuantile:
+      return "quantile";
+    case SampleStatistic::kCvar:
+      return "cvar";
+    case SampleStatistic::kFailureRate:
+      return "failure_rate";
+    case SampleStatistic::kMean:
+      break;
+  }
+  return "mean";
+}
+
+bool FromString(const std::string& name, SampleStatistic* statistic) {
+  for (SampleStatistic s : {SampleStatistic::kMean, SampleStatistic::kWorst, SampleStatistic::kQuantile,
+                            SampleStatistic::kCvar, SampleStatistic::kFailureRate}) {
+    if (name == ToString(s)) {
+      *statistic = s;
+      return true;
+    }
+  }
+  return false;
 }
 
 std::optional<double> Spearman(const std::vector<double>& x, const std::vector<double>& y) {

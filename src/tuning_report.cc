@@ -42,6 +42,12 @@ json ToJson(const CostResult& c) {
   json cons = json::array();
   for (double v : c.constraint_values) cons.push_back(Number(v));
   json j = {{"cost", Number(c.cost)}, {"objective_terms", terms}, {"constraints", cons}, {"feasible", c.feasible}};
+  if (!c.uncertain_values.empty()) {
+    json values = json::array();
+    for (const std::optional<double>& v : c.uncertain_values) values.push_back(v ? Number(*v) : json(nullptr));
+    j["uncertain_values"] = values;
+    j["failed_samples"] = c.failed_samples;
+  }
   if (c.failed) {
     j["failure"] = c.failure;
     j["failure_kind"] = c.failure_kind;
@@ -178,7 +184,7 @@ std::string NoFeasibleMessage(const Study& study, const TuningResult& result) {
   for (const EvaluationRecord& r : result.history) consider(r);
   if (least) {
     const MetricTerm& c = t.constraints[least_i];
-    const std::optional<double> v = TermValueFromMetrics(c, least->result);
+    const std::optional<double> v = ConstraintValue(t, least_i, least->result);
     msg += "; least violation " + FormatNumber(least_g) + " (constraint " + std::to_string(least_i + 1) + ", " +
            TermName(study, c) + (v ? " = " + FormatNumber(*v) : std::string()) + ", bound" + BoundText(c) + ") at " +
            (least == &result.baseline ? std::string("the baseline") : "evaluation " + std::to_string(least->evaluation));
@@ -190,7 +196,32 @@ std::string NoFeasibleMessage(const Study& study, const TuningResult& result) {
   return msg;
 }
 
+namespace {
+
+std::string StatisticLabel(const MetricTerm& t) {
+  switch (t.statistic) {
+    case SampleStatistic::kQuantile:
+      return "Q(" + FormatNumber(t.q) + ")";
+    case SampleStatistic::kCvar:
+      return "CVaR(" + FormatNumber(t.q) + ")";
+    default:
+      return ToString(t.statistic);
+  }
+}
+
+}  // namespace
+
 std::string TermName(const Study& study, const MetricTerm& t) {
+  if (t.over_uncertainty && t.statistic == SampleStatistic::kFailureRate) {
+    std::string scenarios;
+    for (std::size_t s : t.scenarios) scenarios += (scenarios.empty() ? "" : "+") + study.scenarios[s].name;
+    return "failure rate of " + study.controllers[t.controller].name + " on " + scenarios + " over samples";
+  }
+  if (t.over_uncertainty) {
+    MetricTerm nominal = t;
+    nominal.over_uncertainty = false;
+    return StatisticLabel(t) + " over samples of " + TermName(study, nominal);
+  }
   const std::string unit = MetricUnit(t.metric);
   std::string name = t.metric + (unit.empty() ? "" : " [" + unit + "]") + " of " + study.controllers[t.controller].name +
                      " on ";
@@ -224,6 +255,13 @@ std::optional<double> TermValueFromMetrics(const MetricTerm& term, const CostRes
     runs.push_back(std::move(run));
   }
   return TermValue(term, runs, 0);
+}
+
+std::optional<double> ConstraintValue(const TuningOptions& tuning, std::size_t i, const CostResult& r) {
+  const MetricTerm& c = tuning.constraints[i];
+  if (!c.over_uncertainty) return TermValueFromMetrics(c, r);
+  const std::size_t k = tuning.objective.size() + i;
+  return k < r.uncertain_values.size() ? r.uncertain_values[k] : std::nullopt;
 }
 
 std::string BestGainsCsv(const ParameterSpace& space, const std::vector<double>& values) {
@@ -265,7 +303,7 @@ std::string TuningTable(const Study& study, const TuningResult& result) {
       const MetricTerm& c = t.constraints[i];
       const auto value = [&](const EvaluationRecord& r) {
         if (r.result.failed) return std::string("failed");
-        const std::optional<double> v = TermValueFromMetrics(c, r.result);
+        const std::optional<double> v = ConstraintValue(t, i, r.result);
         const bool ok = i < r.result.constraint_values.size() && r.result.constraint_values[i] <= 0.0;
         return (v ? FormatNumber(*v) : std::string("-")) + (ok ? "" : " (!)");
       };

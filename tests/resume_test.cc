@@ -120,6 +120,27 @@ json PagmoParetoStudy() {
   return d;
 }
 
+// Robust tuning: the objective over 8 sampled inertias and loads (each
+// candidate = 16 runs in one batch), a failure-rate chance constraint, and the
+// nominal overshoot constraint.
+json RobustTuneStudy(int threads) {
+  json d = BaseStudy("resume_robust", threads);
+  d["scenarios"][0]["disturbances"] = json::array({{{"joint", 1}, {"start", 0.3}, {"torque", 0.1}}});
+  d["uncertainty"] = {{"samples", 8}, {"seed", 2},
+                      {"parameters", json::array({{{"path", "/plant/inertia_scale"}, {"distribution", "uniform"},
+                                                   {"min", 0.8}, {"max", 1.2}},
+                                                  {{"path", "/scenarios/0/disturbances/0/torque"},
+                                                   {"distribution", "uniform"}, {"min", 0.05}, {"max", 0.15}}})}};
+  d["tuning"]["objective"] = json::array(
+      {{{"metric", "ise"}, {"joint", "sum"}, {"scenario", {"step2", "step12"}}, {"over", "uncertainty"},
+        {"statistic", "quantile"}, {"q", 0.9}},
+       {{"metric", "peak_torque"}, {"joint", "max"}, {"weight", 2e-5}, {"scenario", "step12"}}});
+  d["tuning"]["constraints"].push_back(
+      {{"scenario", {"step2", "step12"}}, {"over", "uncertainty"}, {"statistic", "failure_rate"}, {"max", 0.1}});
+  d["tuning"]["optimizer"] = {{"algorithm", "LN_COBYLA"}, {"max_evaluations", 60}, {"seed", 7}};
+  return d;
+}
+
 // The journal's lines after its header (the header names the spec, which differs in `threads`).
 std::vector<std::string> JournalEntries(const std::string& path) {
   std::vector<std::string> lines = Lines(ReadText(path));
@@ -435,6 +456,25 @@ TEST_F(Resume, PagmoParetoKilledAndResumedGivesTheUninterruptedFront) {
   std::string err;
   ASSERT_EQ(RunToEnd({"pareto", spec, "--out", out, "--resume"}, &err), 0) << err;
   ExpectSameFiles(ref, out, {"pareto.json"}, {"front.csv", "journal.jsonl"});
+}
+
+TEST_F(Resume, RobustTuneKilledResumesToTheUninterruptedResultsOnOneAndTwoThreads) {
+  const std::string ref = dir_ + "/reference", out = dir_ + "/out", one = dir_ + "/one";
+  const std::string spec = Write("robust.json", RobustTuneStudy(2));
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  EXPECT_EQ(total, 2 + 60);
+  const json result = json::parse(ReadText(ref + "/result.json"));
+  ASSERT_EQ(result["best"]["uncertain_values"].size(), 4u);  // two objective terms, two constraints
+  EXPECT_TRUE(result["best"]["uncertain_values"][1].is_null());
+  EXPECT_EQ(SignalAt({"tune", spec, "--out", out}, out + "/journal.jsonl", total / 2, SIGKILL), -SIGKILL);
+  std::string err;
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", out, "--resume"}, &err), 0) << err;
+  ExpectSameFiles(ref, out, {"result.json", "best_spec.json"}, {"history.csv", "journal.jsonl"});
+  const std::string spec1 = Write("robust1.json", RobustTuneStudy(1));
+  ASSERT_EQ(RunToEnd({"tune", spec1, "--out", one}), 0);
+  EXPECT_EQ(ReadText(ref + "/history.csv"), ReadText(one + "/history.csv"));
+  EXPECT_EQ(JournalEntries(ref + "/journal.jsonl"), JournalEntries(one + "/journal.jsonl"));
 }
 
 }  // namespace

@@ -7,6 +7,13 @@
 // When every parameter points into controllers (the usual gains and T_C),
 // only those controllers are read again (ParseController, by the same rules
 // as ParseStudy); otherwise the whole candidate document is parsed.
+//
+// A request with a sample index i ≥ 0 runs the candidate on uncertainty
+// sample i (uncertainty.h): the candidate's values, then the sample's, in the
+// resolved document. The N sampled studies are read once, when the task is
+// made, so a sample run costs what a nominal one does. A candidate the rules
+// reject is a rejection as for a nominal run; a sample whose values they
+// reject (with the candidate's accepted) is a rejection with sample_rejected.
 #pragma once
 
 #include <memory>
@@ -21,14 +28,18 @@
 #include "scaratune/metrics.h"
 #include "scaratune/spec.h"
 #include "scaratune/tuning_options.h"
+#include "scaratune/uncertainty.h"
 
 namespace scaratune {
 
 class CandidateTask : public RunTask {
  public:
-  // `resolved`: ResolvedJson of the study; `file` names it in messages.
+  // `resolved`: ResolvedJson of the study; `file` names it in messages;
+  // `uncertainty`: the study's uncertainty block, if requests name samples.
   CandidateTask(nlohmann::json resolved, std::vector<ParameterOptions> parameters, MetricSet metrics,
-                std::string file);
+                std::string file, std::optional<UncertaintyOptions> uncertainty = std::nullopt);
+  // The same task with other metrics (sharing the sampled studies).
+  CandidateTask(const CandidateTask& other, MetricSet metrics);
   // From Describe() of another process's task (throws on a malformed one).
   static std::unique_ptr<CandidateTask> FromDescription(const nlohmann::json& description);
 
@@ -50,12 +61,26 @@ class CandidateTask : public RunTask {
     std::vector<std::pair<std::size_t, nlohmann::json::json_pointer>> parameters;
   };
 
+  // Sample i's study with the spec's gains, or why the rules reject it.
+  struct SampledStudies {
+    std::vector<std::optional<Study>> studies;
+    std::vector<std::string> rejections;
+  };
+
+  // Writes the candidate's tuned controllers (tuned_controllers_ set) into `controllers`.
+  void SetTunedControllers(const std::vector<double>& values, std::vector<ControllerSpec>* controllers) const;
+  // Candidate `values` on sample i; sets out->rejection if the rules reject either.
+  bool SampleRunStudy(const std::vector<double>& values, std::size_t i, Study* study, RunRecord* out) const;
+
   nlohmann::json resolved_;
   std::vector<ParameterOptions> parameters_;
   MetricSet metrics_;
   std::string file_;
   Study base_;  // the resolved study, for the runs
   std::optional<std::vector<TunedController>> tuned_controllers_;  // set if every parameter is a gain
+  std::optional<UncertaintyOptions> uncertainty_;
+  std::shared_ptr<const SampleSet> samples_;          // set with uncertainty_
+  std::shared_ptr<const SampledStudies> sampled_;      // set with uncertainty_
 };
 
 }  // namespace scaratune

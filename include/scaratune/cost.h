@@ -12,10 +12,23 @@
 // positive definite, ...) costs `failure_cost` and is infeasible.
 // Constraint i gives g_i = (value − max)/scale or (min − value)/scale;
 // feasible means every g_i ≤ 0.
+//
+// A term "over": "uncertainty" has its value on each of the N samples of the
+// study's uncertainty set (its runs with RunRequest::sample = 0..N−1), reduced
+// by its statistic (statistics.h): mean, worst, Q(q), CVaR_q. A sample fails
+// if a run of any uncertainty term fails in it (a simulation failure, a
+// sample the rules reject) or gives such a term a non-finite value;
+// failure_rate is the fraction of failed samples (its own scenarios and
+// controller only add runs that must not fail). Failed samples are tolerated
+// only where the study says how many: if the tuning block has a failure_rate
+// term, the failed samples are left out of every other term's statistic (as
+// robustness.json's statistics leave them out); if not, one failed sample
+// fails the candidate, as a failed nominal run does.
 #pragma once
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -39,8 +52,14 @@ struct CostResult {
   // failed; "cancelled" if its runs were not run because the study was
   // stopped (never journaled, so a resumed study runs it).
   std::string failure_kind;
-  // Metrics of every simulated run, keyed by (scenario, controller).
+  // Metrics of every simulated nominal run, keyed by (scenario, controller).
   std::map<std::pair<std::size_t, std::size_t>, RunMetrics> metrics;
+  // Each term's statistic over the uncertainty set, before weight and scale:
+  // objective terms, then constraints; nullopt for a nominal term. Empty if
+  // no term is over the uncertainty set.
+  std::vector<std::optional<double>> uncertain_values;
+  // Failed samples (see above).
+  long failed_samples = 0;
 };
 
 // The failure kind of a run that ended with `status`: "diverged" (non-finite
@@ -53,7 +72,7 @@ const char* FailureKind(SolverStatus status);
 // `runs` must hold every (scenario, controller) pair the terms name.
 CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const std::vector<RunRecord>& runs);
 
-// Value of one term from the runs (nullopt if a needed run failed).
+// Value of one nominal term from the nominal runs (nullopt if a needed run failed).
 std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRecord>& runs, std::size_t controllers);
 
 // A candidate's runs are requests to a RunExecutor (executor.h) carried out
@@ -94,7 +113,9 @@ class Evaluator {
   TuningOptions tuning_;
   ParameterSpace space_;
   nlohmann::json resolved_;
-  std::vector<std::pair<std::size_t, std::size_t>> needed_runs_;
+  std::vector<std::pair<std::size_t, std::size_t>> needed_runs_;   // nominal
+  std::vector<std::pair<std::size_t, std::size_t>> sampled_runs_;  // on every uncertainty sample
+  long samples_ = 0;
   CandidateTask task_;
   CandidateTask all_metrics_task_;
   std::shared_ptr<const RunExecutor> executor_;

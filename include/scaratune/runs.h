@@ -17,7 +17,9 @@ struct RunRecord {
   std::size_t controller = 0;
   SimulationResult<double> result;
   std::optional<RunMetrics> metrics;  // absent if the simulation failed
+  long sample = -1;       // uncertainty sample index; -1: the nominal study
   std::string rejection;  // why the spec rules reject the candidate ("": simulated)
+  bool sample_rejected = false;  // the rejection is of the sample's values, not of the candidate
   bool cancelled = false;  // not run: its executor was stopped (never journaled)
 };
 

@@ -78,6 +78,8 @@ nlohmann::json ToJson(const JointMetrics& m);
 nlohmann::json ToJson(const RunMetrics& m);
 nlohmann::json ToJson(const SolverStats& s);
 nlohmann::json ToJson(const ControllerSpec& c);
+// The "uncertainty" block as ParseStudy reads it back.
+nlohmann::json ToJson(const UncertaintyOptions& u);
 
 }  // namespace scaratune
 

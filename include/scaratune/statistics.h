@@ -8,9 +8,16 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace scaratune {
+
+// How a cost term reduces its per-sample values over an uncertainty set
+// ("statistic" of a term with "over": "uncertainty", tuning_options.h).
+enum class SampleStatistic { kMean, kWorst, kQuantile, kCvar, kFailureRate };
+const char* ToString(SampleStatistic statistic);
+bool FromString(const std::string& name, SampleStatistic* statistic);
 
 struct SampleStatistics {
   long count = 0;
@@ -23,6 +30,9 @@ SampleStatistics Summarize(std::vector<double> values);
 // Q(p) of values (not necessarily sorted, not empty), p in [0, 1].
 double Quantile(std::vector<double> values, double p);
 double ConditionalValueAtRisk(const std::vector<double>& values, double q);
+// mean, worst (the maximum), Q(q) or CVaR_q of values (not empty);
+// kFailureRate is not a statistic of values (the caller counts failures).
+double ReduceSamples(SampleStatistic statistic, double q, const std::vector<double>& values);
 
 // Spearman's rank correlation (ties take their mean rank); nullopt if either
 // side is constant or there are fewer than 3 pairs.

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "scaratune/pagmo_options.h"
+#include "scaratune/statistics.h"
 
 namespace scaratune {
 
@@ -31,9 +32,11 @@ const char* ToString(Aggregate aggregate);
 bool FromString(const std::string& name, Aggregate* aggregate);
 
 // One metric of one controller over one or more scenarios, reduced over the
-// joints and then aggregated over the scenarios.
+// joints and then aggregated over the scenarios. A term "over": "uncertainty"
+// takes that value on every sample of the study's uncertainty set and reduces
+// the values by its statistic (cost.h says how failed samples count).
 struct MetricTerm {
-  std::string metric;                  // a name of JointMetricNames() or "control_energy"
+  std::string metric;                  // a name of JointMetricNames() or "control_energy"; "" for failure_rate
   std::vector<std::size_t> scenarios;  // indices into Study::scenarios
   std::size_t controller = 0;          // index into Study::controllers
   JointSelector joint = JointSelector::kMax;
@@ -43,6 +46,9 @@ struct MetricTerm {
   double penalty = 0.0;   // value used where the metric is null (never settles, ...)
   std::optional<double> max;  // constraints only: value ≤ max
   std::optional<double> min;  // constraints only: value ≥ min
+  bool over_uncertainty = false;
+  SampleStatistic statistic = SampleStatistic::kMean;  // if over_uncertainty
+  double q = 0.95;  // level of kQuantile and kCvar
 };
 
 enum class OptimizerLibrary { kNlopt, kCeres, kPagmo };

@@ -40,12 +40,17 @@ bool FeasibleFound(const TuningResult& result);
 // evaluations; least violation g (constraint i, ...) at evaluation k".
 std::string NoFeasibleMessage(const Study& study, const TuningResult& result);
 
-// "settling_time [s] of hybrid on step, max of joints".
+// "settling_time [s] of hybrid on step, max of joints"; over the uncertainty
+// set "Q(0.95) over samples of settling_time [s] of ...", "failure rate of
+// hybrid on step over samples".
 std::string TermName(const Study& study, const MetricTerm& term);
 // " <= 5", " >= 1", " >= 1 and <= 5".
 std::string BoundText(const MetricTerm& term);
-// A term's value from the metrics a cost result carries (nullopt if a run is missing).
+// A nominal term's value from the metrics a cost result carries (nullopt if a run is missing).
 std::optional<double> TermValueFromMetrics(const MetricTerm& term, const CostResult& result);
+// Constraint i's value in a cost result: its statistic if it is over the
+// uncertainty set, else from the result's metrics.
+std::optional<double> ConstraintValue(const TuningOptions& tuning, std::size_t i, const CostResult& result);
 
 // best_gains.csv: pointer,value,lower,upper,scale,at_bound ("lower", "upper" or "").
 std::string BestGainsCsv(const ParameterSpace& space, const std::vector<double>& values);
