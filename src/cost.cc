@@ -358,4 +358,12 @@ CostResult Evaluator::EvaluateWithAllMetrics(const std::vector<double>& values) 
   return Run({values}, all_metrics_task_, *executor_).front();
 }
 
+CostResult SpecCost(const Study& study, const std::vector<RunRecord>& runs) {
+  const TuningOptions& tuning = *study.tuning;
+  if (NeededRuns(tuning, true).empty()) return CostFromRuns(study, tuning, runs);
+  std::vector<double> values;
+  for (const ParameterOptions& p : tuning.parameters) values.push_back(p.initial);
+  return Evaluator(study).Evaluate(values);
+}
+
 }  // namespace scaratune

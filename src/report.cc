@@ -178,7 +178,7 @@ json SummaryJson(const Study& study, const std::vector<RunRecord>& runs) {
   out["runs"] = list;
   if (study.tuning) {
     // The cost of the study's tuning block, by the code path `tune` uses.
-    out["tuning_cost"] = ToJson(CostFromRuns(study, *study.tuning, runs));
+    out["tuning_cost"] = ToJson(SpecCost(study, runs));
   }
   out["provenance"] = Provenance(study);
   return out;

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include <omp.h>
+
 #include "json_reader.h"
 #include "scaratune/cost.h"
 #include "scaratune/report.h"
@@ -264,7 +266,7 @@ std::string SamplesCsv(const Study& study, const SampleSet& samples, const Robus
 
 std::vector<std::string> WriteRobustnessOutputs(const Study& study, const SampleSet& samples,
                                                 const RobustnessResult& result, const std::string& dir,
-                                                std::string* warnings) {
+                                                std::string* warnings, int threads) {
   EnsureDirectory(dir);
   std::vector<std::string> written;
   const json doc = RobustnessJson(study, samples, result);
@@ -272,16 +274,34 @@ std::vector<std::string> WriteRobustnessOutputs(const Study& study, const Sample
   written.push_back(dir + "/robustness.json");
   WriteFileAtomic(dir + "/samples.csv", SamplesCsv(study, samples, result));
   written.push_back(dir + "/samples.csv");
+  struct Figure {
+    std::string commands, png, warnings;
+    bool ok = false;
+  };
+  std::vector<Figure> figures;
   for (const std::string& metric : MetricNames()) {
-    const std::string gp = DistributionPlot(study, result, metric);
-    const std::string png = dir + "/dist_" + metric + ".png";
-    if (!gp.empty() && RenderPng(gp, png, warnings, 1000, 560)) written.push_back(png);
-    if (!gp.empty() && warnings->find("gnuplot not found") != std::string::npos) return written;
+    Figure f{DistributionPlot(study, result, metric), dir + "/dist_" + metric + ".png", "", false};
+    if (!f.commands.empty()) figures.push_back(std::move(f));
   }
   for (std::size_t r = 0; r < result.runs.size(); ++r) {
-    const std::string gp = TornadoPlot(study, result.runs[r], doc["runs"][r]["sensitivity"]);
-    const std::string png = dir + "/tornado_" + RunName(study, result.runs[r]) + ".png";
-    if (!gp.empty() && RenderPng(gp, png, warnings, 1000, 560)) written.push_back(png);
+    Figure f{TornadoPlot(study, result.runs[r], doc["runs"][r]["sensitivity"]),
+             dir + "/tornado_" + RunName(study, result.runs[r]) + ".png", "", false};
+    if (!f.commands.empty()) figures.push_back(std::move(f));
+  }
+  // gnuplot takes 0.1-0.2 s a figure: a serial tail as long as the batch's unless rendered side by side.
+  const int n = static_cast<int>(figures.size());
+  const int workers = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(workers) if (workers > 1 && n > 1)
+  for (int i = 0; i < n; ++i) {
+    Figure& f = figures[static_cast<std::size_t>(i)];
+    f.ok = RenderPng(f.commands, f.png, &f.warnings, 1000, 560);
+  }
+  for (const Figure& f : figures) {
+    if (f.ok) written.push_back(f.png);
+    // Without gnuplot, one warning rather than one per figure.
+    if (f.warnings.find("gnuplot not found") == std::string::npos || warnings->find("gnuplot not found") == std::string::npos) {
+      *warnings += f.warnings;
+    }
   }
   return written;
 }

@@ -429,8 +429,8 @@ json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs
   out["a"] = {{"name", a.name}, {"file", a.file}, {"label", label_a.empty() ? a.file : label_a}};
   out["b"] = {{"name", b.name}, {"file", b.file}, {"label", label_b.empty() ? b.file : label_b}};
   // Each side's own tuning cost (by the code tune uses), where it has a tuning block.
-  if (a.tuning) out["a"]["tuning_cost"] = ToJson(CostFromRuns(a, *a.tuning, *runs_a));
-  if (b.tuning) out["b"]["tuning_cost"] = ToJson(CostFromRuns(b, *b.tuning, *runs_b));
+  if (a.tuning) out["a"]["tuning_cost"] = ToJson(SpecCost(a, *runs_a));
+  if (b.tuning) out["b"]["tuning_cost"] = ToJson(SpecCost(b, *runs_b));
   json list = json::array();
   for (const Pair& p : pairs) {
     json j;

@@ -475,6 +475,11 @@ TEST_F(Resume, RobustTuneKilledResumesToTheUninterruptedResultsOnOneAndTwoThread
   ASSERT_EQ(RunToEnd({"tune", spec1, "--out", one}), 0);
   EXPECT_EQ(ReadText(ref + "/history.csv"), ReadText(one + "/history.csv"));
   EXPECT_EQ(JournalEntries(ref + "/journal.jsonl"), JournalEntries(one + "/journal.jsonl"));
+  // simulate best_spec.json gives the best cost again, its samples included.
+  ASSERT_EQ(RunToEnd({"simulate", ref + "/best_spec.json", "--out", dir_ + "/sim"}), 0);
+  const json summary = json::parse(ReadText(dir_ + "/sim/summary.json"));
+  EXPECT_EQ(summary["tuning_cost"]["cost"], result["best"]["cost"]);
+  EXPECT_EQ(summary["tuning_cost"]["uncertain_values"], result["best"]["uncertain_values"]);
 }
 
 }  // namespace

@@ -72,6 +72,12 @@ const char* FailureKind(SolverStatus status);
 // `runs` must hold every (scenario, controller) pair the terms name.
 CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const std::vector<RunRecord>& runs);
 
+// The cost of the study's own point (its tuning block at the spec's values)
+// by the code path `tune` uses: from `runs` (SimulateStudy of the study) where
+// every term is nominal; through an Evaluator where a term is over the
+// uncertainty set (its samples simulated on all cores).
+CostResult SpecCost(const Study& study, const std::vector<RunRecord>& runs);
+
 // Value of one nominal term from the nominal runs (nullopt if a needed run failed).
 std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRecord>& runs, std::size_t controllers);
 

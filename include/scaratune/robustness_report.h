@@ -22,10 +22,11 @@ namespace scaratune {
 nlohmann::json RobustnessJson(const Study& study, const SampleSet& samples, const RobustnessResult& result);
 std::string SamplesCsv(const Study& study, const SampleSet& samples, const RobustnessResult& result);
 
-// Writes robustness.json, samples.csv and (with gnuplot) the figures; returns the files.
+// Writes robustness.json, samples.csv and (with gnuplot) the figures, those
+// rendered `threads` at a time (0: all cores); returns the files.
 std::vector<std::string> WriteRobustnessOutputs(const Study& study, const SampleSet& samples,
                                                 const RobustnessResult& result, const std::string& dir,
-                                                std::string* warnings);
+                                                std::string* warnings, int threads = 1);
 
 // Console table: p50 and p95 of the main metrics and the failure rate per run.
 std::string RobustnessTable(const nlohmann::json& robustness);

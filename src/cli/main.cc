@@ -580,7 +580,7 @@ int Robustness(std::vector<std::string> args) {
   if (tty) std::fprintf(stderr, "\n");
   ReportCluster(/*stopped=*/false);
   std::string warnings;
-  scaratune::WriteRobustnessOutputs(study, samples, result, out, &warnings);
+  scaratune::WriteRobustnessOutputs(study, samples, result, out, &warnings, options.threads);
   std::cerr << warnings;
   const nlohmann::json doc = scaratune::RobustnessJson(study, samples, result);
   std::cout << study.name << ": " << result.simulations << " simulations in "
