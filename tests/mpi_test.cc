@@ -158,6 +158,28 @@ TEST_F(Mpi, RobustnessGivesTheSameFilesOnOneAndThreeRanks) {
   }
 }
 
+// Robust tuning: each candidate is 8 samples x 2 scenarios, so the workers
+// rebuild the candidate task with its sampled studies from its description.
+TEST_F(Mpi, RobustTuneGivesTheSameFilesOnOneAndTwoRanks) {
+  json study = Study(1);
+  study["uncertainty"] = {
+      {"samples", 8}, {"seed", 5},
+      {"parameters", json::array({{{"path", "/plant/inertia_scale"}, {"distribution", "uniform"}, {"min", 0.8}, {"max", 1.2}}})}};
+  study["tuning"]["objective"][0]["over"] = "uncertainty";
+  study["tuning"]["objective"][0]["statistic"] = "quantile";
+  study["tuning"]["objective"][0]["q"] = 0.9;
+  study["tuning"]["constraints"].push_back(
+      {{"scenario", {"a", "b"}}, {"over", "uncertainty"}, {"statistic", "failure_rate"}, {"max", 0.1}});
+  study["tuning"]["optimizer"]["max_evaluations"] = 40;
+  Write("u.json", study.dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " tune u.json --out plain", &err), 0) << err;
+  ASSERT_EQ(Shell(Mpirun(2) + Cli() + " tune u.json --out np2", &err), 0) << err;
+  EXPECT_NE(err.find("mpi: 2 ranks"), std::string::npos) << err;
+  ExpectSameResults("plain", "np2");
+  EXPECT_EQ(json::parse(ReadText(dir_ + "/np2/result.json"))["best"]["uncertain_values"].size(), 3u);
+}
+
 TEST_F(Mpi, ARankThatReadsAnotherStudyIsRefusedBeforeAnyEvaluation) {
   Write("same.json", Study(1).dump(2));
   fs::create_directories(dir_ + "/rank1");
