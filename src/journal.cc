@@ -375,7 +375,7 @@ CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const
   }
   CostResult result = evaluator.Evaluate(values, parallel_runs);
   // A cancelled evaluation was never run: a resumed study must run it.
-  if (journal && result.failure_kind != "cancelled") journal->Append(key, values, result);
+  if (journal && !IsCancelled(result)) journal->Append(key, values, result);
   return result;
 }
 
@@ -399,7 +399,7 @@ std::vector<CostResult> JournaledEvaluateBatch(const Evaluator& evaluator, Journ
   std::vector<CostResult> fresh = evaluator.EvaluateBatch(todo);
   for (std::size_t k = 0; k < misses.size(); ++k) {
     out[misses[k]] = std::move(fresh[k]);
-    if (journal && out[misses[k]].failure_kind != "cancelled") journal->Append(keys[misses[k]], batch[misses[k]], out[misses[k]]);
+    if (journal && !IsCancelled(out[misses[k]])) journal->Append(keys[misses[k]], batch[misses[k]], out[misses[k]]);
   }
   return out;
 }

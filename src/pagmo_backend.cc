@@ -73,7 +73,7 @@ class Context {
     }
     // A stopped executor cancels what it had not run: the generation is not ranked.
     for (const CostResult& r : results) {
-      if (r.failure_kind == "cancelled") throw StopRequested{};
+      if (IsCancelled(r)) throw StopRequested{};
     }
     const std::size_t first = records_->size();
     for (std::size_t i = 0; i < results.size(); ++i) {

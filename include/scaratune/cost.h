@@ -62,6 +62,9 @@ struct CostResult {
   long failed_samples = 0;
 };
 
+// The result of a candidate whose runs were not run because the study was stopped.
+inline bool IsCancelled(const CostResult& r) { return r.failure_kind == "cancelled"; }
+
 // The failure kind of a run that ended with `status`: "diverged" (non-finite
 // state, bound exceeded, step size underflow, Newton failure at a fixed step,
 // singular sensitivity matrix), "max_steps", or "internal" (an exception in
