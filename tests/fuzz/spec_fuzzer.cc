@@ -55,7 +55,7 @@ void CheckPointer(const nlohmann::json* document, const scaratune::SpecError& e)
 
 nlohmann::json Resolved(const scaratune::Study& study) {
   nlohmann::json doc = scaratune::ResolvedJson(study);
-  for (const char* key : {"tuning", "pareto"}) {
+  for (const char* key : {"tuning", "pareto", "uncertainty"}) {  // as `scaratune resolve` prints it
     if (study.source.contains(key)) doc[key] = study.source[key];
   }
   return doc;
