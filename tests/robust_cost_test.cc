@@ -18,6 +18,7 @@
 #include "scaratune/robustness_report.h"
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"
+#include "settled_error.h"
 
 namespace {
 
@@ -228,21 +229,9 @@ TEST(RobustCost, EveryBadFieldNamesItsPointer) {
   expect_error(doc, "/tuning/parameters/0/path");
 }
 
-// M(q) of paper Eq. (1) as printed (READING.md), written out independently of model.h.
-Eigen::Matrix2d PaperM(double q2) {
-  Eigen::Matrix2d m;
-  m(0, 0) = 0.006012 * std::cos(q2) - 0.00507 * std::sin(q2) + 0.065;
-  m(0, 1) = m(1, 0) = 0.003006 * std::cos(q2) - 0.002535 * std::sin(q2) + 0.02934;
-  m(1, 1) = 0.02934;
-  return m;
-}
-
-// Backstepping on the exact model at rest under a constant load d on joint 1:
-// e = M(qd + e)⁻¹ (d, 0) / (k1 k2) per joint (paper Eq. (21)), by fixed point.
+// Joint 1's settled error at q_d = (1, 1) (settled_error.h).
 double SettledError1(double d, double k1k2) {
-  Eigen::Vector2d e = Eigen::Vector2d::Zero();
-  for (int it = 0; it < 50; ++it) e = PaperM(1.0 + e(1)).inverse() * Eigen::Vector2d(d, 0.0) / k1k2;
-  return std::abs(e(0));
+  return std::abs(scaratune_test::SettledError(d, k1k2, Eigen::Vector2d(1.0, 1.0))(0));
 }
 
 json LoadStudy(const char* statistic) {
