@@ -95,6 +95,8 @@ add_library(scaratune
   src/output_lock.cc
   src/cost.cc
   src/tuner.cc
+  src/nlopt_backend.cc
+  src/ceres_backend.cc
   src/pagmo_backend.cc
   src/pareto.cc
   src/pareto_report.cc

@@ -1,6 +1,7 @@
 #include "scaratune/pareto.h"
 
 #include "scaratune/journal.h"
+#include "scaratune/nlopt_backend.h"
 #include "scaratune/pagmo_backend.h"
 
 #include <algorithm>

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "scaratune/cost.h"
+#include "scaratune/nlopt_backend.h"
 #include "scaratune/residuals.h"
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"

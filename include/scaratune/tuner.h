@@ -1,15 +1,8 @@
 // Tuning studies: minimise the cost of cost.h over the parameter space.
-//  - NLopt (derivative-free, local or global) on the unit cube, any algorithm
-//    by name; constraints go to algorithms that take them (COBYLA, ISRES,
-//    AGS, ORIG_DIRECT) or through AUGLAG with the chosen algorithm as the
-//    subsidiary; an optional local polish from the best point; `restarts`
-//    independent starts run in parallel (deterministic algorithms) or one
-//    after another (randomised ones: NLopt's generator is global).
-//  - Ceres (Levenberg–Marquardt with bounds on the unit cube) on sampled
-//    tracking-error residuals r = √w_k · e_j(t_k) (and √(w w_k) · tau_j(t_k)),
-//    t_k uniform at sample_step plus 20 per decade from 0.1 µs, w_k trapezoid
-//    weights, so ½Σr² ≈ ½(ISE + w·control energy); derivatives from
-//    ceres::Jet through the templated simulator.
+// One file per optimizer library behind the types below:
+//  - NLopt (nlopt_backend.h): derivative-free, local or global;
+//  - Ceres (ceres_backend.h): Levenberg–Marquardt on sampled residuals;
+//  - pagmo (pagmo_backend.h): population search, a generation per batch.
 // Every evaluation is recorded; `best` is the feasible evaluation of least
 // cost (the least cost overall if none is feasible).
 #pragma once
@@ -100,38 +93,15 @@ struct ScalarProblem {
 };
 ScalarProblem TuningProblem(const TuningOptions& tuning);
 
-struct NloptRun {
-  std::string reason;   // of the last phase
-  std::string message;  // every phase
-  nlohmann::json phases;
-};
+// Feasible for the problem: not failed and every g_i ≤ 0.
+bool ProblemFeasible(const ScalarProblem& problem, const CostResult& r);
+// a before b: feasible first, then the lesser objective.
+bool ProblemBetter(const ScalarProblem& problem, const CostResult& a, const CostResult& b);
+// The best record by ProblemBetter (null if there are none).
+const EvaluationRecord* BestOf(const ScalarProblem& problem, const std::vector<EvaluationRecord>& records);
 
-// Where one run sits in its study, for the progress callback.
-struct ProgressScope {
-  std::string phase;  // prefix of the phase names ("sub-run 3 of 10"); "" for none
-  long done = -1;     // evaluations of the study before this run; -1: records->size()
-  long budget = 0;    // evaluations of the whole study; 0: done + this run's own budget
-};
-
-// Evaluations one MinimizeWithNlopt run of the tuning block may take: the
-// main phase (split over restarts) and the local polish.
-long NloptEvaluationBudget(const TuningOptions& tuning);
-
-// The NLopt strategy of the tuning block (restarts, AUGLAG where needed, the
-// local polish) on `problem`, from `start_values`; appends every evaluation
-// to `records` (numbered on from its size). `label` names the run in journal
-// keys ("<label>/<phase>/<index>") and must be unique within a study.
-NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
-                           const std::vector<double>& start_values, const TuneControl& control,
-                           const std::string& label, std::vector<EvaluationRecord>* records,
-                           const ProgressScope& scope = ProgressScope());
-
-// The NLopt strategy in words: "GN_DIRECT_L under AUGLAG (1500 evaluations),
-// then LN_COBYLA local polish (500)"; for Ceres "Levenberg-Marquardt (50
-// iterations)".
+// The tuning block's strategy in words (NloptStrategyDescription, "pagmo ...",
+// or for Ceres "Levenberg-Marquardt (Ceres, at most 50 iterations)").
 std::string StrategyDescription(const TuningOptions& tuning);
-
-// Name of an NLopt result code ("xtol_reached", "roundoff_limited", ...).
-const char* NloptResultName(int code);
 
 }  // namespace scaratune
