@@ -164,9 +164,12 @@ namespace {
 // Round-off floor of a metric's value: e = q − qd is resolved to ~40 ulp of
 // |q| ≈ 1 rad at best (1e-14 rad; data/regression/README.md has the measurement),
 // so its integrals over [0, T], its square, and overshoot in percent of a unit
-// step have floors to match. Other metrics (times, torques) have rtol.
+// step have floors to match. torque_reversals (sign changes per second) has a
+// floor of one count, 1/T: a torque that grazes zero gains or loses a sign
+// change under a tolerance-sized difference. Other metrics (times, torques) have rtol.
 double RoundingFloor(const std::string& metric, const JointMetrics& m, double duration) {
   constexpr double kE = 1e-14;
+  if (metric == "torque_reversals") return 1.0 / duration;
   if (metric == "steady_state_error" || metric == "max_abs_error" || metric == "peak_deviation") return kE;
   if (metric == "iae" || metric == "iae_after") return kE * duration;
   if (metric == "itae") return kE * duration * duration;

@@ -126,7 +126,11 @@ TEST_F(RegressTest, DriftSetsEachEntrysAbsoluteTolerance) {
     ASSERT_TRUE(e.contains("drift"));
     EXPECT_EQ(e["drift"].get<double>(), std::abs(*v - *vt));
     EXPECT_GE(e["atol"].get<double>(), 10.0 * std::abs(*v - *vt));
-    EXPECT_LE(e["atol"].get<double>(), std::max(10.0 * std::abs(*v - *vt), 1e-12));  // round-off floors ≤ 1e-12 (overshoot, %)
+    if (metric == "torque_reversals") {  // one sign change over the run
+      EXPECT_EQ(e["atol"].get<double>(), std::max(10.0 * std::abs(*v - *vt), 1.0 / study_.simulation.duration));
+    } else {
+      EXPECT_LE(e["atol"].get<double>(), std::max(10.0 * std::abs(*v - *vt), 1e-12));  // round-off floors ≤ 1e-12 (overshoot, %)
+    }
     moved += *v != *vt;
   }
   EXPECT_GT(moved, 5);  // the tighter run really differs
