@@ -17,26 +17,21 @@ bool FromString(const std::string& name, VelocitySource* source) {
   return true;
 }
 
-bool SensorOptions::IsValid(std::string* error) const {
-  for (int j = 0; j < 2; ++j) {
-    const std::string joint = "[" + std::to_string(j) + "]";
-    if (!(noise_std[j] >= 0.0) || !std::isfinite(noise_std[j])) {
-      *error = "noise_std" + joint + " must be finite and >= 0";
-      return false;
-    }
-    if (!(velocity_noise_std[j] >= 0.0) || !std::isfinite(velocity_noise_std[j])) {
-      *error = "velocity_noise_std" + joint + " must be finite and >= 0";
-      return false;
-    }
-    if (!(resolution[j] >= 0.0) || !std::isfinite(resolution[j])) {
-      *error = "resolution" + joint + " must be finite and >= 0";
-      return false;
-    }
-  }
-  if (delay < 0) {
-    *error = "delay must be >= 0 samples";
+bool SensorOptions::IsValid(std::string* error, std::string* field) const {
+  const auto fail = [&](const std::string& member, const std::string& why) {
+    *error = member + " " + why;
+    if (field) *field = member;
     return false;
+  };
+  for (int j = 0; j < 2; ++j) {
+    const std::string joint = "/" + std::to_string(j);
+    if (!(noise_std[j] >= 0.0) || !std::isfinite(noise_std[j])) return fail("noise_std" + joint, "must be finite and >= 0");
+    if (!(velocity_noise_std[j] >= 0.0) || !std::isfinite(velocity_noise_std[j])) {
+      return fail("velocity_noise_std" + joint, "must be finite and >= 0");
+    }
+    if (!(resolution[j] >= 0.0) || !std::isfinite(resolution[j])) return fail("resolution" + joint, "must be finite and >= 0");
   }
+  if (delay < 0) return fail("delay", "must be >= 0 samples");
   return true;
 }
 

@@ -37,6 +37,7 @@ void CheckSimulationOptions(const ScenarioOptions& scenario, const SimulationOpt
   if (!options.integrator.IsValid(&error)) throw std::invalid_argument("Simulate: integrator options: " + error);
   if (!scenario.plant.IsValid(&error)) throw std::invalid_argument("Simulate: plant options: " + error);
   if (!scenario.actuator.IsValid(&error)) throw std::invalid_argument("Simulate: actuator options: " + error);
+  if (scenario.sensor && !scenario.sensor->IsValid(&error)) throw std::invalid_argument("Simulate: sensor options: " + error);
 }
 
 // The double instantiation is used everywhere; build it once here.

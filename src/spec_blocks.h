@@ -3,6 +3,8 @@
 // read and write side by side. spec.cc calls them.
 #pragma once
 
+#include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,37 @@
 #include "scaratune/spec.h"
 
 namespace scaratune {
+
+// Reports the library's own rule for an options struct (its IsValid, which the
+// library also checks on entry) at the pointer of the field it names, with the
+// value found there. `keys` maps a member name to its JSON key where they differ.
+template <typename Options>
+inline void CheckOptions(const JsonReader& r, const Options& options, const nlohmann::json& j, const std::string& p,
+                         const std::map<std::string, std::string>& keys = {}) {
+  std::string error, field;
+  if (options.IsValid(&error, &field)) return;
+  const std::size_t slash = field.find('/');
+  const std::string member = field.substr(0, slash);
+  const auto key = keys.find(member);
+  std::string token = key == keys.end() ? member : key->second;
+  if (slash != std::string::npos) {
+    // "torque_limit/1" addresses an element only where the JSON holds an array.
+    const nlohmann::json::json_pointer element("/" + token + field.substr(slash));
+    if (j.is_object() && j.contains(element)) token += field.substr(slash);
+  }
+  const nlohmann::json::json_pointer at("/" + token);
+  r.Fail(p + "/" + token, error + (j.is_object() && j.contains(at) ? ", got " + Shown(j[at]) : std::string()));
+}
+
+// A per-joint pair of finite numbers ([j1, j2] or one for both); their range is the options' IsValid.
+inline std::array<double, 2> NumberPair(const JsonReader& r, const nlohmann::json& j, const std::string& p) {
+  if (j.is_number()) {
+    const double v = r.Number(j, p);
+    return {v, v};
+  }
+  if (!j.is_array() || j.size() != 2) r.Expected(p, j, "a number or an array of 2 (one per joint)");
+  return r.Array<2>(j, p, [&](const nlohmann::json& v, const std::string& q) { return r.Number(v, q); });
+}
 
 // The plant block as written in resolved documents.
 nlohmann::json PlantJson(const PlantOptions& plant);

@@ -10,16 +10,16 @@ void ReadSensor(const JsonReader& r, const json& j, const std::string& p, const 
   if (!sample_time) {
     r.Fail(p, "a sensor belongs to a sampled controller: the scenario needs a \"sample_time\"");
   }
-  if (JsonReader::Has(j, "noise_std")) s->noise_std = r.Pair(j["noise_std"], p + "/noise_std", false);
+  // Finite numbers here; their range is SensorOptions::IsValid's, reported below.
+  if (JsonReader::Has(j, "noise_std")) s->noise_std = NumberPair(r, j["noise_std"], p + "/noise_std");
   if (JsonReader::Has(j, "velocity_noise_std"))
-    s->velocity_noise_std = r.Pair(j["velocity_noise_std"], p + "/velocity_noise_std", false);
-  if (JsonReader::Has(j, "resolution")) s->resolution = r.Pair(j["resolution"], p + "/resolution", false);
+    s->velocity_noise_std = NumberPair(r, j["velocity_noise_std"], p + "/velocity_noise_std");
+  if (JsonReader::Has(j, "resolution")) s->resolution = NumberPair(r, j["resolution"], p + "/resolution");
   if (JsonReader::Has(j, "velocity"))
     s->velocity = r.Choice<VelocitySource>(j["velocity"], p + "/velocity", "\"measured\", \"difference\"");
   if (JsonReader::Has(j, "delay")) s->delay = static_cast<int>(r.Integer(j["delay"], p + "/delay", 0, 100000));
   if (JsonReader::Has(j, "seed")) s->seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", 0, 4294967295L));
-  std::string error;
-  if (!s->IsValid(&error)) r.Fail(p, error);
+  CheckOptions(r, *s, j, p);
 }
 
 json SensorJson(const SensorOptions& s) {

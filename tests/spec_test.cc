@@ -747,7 +747,7 @@ namespace {
 // options struct's IsValid (which Simulate and ComputeMetrics check on entry)
 // accepts it, and reports IsValid's own message at the field's pointer.
 struct OptionCase {
-  const char* block;   // "/simulation", "/plant", "/metrics" or "/scenarios/0"
+  const char* block;   // "/simulation", "/plant", "/metrics", "/scenarios/0" or "/scenarios/0/sensor"
   const char* key;     // JSON key (an array element: "viscous_friction" with element 1)
   int element;         // -1 for a scalar
   std::function<bool(double, std::string*)> is_valid;  // IsValid of the struct with that value set
@@ -758,6 +758,9 @@ json DocWith(const OptionCase& c, double value) {
     json* block = nullptr;
     if (std::string(c.block) == "/scenarios/0") {
       block = &Scenario(d);
+    } else if (std::string(c.block) == "/scenarios/0/sensor") {
+      Scenario(d)["sample_time"] = 0.001;  // a sensor belongs to a sampled controller
+      block = &Scenario(d)["sensor"];
     } else {
       block = &d[std::string(c.block).substr(1)];
     }
@@ -799,6 +802,13 @@ TEST(SpecOptions, ReaderAppliesTheLibrarysIsValidAtThePointer) {
       return o.IsValid(error);
     };
   };
+  const auto sensor = [](void (*set)(SensorOptions*, double)) {
+    return [set](double v, std::string* error) {
+      SensorOptions o;
+      set(&o, v);
+      return o.IsValid(error);
+    };
+  };
   const std::vector<OptionCase> cases = {
       {"/simulation", "rtol", -1, integrator([](IntegratorOptions* o, double v) { o->rtol = v; })},
       {"/simulation", "atol", -1, integrator([](IntegratorOptions* o, double v) { o->atol = v; })},
@@ -815,6 +825,10 @@ TEST(SpecOptions, ReaderAppliesTheLibrarysIsValidAtThePointer) {
       {"/scenarios/0", "torque_limit", -1,
        actuator([](ActuatorOptions* o, double v) { o->torque_limit = std::array<double, 2>{v, v}; })},
       {"/scenarios/0", "sample_time", -1, actuator([](ActuatorOptions* o, double v) { o->sample_time = v; })},
+      {"/scenarios/0/sensor", "noise_std", 1, sensor([](SensorOptions* o, double v) { o->noise_std = {1.0, v}; })},
+      {"/scenarios/0/sensor", "velocity_noise_std", 0,
+       sensor([](SensorOptions* o, double v) { o->velocity_noise_std = {v, 1.0}; })},
+      {"/scenarios/0/sensor", "resolution", 1, sensor([](SensorOptions* o, double v) { o->resolution = {1.0, v}; })},
   };
   // Boundaries of every rule above and values on both sides of them.
   const double values[] = {-1.0, -1e-300, 0.0, 1e-300, 1e-14, 1e-13, 5e-13, 1e-6, 0.02, 0.5, 0.999999, 1.0, 1.5,
@@ -868,6 +882,11 @@ TEST(SpecOptions, LibraryChecksOptionsOnEntry) {
     EXPECT_THROW(Simulate<double>(ModelType::kPaper, controller, scenario, options), std::invalid_argument);
     scenario.plant.coulomb_velocity = 0.01;
     scenario.actuator.sample_time = -0.01;
+    EXPECT_THROW(Simulate<double>(ModelType::kPaper, controller, scenario, options), std::invalid_argument);
+    scenario.actuator.sample_time = 0.01;
+    SensorOptions sensor;
+    sensor.resolution = {1e-4, -1e-4};
+    scenario.sensor = sensor;
     EXPECT_THROW(Simulate<double>(ModelType::kPaper, controller, scenario, options), std::invalid_argument);
   }
   {

@@ -44,7 +44,8 @@ struct SensorOptions {
   std::uint64_t scenario_index = 0;
   std::uint64_t sample_index = 0;
 
-  bool IsValid(std::string* error) const;
+  // `field` (if given) names the failing member ("noise_std/1", "delay").
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 // SplitMix64's finaliser (Steele, Lea, Flood 2014): a bijective 64-bit mixer.
