@@ -1,6 +1,7 @@
 // Pareto machinery against independent truths: dominance and hypervolume by
-// brute force (inclusion–exclusion), and a bi-objective tuning problem whose
-// front is known in closed form.
+// brute force (inclusion–exclusion), the reference point by its formula, and a
+// bi-objective tuning problem whose front is known in closed form (ε-constraint
+// and weighted sums on it, 1 and 2 threads); the 3-objective ε grid.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -9,8 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
+#include <sstream>
 
 #include "scaratune/pareto.h"
+#include "test_util.h"
 
 namespace scaratune {
 namespace {
@@ -110,6 +114,20 @@ TEST(ParetoHypervolume, MatchesInclusionExclusion) {
   EXPECT_DOUBLE_EQ(Hypervolume({{0.5, 0.5}}, {1.0, 1.0}), 0.25);
 }
 
+TEST(ParetoReference, DerivedPointFollowsItsFormula) {
+  // m = max(baseline, front max) per objective, r = m + 0.1 (m − front min).
+  const std::vector<std::vector<double>> front{{1.0, 4.0}, {2.0, 2.0}, {4.0, 1.0}};
+  const std::vector<double> r = DerivedReferencePoint(front, {3.0, 5.0});
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_DOUBLE_EQ(r[0], 4.0 + 0.1 * (4.0 - 1.0));
+  EXPECT_DOUBLE_EQ(r[1], 5.0 + 0.1 * (5.0 - 1.0));
+  // A zero range still leaves the point strictly inside: + 1e-12 max(1, |m|).
+  const std::vector<double> flat = DerivedReferencePoint({{2.0, -3.0}}, {2.0, -3.0});
+  EXPECT_DOUBLE_EQ(flat[0], 2.0 + 1e-12 * 2.0);
+  EXPECT_DOUBLE_EQ(flat[1], -3.0 + 1e-12 * 3.0);
+  EXPECT_GT(Hypervolume({{2.0, -3.0}}, flat), 0.0);
+}
+
 TEST(ParetoKnee, IsTheNormalisedClosestToIdeal) {
   // Normalised to [0, 1]: (0,1), (0.2,0.2), (1,0) → the middle point.
   EXPECT_EQ(KneeIndex({{0.0, 10.0}, {2.0, 2.0}, {10.0, 0.0}}), 1u);
@@ -130,6 +148,30 @@ double Ise(double k1) {
   const double c = k1 / (kK2 - k1);
   return kS * kS * ((1 + c) * (1 + c) / (2 * k1) + c * c / (2 * kK2) - 2 * c * (1 + c) / (k1 + kK2));
 }
+
+double Torque(double k1) { return kM22 * k1 * kK2 * kS; }
+
+// The analytic study as a file in a fresh folder; `pareto` and `optimizer` replace the blocks.
+class AnalyticStudy {
+ public:
+  AnalyticStudy(const std::string& pareto, const std::string& optimizer, int threads = 0)
+      : dir_(::testing::TempDir() + "/pareto_test_" + std::to_string(::getpid()) + "_" + std::to_string(count_++)) {
+    std::filesystem::create_directories(dir_);
+    std::ofstream(dir_ + "/spec.json") << R"({"version": 1, "name": "analytic",
+      "simulation": {"duration": 3.0, "output_step": 1e-2, "rtol": 1e-10, "atol": 1e-13},
+      "scenarios": [{"name": "step", "reference": {"type": "step", "target": [0, 1]}}],
+      "controllers": [{"name": "bs", "type": "backstepping", "k1": [20, 20], "k2": [2000, 2000]}],
+      "tuning": {"parameters": [{"path": "/controllers/0/k1/1", "lower": 5, "upper": 200, "scale": "log"}],
+                 "threads": )" << threads << R"(, "optimizer": )" << optimizer << R"(},
+      "pareto": )" << pareto << "}";
+  }
+  ~AnalyticStudy() { std::filesystem::remove_all(dir_); }
+  Study Load() const { return LoadStudy(dir_ + "/spec.json"); }
+
+ private:
+  static inline int count_ = 0;
+  std::string dir_;
+};
 
 TEST(ParetoStudy, FrontLiesOnTheAnalyticCurve) {
   const std::string dir = ::testing::TempDir() + "/pareto_test_" + std::to_string(::getpid());
@@ -188,6 +230,101 @@ TEST(ParetoStudy, FrontLiesOnTheAnalyticCurve) {
   EXPECT_LE(result.hypervolume, exact * (1 + 1e-6));
   EXPECT_GE(result.hypervolume, exact - gap_bound - 1e-6 * exact);
   EXPECT_NEAR(result.hypervolume, Hypervolume(f, {r1, r2}), 1e-12 * exact);
+}
+
+// Weighted sums on the convex analytic front: each weight vector's minimum of
+// Σ w_k f_k / range_k over k1 (golden section on the closed forms) is attained
+// by a front point, the ranges being the front's (the anchors reach the bounds).
+TEST(ParetoStudy, WeightedSumsReachEachWeightsAnalyticMinimum) {
+  const AnalyticStudy spec(R"({"objectives": [{"metric": "ise", "joint": 2}, {"metric": "peak_torque", "joint": 2}],
+                               "method": "weighted_sum", "points": 5})",
+                           R"({"algorithm": "LN_BOBYQA", "max_evaluations": 40})");
+  const ParetoResult result = RunPareto(spec.Load());
+  ASSERT_EQ(result.sub_runs.size(), 2u + 5u);
+  std::vector<double> lo(2, INFINITY), hi(2, -INFINITY);
+  for (const EvaluationRecord& e : result.front) {
+    for (int k = 0; k < 2; ++k) {
+      lo[k] = std::min(lo[k], e.result.objective_terms[k]);
+      hi[k] = std::max(hi[k], e.result.objective_terms[k]);
+    }
+  }
+  // The anchors end at the bounds k1 = 200 (least ISE) and k1 = 5 (least torque).
+  EXPECT_NEAR(lo[0], Ise(200.0), 1e-3 * Ise(200.0));
+  EXPECT_NEAR(lo[1], Torque(5.0), 1e-3 * Torque(5.0));
+  for (int i = 1; i < 4; ++i) {  // the interior weights; the end ones are the anchors again
+    const double w0 = i / 4.0, w1 = 1.0 - w0;
+    const auto scalar = [&](double f0, double f1) { return w0 * f0 / (hi[0] - lo[0]) + w1 * f1 / (hi[1] - lo[1]); };
+    const double k_star = scaratune_test::GoldenMin([&](double k) { return scalar(Ise(k), Torque(k)); }, 5.0, 200.0);
+    ASSERT_GT(k_star, 5.5);
+    ASSERT_LT(k_star, 190.0);  // an interior minimum: the weight matters
+    const double best_analytic = scalar(Ise(k_star), Torque(k_star));
+    double best_front = INFINITY;
+    for (const EvaluationRecord& e : result.front) {
+      best_front = std::min(best_front, scalar(e.result.objective_terms[0], e.result.objective_terms[1]));
+    }
+    // BOBYQA within its 40 evaluations, and the metrics to 1e-6 (the test above).
+    EXPECT_LE(best_front, best_analytic * (1 + 1e-3)) << "weights " << w0 << " " << w1 << ", k1* " << k_star;
+    EXPECT_GE(best_front, best_analytic * (1 - 1e-5)) << "weights " << w0 << " " << w1;
+  }
+}
+
+TEST(ParetoStudy, SameFrontOnOneAndTwoThreads) {
+  const std::string pareto = R"({"objectives": [{"metric": "ise", "joint": 2}, {"metric": "peak_torque", "joint": 2}],
+                                  "points": 3})";
+  // Parallel restarts: the sub-runs' starts run side by side on two threads.
+  const std::string optimizer = R"({"algorithm": "LN_COBYLA", "max_evaluations": 16, "restarts": 2})";
+  const AnalyticStudy one(pareto, optimizer, 1), two(pareto, optimizer, 2);
+  const ParetoResult a = RunPareto(one.Load()), b = RunPareto(two.Load());
+  ASSERT_GT(a.front.size(), 3u);
+  ASSERT_EQ(a.front.size(), b.front.size());
+  for (std::size_t i = 0; i < a.front.size(); ++i) {
+    EXPECT_EQ(a.front[i].values, b.front[i].values) << i;
+    EXPECT_EQ(a.front[i].result.objective_terms, b.front[i].result.objective_terms) << i;
+    EXPECT_EQ(a.front[i].evaluation, b.front[i].evaluation) << i;
+  }
+  EXPECT_EQ(a.hypervolume, b.hypervolume);
+  EXPECT_EQ(a.reference_point, b.reference_point);
+  EXPECT_EQ(a.knee, b.knee);
+  EXPECT_EQ(a.evaluations, b.evaluations);
+  EXPECT_EQ(a.baseline_epsilon, b.baseline_epsilon);
+}
+
+// Three objectives: 3 anchors, then points × points ε levels of objectives 2
+// and 3 at lo + (i + 1)/(points + 1)·(hi − lo), the anchors' range.
+TEST(ParetoStudy, ThreeObjectivesTakeTheEpsilonGrid) {
+  const std::string dir = ::testing::TempDir() + "/pareto_grid_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/spec.json") << R"({"version": 1, "name": "grid",
+    "simulation": {"duration": 0.5, "output_step": 1e-2},
+    "scenarios": [{"name": "step", "reference": {"type": "step", "target": [0, 1]}}],
+    "controllers": [{"name": "bs", "type": "backstepping", "k1": [20, 20], "k2": [2000, 2000]}],
+    "tuning": {"parameters": [{"path": "/controllers/0/k1/1", "lower": 5, "upper": 200, "scale": "log"},
+                              {"path": "/controllers/0/k2/1", "lower": 200, "upper": 5000, "scale": "log"}],
+               "optimizer": {"algorithm": "LN_COBYLA", "max_evaluations": 12}},
+    "pareto": {"objectives": [{"metric": "ise", "joint": 2}, {"metric": "peak_torque", "joint": 2},
+                              {"metric": "control_energy"}], "points": 2}})";
+  const ParetoResult result = RunPareto(LoadStudy(dir + "/spec.json"));
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(result.sub_runs.size(), 3u + 4u);
+  std::set<std::string> second, third;
+  std::set<std::pair<std::string, std::string>> cells;
+  for (std::size_t i = 3; i < result.sub_runs.size(); ++i) {
+    std::istringstream label(result.sub_runs[i]["run"].get<std::string>());
+    std::string word, e2, e3;
+    label >> word >> e2 >> e3;
+    EXPECT_EQ(word, "epsilon");
+    second.insert(e2);
+    third.insert(e3);
+    cells.insert({e2, e3});
+  }
+  EXPECT_EQ(second.size(), 2u);
+  EXPECT_EQ(third.size(), 2u);
+  EXPECT_EQ(cells.size(), 4u);  // every pair of levels once
+  ASSERT_FALSE(result.front.empty());
+  for (const EvaluationRecord& a : result.front) {
+    ASSERT_EQ(a.result.objective_terms.size(), 3u);
+    for (const EvaluationRecord& b : result.front) EXPECT_FALSE(Dom(b.result.objective_terms, a.result.objective_terms));
+  }
 }
 
 }  // namespace
