@@ -141,6 +141,16 @@ json RobustTuneStudy(int threads) {
   return d;
 }
 
+// Ceres (Levenberg-Marquardt on the tracking residuals of the two steps):
+// each iteration's point is a journaled evaluation.
+json CeresTuneStudy() {
+  json d = BaseStudy("resume_ceres", 2);
+  d["tuning"].erase("constraints");
+  d["tuning"]["objective"] = json::array({{{"metric", "ise"}, {"joint", "sum"}, {"scenario", {"step2", "step12"}}}});
+  d["tuning"]["optimizer"] = {{"library", "ceres"}, {"max_iterations", 12}};
+  return d;
+}
+
 // The journal's lines after its header (the header names the spec, which differs in `threads`).
 std::vector<std::string> JournalEntries(const std::string& path) {
   std::vector<std::string> lines = Lines(ReadText(path));
@@ -480,6 +490,26 @@ TEST_F(Resume, RobustTuneKilledResumesToTheUninterruptedResultsOnOneAndTwoThread
   const json summary = json::parse(ReadText(dir_ + "/sim/summary.json"));
   EXPECT_EQ(summary["tuning_cost"]["cost"], result["best"]["cost"]);
   EXPECT_EQ(summary["tuning_cost"]["uncertain_values"], result["best"]["uncertain_values"]);
+}
+
+TEST_F(Resume, CeresKilledOrInterruptedResumesToTheUninterruptedResults) {
+  const std::string spec = Write("ceres.json", CeresTuneStudy());
+  const std::string ref = dir_ + "/reference", killed = dir_ + "/killed", stopped = dir_ + "/stopped";
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  ASSERT_GT(total, 6);  // header, baseline, iterations
+  const std::vector<std::string> json_files{"result.json", "best_spec.json"}, text_files{"history.csv", "journal.jsonl"};
+  EXPECT_EQ(SignalAt({"tune", spec, "--out", killed}, killed + "/journal.jsonl", total / 2, SIGKILL), -SIGKILL);
+  std::string err;
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", killed, "--resume"}, &err), 0) << err;
+  ExpectSameFiles(ref, killed, json_files, text_files);
+  EXPECT_EQ(SignalAt({"tune", spec, "--out", stopped}, stopped + "/journal.jsonl", total / 2, SIGINT, &err), 130);
+  const json partial = json::parse(ReadText(stopped + "/result.json"));
+  EXPECT_EQ(partial["status"], "interrupted");
+  EXPECT_EQ(partial["termination"]["reason"], "interrupted");
+  EXPECT_LT(partial["evaluations"].get<long>(), total - 1);
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", stopped, "--resume"}, &err), 0) << err;
+  ExpectSameFiles(ref, stopped, json_files, text_files);
 }
 
 }  // namespace
