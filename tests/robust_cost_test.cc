@@ -14,10 +14,12 @@
 #include <nlohmann/json.hpp>
 
 #include "scaratune/cost.h"
+#include "scaratune/pareto.h"
 #include "scaratune/robustness.h"
 #include "scaratune/robustness_report.h"
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"
+#include "scaratune/statistics.h"
 #include "settled_error.h"
 
 namespace {
@@ -308,6 +310,42 @@ TEST(RobustCostEvaluator, SameCostsOnOneAndTwoThreadsWithSensorNoiseKeyedBySampl
     EXPECT_EQ(one[i].objective_terms, two[i].objective_terms);
   }
   EXPECT_NE(one[0].cost, one[1].cost);
+}
+
+// Pareto objectives over the uncertainty set: the baseline's worst peak torque
+// over the samples is robustness.json's maximum for the same samples, and
+// every front point's objectives are its statistics.
+TEST(RobustCostPareto, ObjectivesAreTheStatisticsOverTheSamples) {
+  const Study study = ParseStudy(json::parse(R"({
+    "name": "robust_pareto",
+    "simulation": {"duration": 0.5, "output_step": 0.01, "rtol": 1e-8, "atol": 1e-11},
+    "scenarios": [{"name": "a", "reference": {"type": "step", "target": [0, 1]}}],
+    "controllers": [{"name": "bs", "type": "backstepping", "k1": [20, 20], "k2": [2000, 2000]}],
+    "uncertainty": {"samples": 8, "seed": 5, "parameters": [
+      {"path": "/plant/inertia_scale", "distribution": "uniform", "min": 0.8, "max": 1.2}]},
+    "tuning": {"parameters": [{"path": "/controllers/0/k1/1", "lower": 5, "upper": 200, "scale": "log"}],
+               "optimizer": {"algorithm": "LN_COBYLA", "max_evaluations": 10, "seed": 7}},
+    "pareto": {"objectives": [{"metric": "ise", "joint": 2, "over": "uncertainty", "statistic": "cvar", "q": 0.75},
+                              {"metric": "peak_torque", "joint": 2, "over": "uncertainty", "statistic": "worst"}],
+               "points": 2}})"), "robust_pareto.json");
+  const ParetoResult result = RunPareto(study);
+  ASSERT_FALSE(result.baseline.result.failed) << result.baseline.result.failure;
+  const SampleSet samples(study);
+  const RobustnessResult robustness = RunRobustness(study, samples, RobustnessOptions{});
+  const json report = RobustnessJson(study, samples, robustness);
+  EXPECT_EQ(result.baseline.result.objective_terms[1],
+            report["runs"][0]["statistics"]["peak_torque"][1]["max"].get<double>());
+  // The ISE of joint 2 depends on the sampled inertia: CVaR_0.75 of the eight values.
+  std::vector<double> ise;
+  for (const SampleOutcome& o : robustness.runs[0].samples) ise.push_back(o.metrics->joints[1].ise);
+  EXPECT_EQ(result.baseline.result.objective_terms[0], ConditionalValueAtRisk(ise, 0.75));
+  EXPECT_NE(ise.front(), ise.back());
+  ASSERT_GT(result.front.size(), 2u);
+  for (const EvaluationRecord& e : result.front) {
+    ASSERT_EQ(e.result.uncertain_values.size(), 2u);
+    EXPECT_EQ(e.result.objective_terms[0], *e.result.uncertain_values[0]);
+    EXPECT_EQ(e.result.objective_terms[1], *e.result.uncertain_values[1]);
+  }
 }
 
 }  // namespace
