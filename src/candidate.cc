@@ -88,10 +88,14 @@ json CandidateTask::Describe() const {
   return d;
 }
 
-Study CandidateTask::CandidateStudy(const std::vector<double>& values) const {
+json CandidateTask::CandidateDocument(const std::vector<double>& values) const {
   json doc = resolved_;
   for (std::size_t i = 0; i < values.size(); ++i) doc[json::json_pointer(parameters_[i].path)] = values[i];
-  return ParseStudy(doc, file_);
+  return doc;
+}
+
+Study CandidateTask::CandidateStudy(const std::vector<double>& values) const {
+  return ParseStudy(CandidateDocument(values), file_);
 }
 
 void CandidateTask::SetTunedControllers(const std::vector<double>& values, std::vector<ControllerSpec>* controllers) const {
@@ -132,8 +136,7 @@ bool CandidateTask::SampleRunStudy(const std::vector<double>& values, std::size_
     study->controllers = std::move(controllers);
     return true;
   }
-  json doc = resolved_;
-  for (std::size_t k = 0; k < values.size(); ++k) doc[json::json_pointer(parameters_[k].path)] = values[k];
+  const json doc = CandidateDocument(values);
   try {
     ParseStudy(doc, file_);
   } catch (const SpecError& e) {

@@ -134,12 +134,7 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
   const std::size_t n = requests.size();
   const int ranks = cluster_->size();
   const auto cancel_from = [&](std::size_t i) {
-    for (; i < n; ++i) {
-      (*records)[i].scenario = requests[i].scenario;
-      (*records)[i].controller = requests[i].controller;
-      (*records)[i].sample = requests[i].sample;
-      (*records)[i].cancelled = true;
-    }
+    for (; i < n; ++i) (*records)[i] = CancelledRecord(requests[i]);
   };
   if (Stopped()) {
     impl_->stopped = true;
@@ -195,9 +190,7 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
       const json& recs = reply.at("records");
       for (std::size_t k = 0; k < recs.size(); ++k) {
         RunRecord& r = (*records)[first + k];
-        r.scenario = requests[first + k].scenario;
-        r.controller = requests[first + k].controller;
-        r.sample = requests[first + k].sample;
+        StampRequest(requests[first + k], &r);
         RecordFrom(recs[k], &r);
         done[first + k] = true;
       }
@@ -223,12 +216,7 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
   if (busy > 0 || next < n) {  // stopped: what is not back is not run
     impl_->stopped = true;
     for (std::size_t i = 0; i < n; ++i) {
-      if (done[i]) continue;
-      (*records)[i] = RunRecord();
-      (*records)[i].scenario = requests[i].scenario;
-      (*records)[i].controller = requests[i].controller;
-      (*records)[i].sample = requests[i].sample;
-      (*records)[i].cancelled = true;
+      if (!done[i]) (*records)[i] = CancelledRecord(requests[i]);
     }
   }
   stats.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

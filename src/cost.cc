@@ -149,7 +149,9 @@ struct UncertainOutcome {
   std::optional<CostResult> failed;  // set if the candidate fails
 };
 
+// `pairs`: NeededRuns(tuning, true).
 UncertainOutcome UncertainTermValues(const Study& study, const TuningOptions& tuning,
+                                     const std::set<std::pair<std::size_t, std::size_t>>& pairs,
                                      const std::vector<RunRecord>& runs) {
   UncertainOutcome out;
   const std::size_t n = static_cast<std::size_t>(study.uncertainty->samples);
@@ -164,7 +166,6 @@ UncertainOutcome UncertainTermValues(const Study& study, const TuningOptions& tu
   const bool tolerated = std::any_of(terms.begin(), terms.end(), [](const MetricTerm* t) {
     return t->over_uncertainty && t->statistic == SampleStatistic::kFailureRate;
   });
-  const std::set<std::pair<std::size_t, std::size_t>> pairs = NeededRuns(tuning, true);
   // values[k][i]: term k on sample i; a sample fails as a whole.
   std::vector<std::vector<double>> values(terms.size(), std::vector<double>(n, 0.0));
   std::vector<bool> failed(n, false);
@@ -242,8 +243,9 @@ CostResult CostFromRuns(const Study& study, const TuningOptions& tuning, const s
       return failed;
     }
   }
-  if (!NeededRuns(tuning, true).empty()) {
-    UncertainOutcome uncertain = UncertainTermValues(study, tuning, runs);
+  const std::set<std::pair<std::size_t, std::size_t>> sampled = NeededRuns(tuning, true);
+  if (!sampled.empty()) {
+    UncertainOutcome uncertain = UncertainTermValues(study, tuning, sampled, runs);
     if (uncertain.failed) {
       uncertain.failed->metrics = std::move(out.metrics);
       return *uncertain.failed;
@@ -361,9 +363,8 @@ CostResult Evaluator::EvaluateWithAllMetrics(const std::vector<double>& values) 
 CostResult SpecCost(const Study& study, const std::vector<RunRecord>& runs) {
   const TuningOptions& tuning = *study.tuning;
   if (NeededRuns(tuning, true).empty()) return CostFromRuns(study, tuning, runs);
-  std::vector<double> values;
-  for (const ParameterOptions& p : tuning.parameters) values.push_back(p.initial);
-  return Evaluator(study).Evaluate(values);
+  const Evaluator evaluator(study);
+  return evaluator.Evaluate(evaluator.space().InitialValues());
 }
 
 }  // namespace scaratune

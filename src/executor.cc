@@ -14,10 +14,21 @@ std::atomic<std::uint64_t> next_task_id{1};
 RunTask::RunTask() : id_(next_task_id++) {}
 RunTask::RunTask(const RunTask&) : id_(next_task_id++) {}
 
-void RunChecked(const RunTask& task, const std::vector<double>& values, const RunRequest& request, RunRecord* out) {
+void StampRequest(const RunRequest& request, RunRecord* out) {
   out->scenario = request.scenario;
   out->controller = request.controller;
   out->sample = request.sample;
+}
+
+RunRecord CancelledRecord(const RunRequest& request) {
+  RunRecord r;
+  StampRequest(request, &r);
+  r.cancelled = true;
+  return r;
+}
+
+void RunChecked(const RunTask& task, const std::vector<double>& values, const RunRequest& request, RunRecord* out) {
+  StampRequest(request, out);
   try {
     task.Run(values, request, out);
   } catch (const std::exception& e) {  // never let an exception leave an executor

@@ -625,6 +625,14 @@ json ResolvedJson(const Study& study) {
   return doc;
 }
 
+json ResolvedDocument(const Study& study) {
+  json doc = ResolvedJson(study);
+  for (const char* block : {"tuning", "pareto", "uncertainty"}) {
+    if (study.source.contains(block)) doc[block] = study.source[block];
+  }
+  return doc;
+}
+
 ControllerSpec ParseController(const json& controller, std::size_t index, const std::string& file) {
   ControllerSpec c;
   ReadController(JsonReader(file), controller, "/controllers/" + std::to_string(index), &c);

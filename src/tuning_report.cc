@@ -212,9 +212,9 @@ std::string StatisticLabel(const MetricTerm& t) {
 }  // namespace
 
 std::string TermName(const Study& study, const MetricTerm& t) {
+  std::string scenarios;
+  for (std::size_t s : t.scenarios) scenarios += (scenarios.empty() ? "" : "+") + study.scenarios[s].name;
   if (t.over_uncertainty && t.statistic == SampleStatistic::kFailureRate) {
-    std::string scenarios;
-    for (std::size_t s : t.scenarios) scenarios += (scenarios.empty() ? "" : "+") + study.scenarios[s].name;
     return "failure rate of " + study.controllers[t.controller].name + " on " + scenarios + " over samples";
   }
   if (t.over_uncertainty) {
@@ -224,10 +224,7 @@ std::string TermName(const Study& study, const MetricTerm& t) {
   }
   const std::string unit = MetricUnit(t.metric);
   std::string name = t.metric + (unit.empty() ? "" : " [" + unit + "]") + " of " + study.controllers[t.controller].name +
-                     " on ";
-  std::string scenarios;
-  for (std::size_t s : t.scenarios) scenarios += (scenarios.empty() ? "" : "+") + study.scenarios[s].name;
-  name += scenarios;
+                     " on " + scenarios;
   if (t.scenarios.size() > 1) name += t.aggregate == Aggregate::kWorst ? " (worst)" : " (mean)";
   if (t.metric != "control_energy") {
     name += t.joint == JointSelector::kJoint1   ? ", joint 1"

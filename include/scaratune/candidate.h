@@ -67,6 +67,8 @@ class CandidateTask : public RunTask {
     std::vector<std::string> rejections;
   };
 
+  // The resolved document with the candidate's values written in.
+  nlohmann::json CandidateDocument(const std::vector<double>& values) const;
   // Writes the candidate's tuned controllers (tuned_controllers_ set) into `controllers`.
   void SetTunedControllers(const std::vector<double>& values, std::vector<ControllerSpec>* controllers) const;
   // Candidate `values` on sample i; sets out->rejection if the rules reject either.

@@ -84,6 +84,11 @@ class ThreadExecutor : public RunExecutor {
   int threads_;
 };
 
+// The request's identity on its record: scenario, controller, sample.
+void StampRequest(const RunRequest& request, RunRecord* out);
+// The record of a request its executor was stopped before running.
+RunRecord CancelledRecord(const RunRequest& request);
+
 // Runs one request, turning any exception into an internal-error record.
 void RunChecked(const RunTask& task, const std::vector<double>& values, const RunRequest& request, RunRecord* out);
 

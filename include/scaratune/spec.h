@@ -54,6 +54,10 @@ struct Study {
 // "uncertainty": tuning and uncertain
 // parameters are JSON pointers into this document.
 nlohmann::json ResolvedJson(const Study& study);
+// ResolvedJson with the "tuning", "pareto" and "uncertainty" blocks as the
+// study file gives them: what `scaratune resolve` prints, a file that reads
+// back as the same study.
+nlohmann::json ResolvedDocument(const Study& study);
 
 // Index of a scenario / controller by name, or -1.
 int ScenarioIndex(const Study& study, const std::string& name);

@@ -108,12 +108,7 @@ int Validate(const std::vector<std::string>& args) {
 int Resolve(const std::vector<std::string>& args) {
   if (args.size() != 1) return Usage("resolve takes exactly one SPEC.json");
   const scaratune::Study study = scaratune::LoadStudy(args[0]);
-  nlohmann::json doc = scaratune::ResolvedJson(study);
-  // Blocks that are not part of the pointer space, as given.
-  for (const char* block : {"tuning", "pareto", "uncertainty"}) {
-    if (study.source.contains(block)) doc[block] = study.source[block];
-  }
-  std::cout << doc.dump(2) << "\n";
+  std::cout << scaratune::ResolvedDocument(study).dump(2) << "\n";
   return kExitOk;
 }
 

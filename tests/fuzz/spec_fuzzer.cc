@@ -53,14 +53,6 @@ void CheckPointer(const nlohmann::json* document, const scaratune::SpecError& e)
   }
 }
 
-nlohmann::json Resolved(const scaratune::Study& study) {
-  nlohmann::json doc = scaratune::ResolvedJson(study);
-  for (const char* key : {"tuning", "pareto", "uncertainty"}) {  // as `scaratune resolve` prints it
-    if (study.source.contains(key)) doc[key] = study.source[key];
-  }
-  return doc;
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -89,11 +81,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   // Through text, as a user would save and reload it: dump() writes doubles
   // with round-trip precision.
-  const nlohmann::json resolved = Resolved(study);
+  const nlohmann::json resolved = scaratune::ResolvedDocument(study);
   try {
     const scaratune::Study again = scaratune::ParseStudy(scaratune::ParseJsonText(resolved.dump(), kFile), kFile);
-    if (Resolved(again) != resolved) {
-      Finding("ResolvedJson is not a fixed point", resolved.dump() + "\n" + Resolved(again).dump());
+    if (scaratune::ResolvedDocument(again) != resolved) {
+      Finding("ResolvedJson is not a fixed point", resolved.dump() + "\n" + scaratune::ResolvedDocument(again).dump());
     }
     if (study.tuning.has_value() != again.tuning.has_value()) Finding("tuning block lost", resolved.dump());
     if (study.tuning) {
