@@ -9,6 +9,11 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(SCARATUNE_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Unity build of the library and of the test program: sources compiled in a few
+# batches share the parsing of Eigen, Ceres and nlohmann-json and their template
+# instantiations, about half the compile time of one file each (README "Testing").
+# OFF for an incremental edit-compile cycle, which then recompiles one file, not its batch.
+option(SCARATUNE_UNITY_BUILD "Compile the library's and the tests' sources in batches" ON)
 # Hardening builds (scripts/test makes one in build-asan/; README "Testing").
 option(SCARATUNE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SCARATUNE_BUILD_FUZZERS "Build the libFuzzer targets (clang only; implies SCARATUNE_SANITIZE)" OFF)
@@ -102,15 +107,19 @@ add_library(scaratune
   src/pareto_report.cc
   src/regress.cc
   src/tuning_report.cc
-  src/journal.cc)
+  src/journal.cc
+  src/version.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
+# 34 sources in 4 batches, so that 2 or 4 cores stay busy.
+set_target_properties(scaratune PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 9)
 target_include_directories(scaratune PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(scaratune PUBLIC cxx_std_17)
 target_compile_definitions(scaratune PUBLIC JSON_DIAGNOSTICS=1)
-# Only the files that print them see the version and revision, so a new commit
-# recompiles two files, not the library (and ccache keeps the rest).
-set_source_files_properties(src/report.cc src/journal.cc PROPERTIES COMPILE_DEFINITIONS
+# Only src/version.cc sees the version and revision, so a new commit recompiles
+# one small file, not the library (and ccache keeps the rest); a file with its own
+# definitions is left out of the unity batches, so that file is the small one.
+set_source_files_properties(src/version.cc PROPERTIES COMPILE_DEFINITIONS
   "SCARATUNE_VERSION=\"${PROJECT_VERSION}\";SCARATUNE_GIT_REVISION=\"${SCARATUNE_GIT_REVISION}\"")
 # -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
 target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds;-Wno-stringop-overflow>")
@@ -209,26 +218,39 @@ if(SCARATUNE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  file(GLOB SCARATUNE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
-  foreach(test_source ${SCARATUNE_TEST_SOURCES})
-    get_filename_component(test_name ${test_source} NAME_WE)
-    add_executable(${test_name} ${test_source})
-    target_link_libraries(${test_name} PRIVATE scaratune::scaratune GTest::gtest_main)
+  function(scaratune_test_program name)
+    add_executable(${name} ${ARGN})
+    target_link_libraries(${name} PRIVATE scaratune::scaratune GTest::gtest_main)
     # The tests' own code is compiled for compile time (they test the library,
     # built with the build type's flags): spec_test.cc takes 0.64x its -O3 time
     # at -O1, and under the sanitizers 0.28x at -O0 without the fuzzer's coverage
     # of its -O1 time with it (README "Testing").
     if(SCARATUNE_SANITIZE)
-      target_compile_options(${test_name} PRIVATE -O0)
+      target_compile_options(${name} PRIVATE -O0)
     else()
-      target_compile_options(${test_name} PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O1>)
+      target_compile_options(${name} PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O1>)
     endif()
-    target_compile_definitions(${test_name} PRIVATE
+    target_compile_definitions(${name} PRIVATE
       SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
       SCARATUNE_CLI="$<TARGET_FILE:scaratune_cli>")
-    add_dependencies(${test_name} scaratune_cli)
-    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
-  endforeach()
+    add_dependencies(${name} scaratune_cli)
+    # The linker keeps the first copy of an inline function or template that several
+    # objects define, and the test objects come first on the link line: the library,
+    # whole, goes before them, so that every test runs the library's optimised copies
+    # of the simulator's templates, not the -O0/-O1 ones that some test instantiated
+    # (with them, ParetoStudy.ThreeObjectivesTakeTheEpsilonGrid took 4x as long).
+    target_link_options(${name} PRIVATE "LINKER:--whole-archive" "$<TARGET_FILE:scaratune>" "LINKER:--no-whole-archive")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endfunction()
+  file(GLOB SCARATUNE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
+  # allocation_test.cc replaces the global operator new, so it is a program of its own.
+  list(REMOVE_ITEM SCARATUNE_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tests/allocation_test.cc)
+  scaratune_test_program(allocation_test tests/allocation_test.cc)
+  # Every other <unit>_test.cc in one test program: one link instead of one per
+  # unit and, with SCARATUNE_UNITY_BUILD, 4 batches of sources. Each file keeps
+  # its helpers in a namespace named after it, so batches do not collide.
+  scaratune_test_program(scaratune_tests ${SCARATUNE_TEST_SOURCES})
+  set_target_properties(scaratune_tests PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 7)
   # tests/consumer/: a separate project built against an install of this build
   # (not in sanitized builds: the consumer is not built with the sanitizers).
   if(NOT SCARATUNE_SANITIZE)

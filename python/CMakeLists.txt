@@ -18,7 +18,6 @@ pybind11_add_module(scaratune_python scaratune_module.cc)
 set_target_properties(scaratune_python PROPERTIES OUTPUT_NAME scaratune
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(scaratune_python PRIVATE scaratune::scaratune)
-target_compile_definitions(scaratune_python PRIVATE SCARATUNE_VERSION="${PROJECT_VERSION}")
 target_compile_options(scaratune_python PRIVATE -Wall -Wextra)
 
 set(SCARATUNE_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING

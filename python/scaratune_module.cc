@@ -23,6 +23,7 @@
 #include "scaratune/spec.h"
 #include "scaratune/tuner.h"
 #include "scaratune/tuning_report.h"
+#include "scaratune/version.h"
 
 namespace py = pybind11;
 using nlohmann::json;
@@ -346,7 +347,7 @@ PYBIND11_MODULE(scaratune, m) {
       "    study.cost(x), study.cost_batch(X)   # the tuning cost, as `scaratune tune` computes it\n"
       "    study.simulate(), study.tune(), study.pareto()\n\n"
       "Study files are described in the README (\"Study files\", \"Tuning studies\").";
-  m.attr("__version__") = SCARATUNE_VERSION;
+  m.attr("__version__") = scaratune::Version();
 
   // Owned by the module for the life of the interpreter.
   static PyObject* spec_error = PyErr_NewExceptionWithDoc(

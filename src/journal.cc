@@ -1,6 +1,7 @@
 #include "scaratune/journal.h"
 
 #include "scaratune/report.h"
+#include "scaratune/version.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -192,7 +193,7 @@ CostResult CostResultFromJournal(const json& j) {
 
 std::string StudyFingerprint(const std::string& command, const Study& study) {
   // The resolved document has every default but no tuning or pareto block; the source has those.
-  return Fnv1a64(std::string(SCARATUNE_VERSION) + "\n" + command + "\n" + ResolvedJson(study).dump() + "\n" +
+  return Fnv1a64(std::string(Version()) + "\n" + command + "\n" + ResolvedJson(study).dump() + "\n" +
                  study.source.dump());
 }
 

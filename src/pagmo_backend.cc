@@ -1,6 +1,7 @@
 #include "scaratune/pagmo_backend.h"
 
 #include "scaratune/journal.h"
+#include "scaratune/json_number.h"
 
 #include <algorithm>
 #include <cmath>
@@ -40,7 +41,6 @@ class Context {
   Context(const Evaluator& evaluator, const TuningOptions& tuning, const VectorProblem& problem,
           const TuneControl& control, const std::string& label, std::vector<EvaluationRecord>* records)
       : evaluator_(evaluator),
-        tuning_(tuning),
         problem_(problem),
         control_(control),
         label_(label),
@@ -129,7 +129,6 @@ class Context {
   }
 
   const Evaluator& evaluator_;
-  const TuningOptions& tuning_;
   const VectorProblem& problem_;
   const TuneControl& control_;
   std::string label_;
@@ -236,7 +235,6 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 }  // namespace
 
@@ -290,10 +288,10 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
     best_so_far = std::min(best_so_far, best);
     generations.push_back({{"generation", g},
                            {"evaluations", records->size()},
-                           {"best", Number(best)},
-                           {"median", Number(median)},
+                           {"best", NumberOrNull(best)},
+                           {"median", NumberOrNull(median)},
                            {"feasible", feasible},
-                           {"best_so_far", Number(best_so_far)}});
+                           {"best_so_far", NumberOrNull(best_so_far)}});
     run.generation_ends.push_back(records->size());
     if (control.progress) {
       TuneProgress progress;

@@ -3,6 +3,7 @@
 #include "scaratune/cost.h"
 #include "scaratune/tuner.h"
 #include "scaratune/tuning_report.h"
+#include "scaratune/version.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -139,11 +140,11 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   FsyncDirectory(dir);
 }
 
-std::string VersionString() { return std::string(SCARATUNE_VERSION) + " (git " + SCARATUNE_GIT_REVISION + ")"; }
+std::string VersionString() { return std::string(Version()) + " (git " + GitRevision() + ")"; }
 
 json Provenance(const Study& study) {
-  return json{{"scaratune_version", SCARATUNE_VERSION},
-              {"git_revision", SCARATUNE_GIT_REVISION},
+  return json{{"scaratune_version", Version()},
+              {"git_revision", GitRevision()},
               {"spec_file", study.file},
               {"spec", study.source}};
 }

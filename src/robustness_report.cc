@@ -9,6 +9,7 @@
 
 #include "json_reader.h"
 #include "scaratune/cost.h"
+#include "scaratune/json_number.h"
 #include "scaratune/report.h"
 #include "scaratune/statistics.h"
 #include "spec_blocks.h"
@@ -19,7 +20,6 @@ using nlohmann::json;
 
 namespace {
 
-json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 json Optional(const std::optional<double>& v) { return v && std::isfinite(*v) ? json(*v) : json(nullptr); }
 
 // Every metric name: the per-joint ones, then control_energy.
@@ -49,8 +49,8 @@ std::vector<double> Values(const RobustnessRun& run, const std::string& metric, 
 json StatisticsJson(const std::vector<double>& values) {
   if (values.empty()) return nullptr;
   const SampleStatistics s = Summarize(values);
-  return json{{"count", s.count}, {"mean", Number(s.mean)}, {"std", Number(s.std)}, {"min", Number(s.min)},
-              {"p5", Number(s.p5)}, {"p50", Number(s.p50)}, {"p95", Number(s.p95)}, {"max", Number(s.max)}};
+  return json{{"count", s.count}, {"mean", NumberOrNull(s.mean)}, {"std", NumberOrNull(s.std)}, {"min", NumberOrNull(s.min)},
+              {"p5", NumberOrNull(s.p5)}, {"p50", NumberOrNull(s.p50)}, {"p95", NumberOrNull(s.p95)}, {"max", NumberOrNull(s.max)}};
 }
 
 // Fraction of samples whose run meets every constraint of the tuning block that names this run.

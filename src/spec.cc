@@ -1,6 +1,7 @@
 #include "scaratune/spec.h"
 
 #include "json_reader.h"
+#include "scaratune/json_number.h"
 #include "spec_blocks.h"
 #include "spec_optimizer.h"
 
@@ -643,7 +644,6 @@ Study LoadStudy(const std::string& path) { return ParseStudy(ReadJsonFile(path),
 
 namespace {
 json Optional(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
-json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 }  // namespace
 
 const char* ToString(ParameterScale scale) { return scale == ParameterScale::kLog ? "log" : "linear"; }
@@ -701,14 +701,14 @@ json ToJson(const JointMetrics& m) {
   j["rise_time"] = Optional(m.rise_time);
   j["settling_time"] = Optional(m.settling_time);
   j["overshoot"] = Optional(m.overshoot);
-  j["steady_state_error"] = Finite(m.steady_state_error);
-  j["max_abs_error"] = Finite(m.max_abs_error);
-  j["iae"] = Finite(m.iae);
-  j["ise"] = Finite(m.ise);
-  j["itae"] = Finite(m.itae);
-  j["peak_torque"] = Finite(m.peak_torque);
-  j["saturation_fraction"] = Finite(m.saturation_fraction);
-  j["torque_reversals"] = Finite(m.torque_reversals);
+  j["steady_state_error"] = NumberOrNull(m.steady_state_error);
+  j["max_abs_error"] = NumberOrNull(m.max_abs_error);
+  j["iae"] = NumberOrNull(m.iae);
+  j["ise"] = NumberOrNull(m.ise);
+  j["itae"] = NumberOrNull(m.itae);
+  j["peak_torque"] = NumberOrNull(m.peak_torque);
+  j["saturation_fraction"] = NumberOrNull(m.saturation_fraction);
+  j["torque_reversals"] = NumberOrNull(m.torque_reversals);
   if (m.iae_after) {
     j["peak_deviation"] = Optional(m.peak_deviation);
     j["recovery_time"] = Optional(m.recovery_time);
@@ -725,7 +725,7 @@ json ToJson(const RunMetrics& m) {
     }
   }
   json out = {{"joints", std::move(joints)}};
-  if (m.computed.Has("control_energy")) out["control_energy"] = Finite(m.control_energy);
+  if (m.computed.Has("control_energy")) out["control_energy"] = NumberOrNull(m.control_energy);
   return out;
 }
 

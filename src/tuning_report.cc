@@ -4,13 +4,13 @@
 #include <cstdio>
 #include <sstream>
 
+#include "scaratune/json_number.h"
+
 namespace scaratune {
 
 using nlohmann::json;
 
 namespace {
-
-json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 json RecordJson(const ParameterSpace& space, const EvaluationRecord& r) {
   json j = ToJson(r.result);
@@ -38,13 +38,13 @@ std::vector<double> BestCostSoFar(const std::vector<EvaluationRecord>& history) 
 
 json ToJson(const CostResult& c) {
   json terms = json::array();
-  for (double v : c.objective_terms) terms.push_back(Number(v));
+  for (double v : c.objective_terms) terms.push_back(NumberOrNull(v));
   json cons = json::array();
-  for (double v : c.constraint_values) cons.push_back(Number(v));
-  json j = {{"cost", Number(c.cost)}, {"objective_terms", terms}, {"constraints", cons}, {"feasible", c.feasible}};
+  for (double v : c.constraint_values) cons.push_back(NumberOrNull(v));
+  json j = {{"cost", NumberOrNull(c.cost)}, {"objective_terms", terms}, {"constraints", cons}, {"feasible", c.feasible}};
   if (!c.uncertain_values.empty()) {
     json values = json::array();
-    for (const std::optional<double>& v : c.uncertain_values) values.push_back(v ? Number(*v) : json(nullptr));
+    for (const std::optional<double>& v : c.uncertain_values) values.push_back(v ? NumberOrNull(*v) : json(nullptr));
     j["uncertain_values"] = values;
     j["failed_samples"] = c.failed_samples;
   }
@@ -90,7 +90,7 @@ json TuningResultJson(const Study& study, const TuningResult& result, const std:
   json history = json::array();
   for (std::size_t k = 0; k < result.history.size(); ++k) {
     const EvaluationRecord& r = result.history[k];
-    history.push_back({{"evaluation", r.evaluation}, {"cost", Number(r.result.cost)}, {"best_cost", Number(best[k])}});
+    history.push_back({{"evaluation", r.evaluation}, {"cost", NumberOrNull(r.result.cost)}, {"best_cost", NumberOrNull(best[k])}});
     if (r.result.failed) history.back()["failure"] = r.result.failure;
   }
   json out;
@@ -438,9 +438,9 @@ json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs
     j["status_b"] = ToString(p.b->result.status);
     json metrics = json::object();
     const auto entry = [](const std::optional<double>& va, const std::optional<double>& vb) {
-      json e = {{"a", va ? Number(*va) : json(nullptr)}, {"b", vb ? Number(*vb) : json(nullptr)}};
-      e["diff"] = (va && vb) ? Number(*vb - *va) : json(nullptr);
-      e["relative"] = (va && vb && *va != 0.0) ? Number((*vb - *va) / std::abs(*va)) : json(nullptr);
+      json e = {{"a", va ? NumberOrNull(*va) : json(nullptr)}, {"b", vb ? NumberOrNull(*vb) : json(nullptr)}};
+      e["diff"] = (va && vb) ? NumberOrNull(*vb - *va) : json(nullptr);
+      e["relative"] = (va && vb && *va != 0.0) ? NumberOrNull((*vb - *va) / std::abs(*va)) : json(nullptr);
       return e;
     };
     for (const char* name : JointMetricNames()) {

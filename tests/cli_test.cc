@@ -13,7 +13,7 @@
 
 #include "test_util.h"
 
-namespace {
+namespace cli_test {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -638,9 +638,6 @@ TEST_F(Cli, CsvEndsOnceAtAHorizonOnTheGrid) {
   }
 }
 
-}  // namespace
-
-namespace {
 
 // A run that fails is a status in summary.json, not an error of the program:
 // backstepping with a 10 ms zero-order hold and k2·T_s = 100 blows up (the
@@ -723,4 +720,4 @@ TEST_F(Cli, CsvTorqueIsSaturatedHeldAndWithoutDisturbance) {
   EXPECT_GT(changes, 0);  // the held command is updated at the sample instants
 }
 
-}  // namespace
+}  // namespace cli_test

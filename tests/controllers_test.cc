@@ -17,7 +17,7 @@
 #include "scaratune/simulator.h"
 
 namespace scaratune {
-namespace {
+namespace controllers_test {
 
 using LD = long double;
 
@@ -272,5 +272,5 @@ TEST(ControllersTest, ControllerTorqueDispatchesAndBlends) {
   }
 }
 
-}  // namespace
+}  // namespace controllers_test
 }  // namespace scaratune

@@ -14,7 +14,7 @@
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"
 
-namespace {
+namespace cost_test {
 
 using nlohmann::json;
 using namespace scaratune;
@@ -536,4 +536,4 @@ TEST(TuningSpec, CeresRejectsPointersToNonDifferentiableFields) {
   }
 }
 
-}  // namespace
+}  // namespace cost_test

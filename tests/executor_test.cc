@@ -19,7 +19,7 @@
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"
 
-namespace {
+namespace executor_test {
 
 using nlohmann::json;
 using namespace scaratune;
@@ -201,4 +201,4 @@ TEST(Evaluator, ComputesOnlyTheMetricsOfItsTerms) {
   EXPECT_FALSE(j.contains("control_energy"));
 }
 
-}  // namespace
+}  // namespace executor_test

@@ -17,7 +17,7 @@
 #include "scaratune/linear_solve.h"
 
 namespace scaratune {
-namespace {
+namespace integrator_test {
 
 // y' = −2 t y², y(0) = 1: y(t) = 1/(1 + t²). Nonlinear and non-autonomous, so the
 // stage times c_i and the nonlinear stage coupling both matter.
@@ -664,5 +664,5 @@ TEST(LinearSolveTest, FixedLuPivotsAndRejectsSingular) {
   EXPECT_FALSE(lu.Factor(inf));
 }
 
-}  // namespace
+}  // namespace integrator_test
 }  // namespace scaratune

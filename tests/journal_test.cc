@@ -20,7 +20,7 @@
 #include "test_util.h"
 
 namespace scaratune {
-namespace {
+namespace journal_test {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -345,5 +345,5 @@ TEST(StudyFingerprint, DiffersWithTheSpecAndTheCommand) {
   EXPECT_NE(StudyFingerprint("tune", a), StudyFingerprint("tune", c));
 }
 
-}  // namespace
+}  // namespace journal_test
 }  // namespace scaratune

@@ -26,7 +26,7 @@
 #include "scaratune/spec.h"
 
 namespace scaratune {
-namespace {
+namespace metrics_test {
 
 // ---------------------------------------------------------------------------
 // Analytic helpers.
@@ -638,7 +638,6 @@ TEST(MetricsApi, OptionsValidation) {
   EXPECT_FALSE(m.IsValid(&error));
 }
 
-}  // namespace
 // Each metric computed alone equals, bit for bit, its value among all of
 // them; the ones left out read as absent.
 TEST(MetricsApi, EveryMetricAloneEqualsItsValueAmongAll) {
@@ -670,10 +669,6 @@ TEST(MetricsApi, EveryMetricAloneEqualsItsValueAmongAll) {
   EXPECT_TRUE(MetricSet::All().IsAll());
 }
 
-}  // namespace scaratune
-
-namespace scaratune {
-namespace {
 
 // The golden study itself (studies/paper/methods_step.json, whose values the
 // README quotes): its backstepping run uses the exact model from rest on a unit
@@ -720,5 +715,5 @@ TEST(MetricsOnPaperStudy, BacksteppingStepMatchesTheLinearErrorDynamics) {
   }
 }
 
-}  // namespace
+}  // namespace metrics_test
 }  // namespace scaratune

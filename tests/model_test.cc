@@ -12,7 +12,7 @@
 #include "scaratune/model.h"
 
 namespace scaratune {
-namespace {
+namespace model_test {
 
 using Jet4 = ceres::Jet<double, 4>;
 
@@ -406,5 +406,5 @@ TEST(ModelTest, ConsistentPlantConservesEnergyPaperPlantDoesNot) {
   EXPECT_GT(worst_paper, 1.0);
 }
 
-}  // namespace
+}  // namespace model_test
 }  // namespace scaratune

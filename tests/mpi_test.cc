@@ -24,7 +24,7 @@
 #include "scaratune/cluster.h"
 #include "test_util.h"
 
-namespace {
+namespace mpi_test {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -230,4 +230,4 @@ TEST_F(Mpi, AKilledWorkerEndsTheJobAndTheStudyResumesUnderAnotherRankCount) {
   ExpectSameResults("plain", "killed");
 }
 
-}  // namespace
+}  // namespace mpi_test

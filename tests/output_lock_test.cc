@@ -18,7 +18,7 @@
 #include "scaratune/output_lock.h"
 #include "test_util.h"
 
-namespace {
+namespace output_lock_test {
 
 using nlohmann::json;
 using scaratune::OutputBusyError;
@@ -108,4 +108,4 @@ TEST_F(OutputLockTest, ASecondTuneOnARunningStudysFolderExits2AndChangesNothing)
       << "header + baseline + evaluations";
 }
 
-}  // namespace
+}  // namespace output_lock_test

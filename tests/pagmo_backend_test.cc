@@ -21,7 +21,7 @@
 #include "test_util.h"
 
 namespace scaratune {
-namespace {
+namespace pagmo_backend_test {
 
 using scaratune_test::GoldenMin;
 
@@ -185,5 +185,5 @@ TEST(PagmoCheck, RejectsWhatPagmoRejects) {
   EXPECT_NE(PagmoCheck(o, 3, 2, 0), "") << "sade on two objectives";
 }
 
-}  // namespace
+}  // namespace pagmo_backend_test
 }  // namespace scaratune

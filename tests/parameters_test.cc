@@ -15,7 +15,7 @@
 #include "scaratune/parameters.h"
 #include "scaratune/spec.h"
 
-namespace {
+namespace parameters_test {
 
 using nlohmann::json;
 using namespace scaratune;
@@ -241,4 +241,4 @@ TEST(ParameterSpace, WriteIntoKeepsWhatTheSourceGave) {
   EXPECT_EQ(back.scenarios[0].plant.inertia_scale, 1.25);  // scenarios inherit the study plant
 }
 
-}  // namespace
+}  // namespace parameters_test

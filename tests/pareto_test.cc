@@ -17,7 +17,7 @@
 #include "test_util.h"
 
 namespace scaratune {
-namespace {
+namespace pareto_test {
 
 bool Dom(const std::vector<double>& a, const std::vector<double>& b) {
   bool strictly = false;
@@ -327,5 +327,5 @@ TEST(ParetoStudy, ThreeObjectivesTakeTheEpsilonGrid) {
   }
 }
 
-}  // namespace
+}  // namespace pareto_test
 }  // namespace scaratune

@@ -12,7 +12,7 @@
 #include "scaratune/regress.h"
 
 namespace scaratune {
-namespace {
+namespace regress_test {
 
 using nlohmann::json;
 
@@ -159,5 +159,5 @@ TEST_F(RegressTest, BadFilesAreSpecErrorsWithPointers) {
   }
 }
 
-}  // namespace
+}  // namespace regress_test
 }  // namespace scaratune

@@ -12,7 +12,7 @@
 #include "scaratune/spec.h"
 
 namespace scaratune {
-namespace {
+namespace report_test {
 
 using nlohmann::json;
 
@@ -103,5 +103,5 @@ TEST(ReportWarnings, SaturationAndChatteringAboveTheThresholdsOnly) {
   EXPECT_EQ(ActivityWarnings(study, 0, 0, RunMetrics()), "");
 }
 
-}  // namespace
+}  // namespace report_test
 }  // namespace scaratune

@@ -30,7 +30,7 @@
 
 extern char** environ;
 
-namespace {
+namespace resume_test {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -512,4 +512,4 @@ TEST_F(Resume, CeresKilledOrInterruptedResumesToTheUninterruptedResults) {
   ExpectSameFiles(ref, stopped, json_files, text_files);
 }
 
-}  // namespace
+}  // namespace resume_test

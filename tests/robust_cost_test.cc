@@ -22,7 +22,7 @@
 #include "scaratune/statistics.h"
 #include "settled_error.h"
 
-namespace {
+namespace robust_cost_test {
 
 using nlohmann::json;
 using namespace scaratune;
@@ -348,4 +348,4 @@ TEST(RobustCostPareto, ObjectivesAreTheStatisticsOverTheSamples) {
   }
 }
 
-}  // namespace
+}  // namespace robust_cost_test

@@ -19,7 +19,7 @@
 #include "test_util.h"
 
 namespace scaratune {
-namespace {
+namespace robustness_test {
 
 using nlohmann::json;
 
@@ -187,5 +187,5 @@ TEST_F(RobustnessCli, BadInputExitsTwoNamingThePointer) {
   EXPECT_EQ(Run("simulate noisy.json --out out --threads x").code, 2);
 }
 
-}  // namespace
+}  // namespace robustness_test
 }  // namespace scaratune

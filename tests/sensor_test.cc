@@ -13,7 +13,7 @@
 #include "scaratune/spec.h"
 
 namespace scaratune {
-namespace {
+namespace sensor_test {
 
 using nlohmann::json;
 
@@ -227,5 +227,5 @@ TEST(SensorSpec, BadFieldsNameTheirPointer) {
   ExpectErrorAt(doc, p + "/bias");
 }
 
-}  // namespace
+}  // namespace sensor_test
 }  // namespace scaratune

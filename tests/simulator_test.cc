@@ -12,7 +12,7 @@
 #include "scaratune/simulator.h"
 
 namespace scaratune {
-namespace {
+namespace simulator_test {
 
 using Jet12 = ceres::Jet<double, 12>;
 
@@ -521,5 +521,5 @@ TEST(SimulatorTest, UnstableLoopEndsDivergedWithFiniteData) {
   for (const auto& seg : r2.solution.segments) EXPECT_TRUE(seg.coeff.allFinite());
 }
 
-}  // namespace
+}  // namespace simulator_test
 }  // namespace scaratune

@@ -8,7 +8,7 @@
 #include "scaratune/spec.h"
 #include "test_util.h"
 
-namespace {
+namespace spec_optimizer_test {
 
 using nlohmann::json;
 using namespace scaratune;
@@ -134,4 +134,4 @@ TEST_F(SpecPagmoCli, ValidateExitsTwoNamingThePointer) {
   }
 }
 
-}  // namespace
+}  // namespace spec_optimizer_test

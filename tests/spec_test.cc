@@ -19,7 +19,7 @@
 #include "test_util.h"
 
 namespace scaratune {
-namespace {
+namespace spec_test {
 
 using nlohmann::json;
 
@@ -737,11 +737,6 @@ TEST(SpecRoundTrip, ControllerToJsonParsesBack) {
   EXPECT_FALSE(second.controllers[1].params.beta.has_value());
 }
 
-}  // namespace
-}  // namespace scaratune
-
-namespace scaratune {
-namespace {
 
 // One rule per option: the spec reader accepts a value exactly when the
 // options struct's IsValid (which Simulate and ComputeMetrics check on entry)
@@ -911,5 +906,5 @@ TEST(SpecOptions, LibraryChecksOptionsOnEntry) {
   }
 }
 
-}  // namespace
+}  // namespace spec_test
 }  // namespace scaratune

@@ -22,7 +22,7 @@
 
 #include "test_util.h"
 
-namespace {
+namespace tune_cli_test {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -477,4 +477,4 @@ TEST_F(TuneCli, CompareOfABadStudyExitsTwoAndWritesNothing) {
   EXPECT_FALSE(fs::exists(dir_ + "/cmp"));
 }
 
-}  // namespace
+}  // namespace tune_cli_test

@@ -48,7 +48,7 @@
 #include "scaratune/tuner.h"
 #include "test_util.h"
 
-namespace {
+namespace tuner_test {
 
 using scaratune_test::GoldenMin;
 
@@ -678,4 +678,4 @@ TEST(TunerInvariants, BestIsTheLeastCostEvaluation) {
   EXPECT_TRUE(found || r.best.values == r.baseline.values);
 }
 
-}  // namespace
+}  // namespace tuner_test

@@ -15,7 +15,7 @@
 #include "scaratune/distributions.h"
 
 namespace scaratune {
-namespace {
+namespace uncertainty_test {
 
 using nlohmann::json;
 
@@ -180,5 +180,5 @@ TEST(UncertaintySpec, BadFieldsNameTheirPointer) {
   ExpectErrorAt(with([](json& d) { d["uncertainty"]["parameters"] = json::array(); }), "/uncertainty/parameters");
 }
 
-}  // namespace
+}  // namespace uncertainty_test
 }  // namespace scaratune
