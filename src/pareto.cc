@@ -172,6 +172,36 @@ void CheckParetoStudy(const Study& study) {
   if (!study.pareto) throw SpecError(study.file, "/pareto", "missing; pareto needs a \"pareto\" block");
 }
 
+BaselineComparison CompareWithFront(const std::vector<std::vector<double>>& front, const std::vector<double>& baseline,
+                                    const std::vector<double>& range) {
+  BaselineComparison c;
+  const std::size_t m = baseline.size();
+  c.epsilon = std::numeric_limits<double>::infinity();
+  for (const auto& p : front) {
+    if (Dominates(p, baseline)) c.dominated = true;
+    double worst = -std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < m; ++k) worst = std::max(worst, (p[k] - baseline[k]) / range[k]);
+    c.epsilon = std::min(c.epsilon, worst);
+  }
+  if (!std::isfinite(c.epsilon)) c.epsilon = 0.0;
+  double best_min = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < front.size(); ++i) {
+    if (!Dominates(front[i], baseline)) continue;
+    std::vector<double> rel(m);
+    double mn = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < m; ++k) {
+      rel[k] = baseline[k] != 0.0 ? (baseline[k] - front[i][k]) / std::abs(baseline[k]) : 0.0;
+      mn = std::min(mn, rel[k]);
+    }
+    if (mn > best_min) {
+      best_min = mn;
+      c.dominating_point = static_cast<long>(i);
+      c.relative_improvement = rel;
+    }
+  }
+  return c;
+}
+
 ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   const auto start = std::chrono::steady_clock::now();
   const ParetoOptions& pareto = *study.pareto;
@@ -335,29 +365,12 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   result.knee = KneeIndex(f);
   result.evaluations = static_cast<long>(records.size());
   result.failures = CountFailures(records);
-  result.baseline_epsilon = std::numeric_limits<double>::infinity();
-  for (const auto& p : f) {
-    if (result.baseline.result.failed) break;
-    if (Dominates(p, base)) result.baseline_dominated = true;
-    double worst = -std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < m; ++k) worst = std::max(worst, (p[k] - base[k]) / range[k]);
-    result.baseline_epsilon = std::min(result.baseline_epsilon, worst);
-  }
-  if (!std::isfinite(result.baseline_epsilon)) result.baseline_epsilon = 0.0;
-  double best_min = -std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < f.size() && !result.baseline.result.failed; ++i) {
-    if (!Dominates(f[i], base)) continue;
-    std::vector<double> rel(m);
-    double mn = std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < m; ++k) {
-      rel[k] = base[k] != 0.0 ? (base[k] - f[i][k]) / std::abs(base[k]) : 0.0;
-      mn = std::min(mn, rel[k]);
-    }
-    if (mn > best_min) {
-      best_min = mn;
-      result.dominating_point = static_cast<long>(i);
-      result.relative_improvement = rel;
-    }
+  if (!result.baseline.result.failed) {
+    const BaselineComparison c = CompareWithFront(f, base, range);
+    result.baseline_dominated = c.dominated;
+    result.baseline_epsilon = c.epsilon;
+    result.dominating_point = c.dominating_point;
+    result.relative_improvement = c.relative_improvement;
   }
   if (interrupted()) result.status = "interrupted";
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -105,7 +105,7 @@ long AllocationsInAdvance(const ControllerParams<T>& controller, const ScenarioO
   {
     Counting counting;
     for (std::size_t b = 0; b + 1 < breaks.size(); ++b) {
-      modes[b].t1 = controller.t1;
+      modes[b].t1 = T(controller.t1);
       loop.SetMode(&modes[b]);
       const AdvanceResult r = integrator.Advance(loop, breaks[b], breaks[b + 1], static_cast<int>(b), &x, &solution,
                                                  &stats);

@@ -128,6 +128,61 @@ TEST(ParetoReference, DerivedPointFollowsItsFormula) {
   EXPECT_GT(Hypervolume({{2.0, -3.0}}, flat), 0.0);
 }
 
+// summary.json's baseline fields against hand-computed values on the front
+// (1, 4), (2, 2), (4, 1) with ranges (3, 3).
+TEST(ParetoBaseline, ComparisonFollowsItsDefinitions) {
+  const std::vector<std::vector<double>> front{{1.0, 4.0}, {2.0, 2.0}, {4.0, 1.0}};
+  const std::vector<double> range{3.0, 3.0};
+  // (3, 3): only (2, 2) dominates it; ε = min over points of max_k (f_k − b_k)/3
+  // = min(1/3, −1/3, 1/3).
+  BaselineComparison c = CompareWithFront(front, {3.0, 3.0}, range);
+  EXPECT_TRUE(c.dominated);
+  EXPECT_DOUBLE_EQ(c.epsilon, -1.0 / 3.0);
+  EXPECT_EQ(c.dominating_point, 1);
+  ASSERT_EQ(c.relative_improvement.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.relative_improvement[0], 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(c.relative_improvement[1], 1.0 / 3.0);
+  // (5, 5): every point dominates; the smallest relative improvements are 0.2, 0.6
+  // and 0.2, so (2, 2) with (0.6, 0.6); ε = min(−1/3, −1, −1/3).
+  c = CompareWithFront(front, {5.0, 5.0}, range);
+  EXPECT_TRUE(c.dominated);
+  EXPECT_DOUBLE_EQ(c.epsilon, -1.0);
+  EXPECT_EQ(c.dominating_point, 1);
+  ASSERT_EQ(c.relative_improvement.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.relative_improvement[0], 0.6);
+  EXPECT_DOUBLE_EQ(c.relative_improvement[1], 0.6);
+  // (6, 1.5): (4, 1) improves it by (1/3, 1/3), (2, 2) and (1, 4) do not dominate
+  // it; ε = min(5/6, 1/6, −1/6).
+  c = CompareWithFront(front, {6.0, 1.5}, range);
+  EXPECT_TRUE(c.dominated);
+  EXPECT_EQ(c.dominating_point, 2);
+  ASSERT_EQ(c.relative_improvement.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.relative_improvement[0], 2.0 / 6.0);
+  EXPECT_DOUBLE_EQ(c.relative_improvement[1], 0.5 / 1.5);
+  EXPECT_DOUBLE_EQ(c.epsilon, -0.5 / 3.0);
+  // (1.5, 3): no point dominates it; ε = min(1/3, 1/6, 5/6) > 0 is how far the
+  // front stays from covering it.
+  c = CompareWithFront(front, {1.5, 3.0}, range);
+  EXPECT_FALSE(c.dominated);
+  EXPECT_DOUBLE_EQ(c.epsilon, 0.5 / 3.0);
+  EXPECT_EQ(c.dominating_point, -1);
+  EXPECT_TRUE(c.relative_improvement.empty());
+  // A front point itself is not dominated by it (ε = 0), and an objective that is
+  // 0 at the baseline has relative improvement 0.
+  c = CompareWithFront(front, {2.0, 2.0}, range);
+  EXPECT_FALSE(c.dominated);
+  EXPECT_DOUBLE_EQ(c.epsilon, 0.0);
+  c = CompareWithFront({{-1.0, 1.0}}, {0.0, 2.0}, range);
+  EXPECT_EQ(c.dominating_point, 0);
+  ASSERT_EQ(c.relative_improvement.size(), 2u);
+  EXPECT_EQ(c.relative_improvement[0], 0.0);
+  EXPECT_DOUBLE_EQ(c.relative_improvement[1], 0.5);
+  // An empty front: not dominated, ε = 0.
+  c = CompareWithFront({}, {1.0, 1.0}, range);
+  EXPECT_FALSE(c.dominated);
+  EXPECT_EQ(c.epsilon, 0.0);
+}
+
 TEST(ParetoKnee, IsTheNormalisedClosestToIdeal) {
   // Normalised to [0, 1]: (0,1), (0.2,0.2), (1,0) → the middle point.
   EXPECT_EQ(KneeIndex({{0.0, 10.0}, {2.0, 2.0}, {10.0, 0.0}}), 1u);

@@ -198,59 +198,58 @@ TEST(SimulatorTest, JetDerivativesMatchCentralDifferences) {
   }
 }
 
-// All 12 parameters against central differences on a plant beyond the exact,
-// frictionless one: a mismatched inertia with viscous and Coulomb friction and
-// a disturbance. Every state component at t_probe.
-// Tolerance: 1e-3·|fd| (truncation (δ/p)² = 1e-8, as above) plus the
-// integration noise of a difference quotient, 10·(atol + rtol·|x|)/δ.
-// (A torque limit and β make the derivative undefined where the clamp or the
-// re-trigger switches; they, and the zero-order hold, are not covered here.)
+// Every state component at t_probe against central differences in each of the
+// 12 parameters. Tolerance: relative·|fd| (1e-3 bounds the truncation (δ/p)² = 1e-8,
+// as above) plus the integration noise of a difference quotient, 10·(atol + rtol·|x|)/δ.
+// Returns how many parameters move the state at t_probe beyond that noise.
+int ExpectJetDerivativesOfAllParameters(const ControllerParams<double>& c, const ScenarioOptions& scenario,
+                                        const SimulationOptions& options, double t_probe, double relative = 1e-3) {
+  const SimulationResult<Jet12> j = Simulate<Jet12>(ModelType::kPaper, Lift(c), scenario, options);
+  EXPECT_EQ(j.status, SolverStatus::kOk) << j.message;
+  if (j.status != SolverStatus::kOk) return 0;
+  const Vec4<Jet12> xj = j.solution.Evaluate(t_probe);
+  int dependent = 0;
+  for (int index = 0; index < 12; ++index) {
+    ControllerParams<double> plus = c, minus = c;
+    const auto field = [index](ControllerParams<double>* p) -> double* {
+      if (index < 2) return &p->backstepping.k1(index);
+      if (index < 4) return &p->backstepping.k2(index - 2);
+      if (index < 6) return &p->pch.KP(index - 4);
+      if (index < 8) return &p->pch.KD(index - 6);
+      if (index < 11) return &p->pch.a(index - 8);
+      return &p->T_C;
+    };
+    const double value = *field(&plus);
+    const double delta = 1e-4 * std::abs(value);
+    *field(&plus) = value + delta;
+    *field(&minus) = value - delta;
+    const SimulationResult<double> rp = Simulate<double>(ModelType::kPaper, plus, scenario, options);
+    const SimulationResult<double> rm = Simulate<double>(ModelType::kPaper, minus, scenario, options);
+    EXPECT_EQ(rp.status, SolverStatus::kOk);
+    EXPECT_EQ(rm.status, SolverStatus::kOk);
+    const Vec4<double> xp = rp.solution.Evaluate(t_probe), xm = rm.solution.Evaluate(t_probe);
+    bool depends = false;
+    for (int k = 0; k < 4; ++k) {
+      const double fd = (xp(k) - xm(k)) / (2.0 * delta);
+      const double noise = 10.0 * (options.integrator.atol + options.integrator.rtol * std::abs(xj(k).a)) / delta;
+      EXPECT_NEAR(xj(k).v(index), fd, relative * std::abs(fd) + noise) << "parameter " << index << ", state " << k;
+      depends = depends || std::abs(fd) > 100.0 * noise;
+    }
+    dependent += depends;
+  }
+  return dependent;
+}
+
+// A plant beyond the exact, frictionless one: a mismatched inertia with viscous
+// and Coulomb friction and a disturbance.
 TEST(SimulatorTest, JetDerivativesOfAllParametersOnRealisticPlants) {
   ScenarioOptions mismatch;
   mismatch.plant.inertia_scale = 1.3;
   mismatch.plant.viscous_friction = {0.02, 0.01};
   mismatch.plant.coulomb_friction = {0.05, 0.02};
   mismatch.disturbances.push_back(Disturbance{0, 0.1, 0.2, 0.3});
-  const SimulationOptions options = TightOptions(0.5);
-  const double t_probe = 0.3;
-  const ControllerParams<double> c = ModerateHybrid();
-  {
-    const ScenarioOptions& scenario = mismatch;
-    const SimulationResult<Jet12> j = Simulate<Jet12>(ModelType::kPaper, Lift(c), scenario, options);
-    ASSERT_EQ(j.status, SolverStatus::kOk) << j.message;
-    const Vec4<Jet12> xj = j.solution.Evaluate(t_probe);
-    int dependent = 0;
-    for (int index = 0; index < 12; ++index) {
-      ControllerParams<double> plus = c, minus = c;
-      const auto field = [index](ControllerParams<double>* p) -> double* {
-        if (index < 2) return &p->backstepping.k1(index);
-        if (index < 4) return &p->backstepping.k2(index - 2);
-        if (index < 6) return &p->pch.KP(index - 4);
-        if (index < 8) return &p->pch.KD(index - 6);
-        if (index < 11) return &p->pch.a(index - 8);
-        return &p->T_C;
-      };
-      const double value = *field(&plus);
-      const double delta = 1e-4 * std::abs(value);
-      *field(&plus) = value + delta;
-      *field(&minus) = value - delta;
-      const SimulationResult<double> rp = Simulate<double>(ModelType::kPaper, plus, scenario, options);
-      const SimulationResult<double> rm = Simulate<double>(ModelType::kPaper, minus, scenario, options);
-      ASSERT_EQ(rp.status, SolverStatus::kOk);
-      ASSERT_EQ(rm.status, SolverStatus::kOk);
-      const Vec4<double> xp = rp.solution.Evaluate(t_probe), xm = rm.solution.Evaluate(t_probe);
-      bool depends = false;
-      for (int k = 0; k < 4; ++k) {
-        const double fd = (xp(k) - xm(k)) / (2.0 * delta);
-        const double noise =
-            10.0 * (options.integrator.atol + options.integrator.rtol * std::abs(xj(k).a)) / delta;
-        EXPECT_NEAR(xj(k).v(index), fd, 1e-3 * std::abs(fd) + noise) << "parameter " << index << ", state " << k;
-        depends = depends || std::abs(fd) > 100.0 * noise;
-      }
-      dependent += depends;
-    }
-    EXPECT_GE(dependent, 10) << "most parameters move the state at t = 0.3 s";
-  }
+  EXPECT_GE(ExpectJetDerivativesOfAllParameters(ModerateHybrid(), mismatch, TightOptions(0.5), 0.3), 10)
+      << "most parameters move the state at t = 0.3 s";
 }
 
 // ---------------------------------------------------------------------------
@@ -332,6 +331,35 @@ ControllerParams<double> ModerateHybridForHold() {
   c.pch.a << 0.07, 0.03, 0.03;
   c.t1 = 0.0105;  // between two sample instants
   return c;
+}
+
+// The sample instants do not move with the gains, and between them the torque
+// is the one held from the last instant: the state stays differentiable in every
+// gain, through the held torque's derivative parts.
+TEST(SimulatorTest, JetDerivativesUnderZeroOrderHold) {
+  ScenarioOptions scenario;
+  scenario.actuator.sample_time = 1e-3;
+  EXPECT_GE(ExpectJetDerivativesOfAllParameters(ModerateHybridForHold(), scenario, TightOptions(0.3), 0.2), 10);
+}
+
+// The clamp is continuous, so x(t) is differentiable in the gains while a joint
+// enters and leaves saturation (the derivative of the clamp switches between the
+// controller's and zero); both joints saturate for part of the run here. The
+// switches are not located: a step that crosses one has sensitivities with an
+// error of first order in its length, which the step control (on values) does
+// not see. Measured on q1(0.3)'s derivative in k2[1] against the limit of central
+// differences (which agree to 3e-10 over δ = 1e-3..1e-5 of k2 at rtol 1e-12): 3.3 %
+// at rtol 1e-8, 0.06 % at 1e-10 (where the quotients at δ = 1e-4 are off by 0.3 %
+// themselves), 0.03 % at 1e-12; over all 12 parameters and 4 states at 1e-12 the
+// largest is 0.14 % (k2[1], q2), hence rtol 1e-12 and 5e-3 relative here. A clamp
+// whose Jet let the derivative through would be off by O(1) once saturated.
+TEST(SimulatorTest, JetDerivativesUnderATorqueLimit) {
+  ScenarioOptions scenario;
+  scenario.actuator.torque_limit = std::array<double, 2>{3.0, 1.0};
+  SimulationOptions options = TightOptions(0.5);
+  options.integrator.rtol = 1e-12;
+  options.integrator.atol = 1e-14;
+  EXPECT_GE(ExpectJetDerivativesOfAllParameters(ModerateHybrid(), scenario, options, 0.3, 5e-3), 10);
 }
 
 TEST(SimulatorTest, ZeroOrderHoldIsPiecewiseConstantAndMatchesSampledDataLoop) {
@@ -479,6 +507,35 @@ TEST(SimulatorTest, BetaRetriggerRestartsBlendAtCrossing) {
   // width of one step of the error, quantised at 2.2e-16 rad, at de/dt ~ 7e-3 rad/s
   // (≈ 3e-14 s).
   EXPECT_NEAR(t_cross, hi, 1e-12);
+}
+
+// Across a β re-trigger the state at a later time depends on the gains also
+// through the re-trigger time t_e(p) (simulator.h: the blend restarts at t_e,
+// the sensitivities jump there). The step settles to max|e| ~ 3e-4 by 0.5 s; a
+// 0.5 N·m pulse on joint 1 (0.6–0.7 s) lifts it to ~0.04 and back through β, set
+// halfway between its level before the pulse and its peak (on the run without β).
+TEST(SimulatorTest, JetDerivativesAcrossABetaRetrigger) {
+  ControllerParams<double> c = ModerateHybridForHold();
+  ScenarioOptions scenario;
+  scenario.disturbances.push_back(Disturbance{0, 0.6, 0.7, 0.5});
+  const SimulationOptions options = TightOptions(1.0);
+  const SimulationResult<double> plain = Simulate<double>(ModelType::kPaper, c, scenario, options);
+  ASSERT_EQ(plain.status, SolverStatus::kOk);
+  ControllerParams<double> zero_beta = c;
+  zero_beta.beta = 0.0;  // BetaEvent is then max|e|
+  const ClosedLoop<double> loop(ModelType::kPaper, zero_beta, scenario);
+  const auto max_error = [&](double t) { return loop.BetaEvent(t, plain.solution.Evaluate(t)); };
+  double before = 0.0, peak = 0.0;
+  for (double t = 0.5; t < 0.6; t += 1e-3) before = std::max(before, max_error(t));
+  for (double t = 0.6; t < 0.8; t += 1e-3) peak = std::max(peak, max_error(t));
+  ASSERT_GT(peak, 2.0 * before) << "the pulse must lift max|e| well above its level before";
+  c.beta = 0.5 * (before + peak);
+  const SimulationResult<double> r = Simulate<double>(ModelType::kPaper, c, scenario, options);
+  ASSERT_EQ(r.status, SolverStatus::kOk);
+  ASSERT_EQ(r.blend_starts.size(), 2u);
+  EXPECT_GT(r.blend_starts[1], 0.6);
+  EXPECT_LT(r.blend_starts[1], 0.8);
+  EXPECT_GE(ExpectJetDerivativesOfAllParameters(c, scenario, options, 0.9), 10);
 }
 
 // ---------------------------------------------------------------------------

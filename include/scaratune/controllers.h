@@ -115,11 +115,13 @@ Vec2<T> PchTorque(ModelType model, const PchGains<T>& g, const ControllerInput<T
   return PchTorque<T>(EvaluateModel(model, in.q, in.dq), g, in);
 }
 
-// Coordination weight c_BS(t) of paper Eq. (25); c_PCH = 1 − c_BS.
-template <typename T>
-T BacksteppingWeight(const T& T_C, double t, double t1) {
+// Coordination weight c_BS(t) of paper Eq. (25); c_PCH = 1 − c_BS. The blend
+// start t1 is a Jet (of the gains' scalar) after a β re-trigger, whose time
+// moves with the gains (simulator.h).
+template <typename T, typename S = double>
+T BacksteppingWeight(const T& T_C, double t, const S& t1) {
   using std::exp;
-  if (t < t1) return T(1.0);
+  if (t < Value(t1)) return T(1.0);
   return exp(-(t - t1) / T_C);
 }
 
@@ -127,8 +129,8 @@ T BacksteppingWeight(const T& T_C, double t, double t1) {
 // Eq. (25), possibly re-triggered by β).
 // `terms` = EvaluateModel(model, in.q, in.dq) of the controller's model; the
 // scalars as for BacksteppingTorque.
-template <typename T, typename G>
-Vec2<Promoted<T, G>> ControllerTorque(const ModelTerms<T>& terms, const ControllerParams<G>& c, double t, double t1,
+template <typename T, typename G, typename S = double>
+Vec2<Promoted<T, G>> ControllerTorque(const ModelTerms<T>& terms, const ControllerParams<G>& c, double t, const S& t1,
                                       const ControllerInput<T>& in) {
   switch (c.type) {
     case ControllerType::kBackstepping:
@@ -139,13 +141,13 @@ Vec2<Promoted<T, G>> ControllerTorque(const ModelTerms<T>& terms, const Controll
       break;
   }
   // paper Eq. (26); before t1 the PCH term has zero weight and is not evaluated.
-  if (t < t1) return BacksteppingTorque(terms, c.backstepping, in);
+  if (t < Value(t1)) return BacksteppingTorque(terms, c.backstepping, in);
   const G c_bs = BacksteppingWeight(c.T_C, t, t1);
   return c_bs * BacksteppingTorque(terms, c.backstepping, in) + (G(1.0) - c_bs) * PchTorque(terms, c.pch, in);
 }
 
-template <typename T>
-Vec2<T> ControllerTorque(ModelType model, const ControllerParams<T>& c, double t, double t1,
+template <typename T, typename S = double>
+Vec2<T> ControllerTorque(ModelType model, const ControllerParams<T>& c, double t, const S& t1,
                          const ControllerInput<T>& in) {
   return ControllerTorque<T>(EvaluateModel(model, in.q, in.dq), c, t, t1, in);
 }

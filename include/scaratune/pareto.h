@@ -72,6 +72,18 @@ struct ParetoResult {
   std::string status = "complete";
 };
 
+// How a baseline point stands against a front (objectives minimised, range_k > 0):
+// the fields of ParetoResult of the same names (baseline_dominated, baseline_epsilon,
+// dominating_point, relative_improvement); epsilon is 0 for an empty front.
+struct BaselineComparison {
+  bool dominated = false;
+  double epsilon = 0.0;
+  long dominating_point = -1;
+  std::vector<double> relative_improvement;
+};
+BaselineComparison CompareWithFront(const std::vector<std::vector<double>>& front, const std::vector<double>& baseline,
+                                    const std::vector<double>& range);
+
 ParetoResult RunPareto(const Study& study, const TuneControl& control = TuneControl());
 
 // Throws SpecError at /pareto unless the study has a "pareto" block.

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "scaratune/actuator.h"
@@ -47,7 +48,7 @@ struct SimulationOptions {
 // State of the hybrid system that is constant between events.
 template <typename T>
 struct DiscreteState {
-  double t1 = 0.0;             // blend start in force
+  T t1 = T(0.0);               // blend start in force; a Jet's parts are dt1/dp (β re-trigger)
   bool holding = false;        // zero-order hold active
   Vec2<T> held_tau = Vec2<T>::Zero();
   Eigen::Vector2d disturbance = Eigen::Vector2d::Zero();  // N·m
@@ -97,7 +98,7 @@ class ClosedLoop {
   void SetMode(const DiscreteState<T>* mode) { mode_ = mode; }
 
   // Controller output after saturation (before the hold).
-  Vec2<T> SaturatedControl(double t, const Vec4<T>& x, double t1) const {
+  Vec2<T> SaturatedControl(double t, const Vec4<T>& x, const T& t1) const {
     ControllerInput<T> in;
     in.q = x.template head<2>();
     in.dq = x.template tail<2>();
@@ -112,28 +113,30 @@ class ClosedLoop {
   }
 
   // dx/dt in the mode set by SetMode.
-  void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const { Rhs<T>(controller_, mode_->held_tau, t, x, dx); }
+  void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const {
+    Rhs<T>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
+  }
 
   // dx/dt with the state held at values x: its derivative parts are ∂f/∂p,
   // the derivatives through the gains and the held torque only (for a Jet T;
   // the integrator's forward sensitivities). The state's own terms (sin q2,
   // the model, friction) are evaluated in double.
   void ParameterDerivative(double t, const Vec4<double>& x, Vec4<T>* dx) const {
-    Rhs<double>(controller_, mode_->held_tau, t, x, dx);
+    Rhs<double>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
   }
 
   // The same on values only (gains and held torque without derivative parts):
   // for T = double exactly Derivative; the integrator solves its stage
   // equations with it and carries derivative parts separately.
   void ValueDerivative(double t, const Vec4<double>& x, Vec4<double>* dx) const {
-    Rhs<double>(values_, HeldValues<double>(), t, x, dx);
+    Rhs<double>(values_, HeldValues<double>(), Value(mode_->t1), t, x, dx);
   }
 
   // ∂(dx/dt)/∂x on values, by forward-mode differentiation (ceres::Jet<double, 4>).
   void ValueJacobian(double t, const Vec4<double>& x, Eigen::Matrix4d* jac) const {
     Vec4<Jet4> xj, dj;
     for (int i = 0; i < 4; ++i) xj(i) = Jet4(x(i), i);
-    Rhs<Jet4>(jet_gains_, HeldValues<Jet4>(), t, xj, &dj);
+    Rhs<Jet4>(jet_gains_, HeldValues<Jet4>(), Jet4(Value(mode_->t1)), t, xj, &dj);
     for (int i = 0; i < 4; ++i) jac->row(i) = dj(i).v.transpose();
   }
 
@@ -142,6 +145,19 @@ class ClosedLoop {
     const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
     const double e = std::max(std::abs(Value(x(0)) - ref.qd(0)), std::abs(Value(x(1)) - ref.qd(1)));
     return e - *controller_.beta;
+  }
+
+  // The time of a β re-trigger found at t on the dense output, as the blend
+  // start that follows it: the value t, and for a Jet the derivative parts
+  // dt_e/dp = −(∂g/∂x · ∂x/∂p)/ġ of the implicit-function rule on BetaEvent's
+  // g = |q_j − qd_j| − β (j the joint at the maximum), ġ = sign(e_j)(dq_j − dqd_j).
+  T BetaEventTime(double t, const Vec4<T>& x) const {
+    if constexpr (std::is_same_v<T, double>) return t;
+    const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+    const int j = std::abs(Value(x(0)) - ref.qd(0)) >= std::abs(Value(x(1)) - ref.qd(1)) ? 0 : 1;
+    const T e = x(j) - T(ref.qd(j));
+    const double e_rate = Value(x(2 + j)) - ref.dqd(j);
+    return T(t) - (e - T(Value(e))) / e_rate;
   }
 
   const ControllerParams<T>& controller() const { return controller_; }
@@ -155,10 +171,10 @@ class ClosedLoop {
     return held;
   }
 
-  // The right-hand side for a state of scalar X and gains (and held torque) of
-  // scalar G; dx has the promoted scalar (G when X is double).
+  // The right-hand side for a state of scalar X and gains (and held torque and
+  // blend start) of scalar G; dx has the promoted scalar (G when X is double).
   template <typename X, typename G>
-  void Rhs(const ControllerParams<G>& gains, const Vec2<G>& held, double t, const Vec4<X>& x,
+  void Rhs(const ControllerParams<G>& gains, const Vec2<G>& held, const G& t1, double t, const Vec4<X>& x,
            Vec4<Promoted<X, G>>* dx) const {
     using std::cos;
     using std::sin;
@@ -179,7 +195,7 @@ class ClosedLoop {
       const ModelTerms<X> terms = controller_model_ == scenario_.plant.model
                                       ? plant_terms
                                       : EvaluateModelAt<X>(controller_model_, s2, c2, dq);
-      tau = Saturate(scenario_.actuator, ControllerTorque<X>(terms, gains, t, mode_->t1, in));
+      tau = Saturate(scenario_.actuator, ControllerTorque<X>(terms, gains, t, t1, in));
     }
     tau += mode_->disturbance.template cast<R>();
     dx->template head<2>() = dq.template cast<R>();
@@ -216,7 +232,7 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
   Vec4<T> x;
   for (int i = 0; i < 4; ++i) x(i) = T(scenario.initial_state[i]);
   DiscreteState<T> mode;
-  mode.t1 = controller.t1;
+  mode.t1 = T(controller.t1);
   result->blend_starts.push_back(controller.t1);
   result->modes.reserve(breaks.size() + 8);
   result->solution.segments.reserve(kReservedSegments);
@@ -255,7 +271,22 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
       }
       if (!adv.event) break;
       t = adv.t;
-      mode.t1 = t;  // β re-trigger: the blend clock restarts
+      // β re-trigger: the blend clock restarts at t_e, which moves with the gains.
+      // The state is continuous there, its sensitivities jump by (f₋ − f₊)·dt_e/dp
+      // (the jump condition of a state event: Hiskens & Pai, "Trajectory sensitivity
+      // analysis of hybrid systems", IEEE TCAS-I 47(2), 2000).
+      const T t_e = loop.BetaEventTime(t, x);
+      if constexpr (!std::is_same_v<T, double>) {
+        Vec4<T> f_before, f_after;
+        loop.Derivative(t, x, &f_before);
+        DiscreteState<T> after = mode;
+        after.t1 = t_e;
+        loop.SetMode(&after);
+        loop.Derivative(t, x, &f_after);
+        const T dt_e = t_e - T(t);  // value 0, derivative parts dt_e/dp
+        for (int i = 0; i < 4; ++i) x(i) += (Value(f_before(i)) - Value(f_after(i))) * dt_e;
+      }
+      mode.t1 = t_e;
       result->blend_starts.push_back(t);
     }
   }
