@@ -186,6 +186,19 @@ TEST(ParetoBaseline, ComparisonFollowsItsDefinitions) {
 TEST(ParetoKnee, IsTheNormalisedClosestToIdeal) {
   // Normalised to [0, 1]: (0,1), (0.2,0.2), (1,0) → the middle point.
   EXPECT_EQ(KneeIndex({{0.0, 10.0}, {2.0, 2.0}, {10.0, 0.0}}), 1u);
+  // Ranges 3 and 1000: normalised (0, 1), (1/3, 0.4), (1, 0), squared distances
+  // 1, 0.271, 1; the raw distances (1000, 400, 3) would pick the last point.
+  EXPECT_EQ(KneeIndex({{0.0, 1000.0}, {1.0, 400.0}, {3.0, 0.0}}), 1u);
+  // Not symmetric: 1, 0.26, 0.3625, 1.
+  EXPECT_EQ(KneeIndex({{0.0, 1.0}, {0.1, 0.5}, {0.6, 0.05}, {1.0, 0.0}}), 1u);
+  // Three objectives: 1, 1, 1, 0.48.
+  EXPECT_EQ(KneeIndex({{0.0, 0.0, 1.0}, {1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.4, 0.4, 0.4}}), 3u);
+  // An objective of zero range adds nothing: 1, 1, 0.18.
+  EXPECT_EQ(KneeIndex({{0.0, 1.0, 5.0}, {1.0, 0.0, 5.0}, {0.3, 0.3, 5.0}}), 2u);
+  // A tie keeps the first; one point, or none, gives index 0.
+  EXPECT_EQ(KneeIndex({{1.0, 0.0}, {0.0, 1.0}}), 0u);
+  EXPECT_EQ(KneeIndex({{2.0, 3.0}}), 0u);
+  EXPECT_EQ(KneeIndex({}), 0u);
 }
 
 // Backstepping with an exact model, step on joint 2 only: e1' = −k1 e1 + e2,
