@@ -238,7 +238,8 @@ if(SCARATUNE_BUILD_TESTS)
     # objects define, and the test objects come first on the link line: the library,
     # whole, goes before them, so that every test runs the library's optimised copies
     # of the simulator's templates, not the -O0/-O1 ones that some test instantiated
-    # (with them, ParetoStudy.ThreeObjectivesTakeTheEpsilonGrid took 4x as long).
+    # (with them, ParetoStudy.ThreeObjectivesTakeTheEpsilonGrid took 7x as long under
+    # the sanitizers).
     target_link_options(${name} PRIVATE "LINKER:--whole-archive" "$<TARGET_FILE:scaratune>" "LINKER:--no-whole-archive")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
   endfunction()

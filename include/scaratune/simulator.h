@@ -117,10 +117,10 @@ class ClosedLoop {
     Rhs<T>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
   }
 
-  // dx/dt with the state held at values x: its derivative parts are ∂f/∂p,
-  // the derivatives through the gains and the held torque only (for a Jet T;
-  // the integrator's forward sensitivities). The state's own terms (sin q2,
-  // the model, friction) are evaluated in double.
+  // dx/dt with the state held at values x: its derivative parts are ∂f/∂p, the
+  // derivatives through the gains, the held torque and the blend start only (for
+  // a Jet T; the integrator's forward sensitivities). The state's own terms
+  // (sin q2, the model, friction) are evaluated in double.
   void ParameterDerivative(double t, const Vec4<double>& x, Vec4<T>* dx) const {
     Rhs<double>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
   }
