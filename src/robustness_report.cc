@@ -20,8 +20,6 @@ using nlohmann::json;
 
 namespace {
 
-json Optional(const std::optional<double>& v) { return v && std::isfinite(*v) ? json(*v) : json(nullptr); }
-
 // Every metric name: the per-joint ones, then control_energy.
 std::vector<std::string> MetricNames() {
   std::vector<std::string> names(JointMetricNames().begin(), JointMetricNames().end());
@@ -97,7 +95,7 @@ json SensitivityJson(const SampleSet& samples, const RobustnessRun& run) {
         for (const auto& row : x) xk.push_back(row[k]);
         json e = {{"parameter", samples.parameters()[k].path}, {"metric", metric},
                   {"joint", Joints(metric) == 1 ? json(nullptr) : json(j + 1)},
-                  {"spearman", Optional(Spearman(xk, y))}, {"src", Optional(src[k])}};
+                  {"spearman", NumberOrNull(Spearman(xk, y))}, {"src", NumberOrNull(src[k])}};
         out.push_back(e);
       }
     }

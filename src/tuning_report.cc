@@ -44,7 +44,7 @@ json ToJson(const CostResult& c) {
   json j = {{"cost", NumberOrNull(c.cost)}, {"objective_terms", terms}, {"constraints", cons}, {"feasible", c.feasible}};
   if (!c.uncertain_values.empty()) {
     json values = json::array();
-    for (const std::optional<double>& v : c.uncertain_values) values.push_back(v ? NumberOrNull(*v) : json(nullptr));
+    for (const std::optional<double>& v : c.uncertain_values) values.push_back(NumberOrNull(v));
     j["uncertain_values"] = values;
     j["failed_samples"] = c.failed_samples;
   }
@@ -438,7 +438,7 @@ json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs
     j["status_b"] = ToString(p.b->result.status);
     json metrics = json::object();
     const auto entry = [](const std::optional<double>& va, const std::optional<double>& vb) {
-      json e = {{"a", va ? NumberOrNull(*va) : json(nullptr)}, {"b", vb ? NumberOrNull(*vb) : json(nullptr)}};
+      json e = {{"a", NumberOrNull(va)}, {"b", NumberOrNull(vb)}};
       e["diff"] = (va && vb) ? NumberOrNull(*vb - *va) : json(nullptr);
       e["relative"] = (va && vb && *va != 0.0) ? NumberOrNull((*vb - *va) / std::abs(*va)) : json(nullptr);
       return e;

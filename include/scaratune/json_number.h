@@ -3,11 +3,14 @@
 #pragma once
 
 #include <cmath>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
 namespace scaratune {
 
 inline nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+// An absent value is null too.
+inline nlohmann::json NumberOrNull(const std::optional<double>& v) { return v ? NumberOrNull(*v) : nlohmann::json(nullptr); }
 
 }  // namespace scaratune
