@@ -2,7 +2,8 @@
 // hybrid unit step (one scenario, rtol 1e-6, objective ITAE of the slower
 // joint, 12 tuned gains): the parts timed one by one, beside the whole
 // Evaluate, in the same run. The summary prints each part as a fraction of
-// the integration (BM_EvalPart/simulate), the baseline. BM_CandidateSpread
+// the integration (BM_EvalPart/simulate), the baseline; BM_OverheadInterleaved
+// gives the overhead with both timed in alternation. BM_CandidateSpread
 // measures the spread of candidate costs over a population study's space.
 #include <benchmark/benchmark.h>
 
@@ -10,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <random>
@@ -83,6 +85,8 @@ void BM_EvalPart(benchmark::State& state, const std::string& part) {
       benchmark::DoNotOptimize(Simulate<double>(candidate.controller_model, controller, scenario, candidate.simulation));
     } else if (part == "candidate_study") {
       benchmark::DoNotOptimize(evaluator.CandidateStudy(values));
+    } else if (part == "run_study") {
+      benchmark::DoNotOptimize(evaluator.task().RunStudy(values));
     } else if (part == "metrics_all") {
       benchmark::DoNotOptimize(ComputeMetrics(loop, run, candidate.metrics));
     } else if (part == "metrics_needed") {
@@ -91,6 +95,36 @@ void BM_EvalPart(benchmark::State& state, const std::string& part) {
       benchmark::DoNotOptimize(evaluator.Evaluate(values));
     }
   }
+}
+
+// The overhead target's own measurement: Evaluate and the bare integration
+// alternate within each iteration, so a slow spell of a shared machine
+// weighs on both alike. Counters: CPU-time means of each, and the overhead
+// (evaluate − simulate) as a fraction of the integration.
+void BM_OverheadInterleaved(benchmark::State& state) {
+  const Study& study = UnitStepStudy();
+  const Evaluator evaluator(study);
+  const std::vector<double> values = Candidate(evaluator);
+  const Study candidate = evaluator.CandidateStudy(values);
+  const auto cpu_us = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
+  };
+  double simulate = 0.0, evaluate = 0.0;
+  for (auto _ : state) {
+    const double t0 = cpu_us();
+    benchmark::DoNotOptimize(Simulate<double>(candidate.controller_model, candidate.controllers[0].params,
+                                              candidate.scenarios[0], candidate.simulation));
+    const double t1 = cpu_us();
+    benchmark::DoNotOptimize(evaluator.Evaluate(values));
+    simulate += t1 - t0;
+    evaluate += cpu_us() - t1;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["simulate_us"] = simulate / n;
+  state.counters["evaluate_us"] = evaluate / n;
+  state.counters["overhead"] = (evaluate - simulate) / simulate;
 }
 
 // Per-candidate compute time and its spread, the inputs of the scaling model
@@ -134,7 +168,11 @@ class Summary : public benchmark::ConsoleReporter {
       const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
       if (r.run_type == Run::RT_Aggregate && !median) continue;
       const std::string name = r.run_name.str();
-      if (median || !Medians().count(name)) Medians()[name] = r.GetAdjustedCPUTime();
+      if (median || !Medians().count(name)) {
+        Medians()[name] = r.GetAdjustedCPUTime();
+        const auto overhead = r.counters.find("overhead");
+        if (overhead != r.counters.end()) Medians()[name + ":overhead"] = overhead->second;
+      }
     }
     ConsoleReporter::ReportRuns(runs);
   }
@@ -147,23 +185,32 @@ void PrintSummary() {
     return it == m.end() ? 0.0 : it->second;
   };
   const double simulate = find("simulate");
-  if (simulate <= 0.0) return;
-  std::printf("\nPer candidate, hybrid unit step, objective ITAE (CPU time / integration CPU time; single-threaded):\n\n");
-  std::printf("| part | time [us] | / integration |\n|---|---|---|\n");
-  for (const char* part : {"simulate", "candidate_study", "metrics_all", "metrics_needed", "evaluate"}) {
-    std::printf("| %s | %.1f | %.3f |\n", part, find(part), find(part) / simulate);
+  if (simulate > 0.0) {
+    std::printf("\nPer candidate, hybrid unit step, objective ITAE (CPU time / integration CPU time; single-threaded;\n"
+                "each part timed on its own, so a shared machine's drift between parts shows here):\n\n");
+    std::printf("| part | time [us] | / integration |\n|---|---|---|\n");
+    for (const char* part : {"simulate", "run_study", "candidate_study", "metrics_all", "metrics_needed", "evaluate"}) {
+      std::printf("| %s | %.1f | %.3f |\n", part, find(part), find(part) / simulate);
+    }
+    std::printf("| evaluate - simulate | %.1f | %.3f |\n", find("evaluate") - simulate,
+                (find("evaluate") - simulate) / simulate);
   }
-  std::printf("| evaluate - simulate (the overhead) | %.1f | %.3f |\n", find("evaluate") - simulate,
-              (find("evaluate") - simulate) / simulate);
+  const auto interleaved = m.find("BM_OverheadInterleaved:overhead");
+  if (interleaved != m.end()) {
+    std::printf("\nThe overhead, Evaluate and the integration timed in alternation: (evaluate - simulate) / simulate = %.3f\n",
+                interleaved->second);
+  }
 }
 
 }  // namespace
 
 BENCHMARK_CAPTURE(BM_EvalPart, simulate, std::string("simulate"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_EvalPart, candidate_study, std::string("candidate_study"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_EvalPart, run_study, std::string("run_study"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_EvalPart, metrics_all, std::string("metrics_all"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_EvalPart, metrics_needed, std::string("metrics_needed"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_EvalPart, evaluate, std::string("evaluate"))->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OverheadInterleaved)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_CandidateSpread)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {

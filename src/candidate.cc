@@ -52,6 +52,7 @@ CandidateTask::CandidateTask(json resolved, std::vector<ParameterOptions> parame
     it->parameters.emplace_back(k, json::json_pointer(path.substr(slash)));
   }
   tuned_controllers_ = std::move(tuned);
+  scratch_->free.resize(tuned_controllers_->size());
 }
 
 CandidateTask::CandidateTask(const CandidateTask& other, MetricSet metrics) : CandidateTask(other) {
@@ -99,10 +100,29 @@ Study CandidateTask::CandidateStudy(const std::vector<double>& values) const {
 }
 
 void CandidateTask::SetTunedControllers(const std::vector<double>& values, std::vector<ControllerSpec>* controllers) const {
-  for (const TunedController& tuned : *tuned_controllers_) {
-    json controller = tuned.resolved;
-    for (const auto& [k, pointer] : tuned.parameters) controller[pointer] = values[k];
-    (*controllers)[tuned.index] = ParseController(controller, tuned.index, file_);
+  const std::vector<TunedController>& tuned = *tuned_controllers_;
+  for (std::size_t t = 0; t < tuned.size(); ++t) {
+    std::unique_ptr<json> controller;
+    {
+      const std::lock_guard<std::mutex> lock(scratch_->mutex);
+      if (!scratch_->free[t].empty()) {
+        controller = std::move(scratch_->free[t].back());
+        scratch_->free[t].pop_back();
+      }
+    }
+    if (!controller) controller = std::make_unique<json>(tuned[t].resolved);
+    for (const auto& [k, pointer] : tuned[t].parameters) (*controller)[pointer] = values[k];
+    std::optional<SpecError> rejected;
+    try {
+      (*controllers)[tuned[t].index] = ParseController(*controller, tuned[t].index, file_);
+    } catch (const SpecError& e) {
+      rejected = e;
+    }
+    {
+      const std::lock_guard<std::mutex> lock(scratch_->mutex);
+      scratch_->free[t].push_back(std::move(controller));
+    }
+    if (rejected) throw *rejected;
   }
 }
 

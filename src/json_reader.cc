@@ -136,6 +136,18 @@ void JsonReader::CheckObject(const json& j, const std::string& pointer, const st
   }
 }
 
+void JsonReader::CheckObject(const json& j, const std::string& pointer,
+                             std::initializer_list<const char*> allowed) const {
+  if (!j.is_object()) Expected(pointer, j, "an object");
+  for (const auto& item : j.items()) {
+    const std::string& key = item.key();
+    const auto known = [&](const char* k) { return key == k; };
+    if (std::none_of(allowed.begin(), allowed.end(), known)) {
+      CheckObject(j, pointer, std::set<std::string>(allowed.begin(), allowed.end()));
+    }
+  }
+}
+
 double JsonReader::Number(const json& j, const std::string& pointer) const {
   if (!j.is_number() || j.is_boolean()) Expected(pointer, j, "a number");
   const double v = j.get<double>();

@@ -10,6 +10,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstddef>
+#include <initializer_list>
 #include <set>
 #include <string>
 
@@ -52,6 +53,8 @@ class JsonReader {
 
   // `j` is an object with no key outside `allowed`.
   void CheckObject(const nlohmann::json& j, const std::string& pointer, const std::set<std::string>& allowed) const;
+  // The same for a fixed list (no set built on the way: candidates re-read controllers).
+  void CheckObject(const nlohmann::json& j, const std::string& pointer, std::initializer_list<const char*> allowed) const;
 
   // Present and not null (null means "not set").
   static bool Has(const nlohmann::json& obj, const char* key) { return obj.contains(key) && !obj.at(key).is_null(); }

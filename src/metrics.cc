@@ -83,6 +83,157 @@ double IntegralOfAbs(const F& f, const W& weight, double a, double b) {
   return sum;
 }
 
+// Joint j's error on one step of a step response: the dense output minus a
+// constant target is a cubic p(θ), θ = (t − t0)/h (integrator.h, Segment),
+// so its roots and extrema come from the cubic itself, not from sampling.
+class CubicError {
+ public:
+  CubicError(const Seg& s, int j, double target) : t0_(s.t0), h_(s.h) {
+    for (int k = 0; k < 4; ++k) a_[k] = s.coeff(j, k);
+    a_[0] -= target;
+    theta_end_ = s.h > 0.0 ? (s.t_end - s.t0) / s.h : 0.0;
+  }
+
+  double operator()(double theta) const { return a_[0] + theta * (a_[1] + theta * (a_[2] + theta * a_[3])); }
+
+  // max over the step of sign·e: at the ends or a critical point.
+  double Maximum(double sign) const {
+    double breaks[4];
+    const int n = Breakpoints(breaks);
+    double best = -std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) best = std::max(best, sign * (*this)(breaks[i]));
+    return best;
+  }
+  double MaxAbs() const { return std::max(Maximum(1.0), Maximum(-1.0)); }
+
+  // ∫|e| t^order dt over the step (order 0: IAE, 1: ITAE), split at the
+  // roots (one at most per monotone piece), each piece in closed form.
+  double IntegralOfAbs(int order) const {
+    if (Reach() < std::abs(a_[0])) return std::abs(Integral(0.0, theta_end_, order));  // no root
+    double breaks[4];
+    const int n = Breakpoints(breaks);
+    double sum = 0.0, left = 0.0;
+    double p_prev = (*this)(0.0);
+    for (int i = 1; i < n; ++i) {
+      const double p = (*this)(breaks[i]);
+      if ((p_prev < 0.0 && p > 0.0) || (p_prev > 0.0 && p < 0.0)) {
+        const double root = Root(breaks[i - 1], p_prev, breaks[i], p);
+        sum += std::abs(Integral(left, root, order));
+        left = root;
+      }
+      p_prev = p;
+    }
+    return sum + std::abs(Integral(left, theta_end_, order));
+  }
+  // The last θ in [θ_from, θ_end] at which |p| > band: θ_end itself if
+  // |p(θ_end)| > band; nullopt if |p| ≤ band on the whole range.
+  std::optional<double> LastAbove(double band, double theta_from) const {
+    if (std::abs(a_[0]) + Reach() <= band) return std::nullopt;
+    double breaks[4];
+    const int n = Breakpoints(breaks);
+    for (int i = n - 1; i > 0; --i) {
+      const double v = breaks[i];
+      if (v <= theta_from) break;
+      const double u = std::max(breaks[i - 1], theta_from);
+      const double pv = (*this)(v);
+      if (std::abs(pv) > band) return v;
+      const double pu = (*this)(u);
+      if (std::abs(pu) > band) {  // p monotone on [u, v]: one crossing of ±band
+        const double level = std::copysign(band, pu);
+        return Root(u, pu - level, v, pv - level, level);
+      }
+    }
+    return std::nullopt;
+  }
+
+  double Time(double theta) const { return t0_ + h_ * theta; }
+  double theta_end() const { return theta_end_; }
+
+  double IntegralOfSquare() const {
+    return h_ * Gauss([&](double th) { const double e = (*this)(th); return e * e; }, 0.0, theta_end_);
+  }
+
+ private:
+  // A bound on |p(θ) − p(0)| over the step: Σ_k |a_k| θ_end^k.
+  double Reach() const {
+    return theta_end_ * (std::abs(a_[1]) + theta_end_ * (std::abs(a_[2]) + theta_end_ * std::abs(a_[3])));
+  }
+
+  // ∫ e t^order dt for θ in [u, v]: t = t0 + hθ, so h ∫ p (t0 + hθ)^order dθ.
+  double Integral(double u, double v, int order) const {
+    // Antiderivatives of p and of θ p, vanishing at 0.
+    constexpr double k3 = 1.0 / 3.0, k5 = 1.0 / 5.0;  // multiplications: a division per term costs more than the rest
+    const auto P0 = [&](double x) { return x * (a_[0] + x * (0.5 * a_[1] + x * (k3 * a_[2] + x * 0.25 * a_[3]))); };
+    const auto P1 = [&](double x) {
+      return x * x * (0.5 * a_[0] + x * (k3 * a_[1] + x * (0.25 * a_[2] + x * k5 * a_[3])));
+    };
+    const double i0 = P0(v) - P0(u);
+    return order == 0 ? h_ * i0 : h_ * (t0_ * i0 + h_ * (P1(v) - P1(u)));
+  }
+
+  // 0, the critical points in (0, θ_end) (roots of p' = a1 + 2 a2 θ + 3 a3 θ²), θ_end.
+  int Breakpoints(double breaks[4]) const {
+    int n = 0;
+    breaks[n++] = 0.0;
+    double roots[2];
+    const int m = QuadraticRoots(3.0 * a_[3], 2.0 * a_[2], a_[1], roots);
+    for (int i = 0; i < m; ++i) {
+      if (roots[i] > 0.0 && roots[i] < theta_end_) breaks[n++] = roots[i];
+    }
+    breaks[n++] = theta_end_;
+    return n;
+  }
+
+  // The root of p − level in [u, v], where p is monotone and gu = p(u) − level,
+  // gv = p(v) − level have opposite signs: Newton, kept inside the shrinking
+  // bracket by bisection.
+  double Root(double u, double gu, double v, double gv, double level = 0.0) const {
+    const bool rising = gv > gu;
+    double x = u - gu * (v - u) / (gv - gu);
+    for (int it = 0; it < 60; ++it) {
+      const double px = (*this)(x) - level;
+      if (px == 0.0) return x;
+      ((px > 0.0) == rising ? v : u) = x;
+      const double slope = a_[1] + x * (2.0 * a_[2] + x * 3.0 * a_[3]);
+      double next = slope != 0.0 ? x - px / slope : 0.5 * (u + v);
+      if (!(next > u && next < v)) next = 0.5 * (u + v);
+      if (std::abs(next - x) <= 4.0 * std::numeric_limits<double>::epsilon() || next == x) return next;
+      x = next;
+    }
+    return x;
+  }
+
+  // Real roots of A θ² + B θ + C, ascending (stable form; A = 0 allowed).
+  static int QuadraticRoots(double A, double B, double C, double roots[2]) {
+    if (A == 0.0) {
+      if (B == 0.0) return 0;
+      roots[0] = -C / B;
+      return 1;
+    }
+    const double disc = B * B - 4.0 * A * C;
+    if (disc < 0.0) return 0;
+    const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+    if (q == 0.0) {
+      roots[0] = 0.0;
+      return 1;
+    }
+    roots[0] = std::min(q / A, C / q);
+    roots[1] = std::max(q / A, C / q);
+    return 2;
+  }
+
+  double t0_, h_;
+  double a_[4];
+  double theta_end_;
+};
+
+// Bit indices of MetricSet: JointMetricNames() order, then control_energy.
+enum MetricBit : std::size_t {
+  kRiseTime, kSettlingTime, kOvershoot, kSteadyStateError, kMaxAbsError, kIae, kIse, kItae,
+  kPeakTorque, kSaturationFraction, kTorqueReversals, kPeakDeviation, kRecoveryTime, kIaeAfter,
+  kControlEnergy
+};
+
 class RunProbe {
  public:
   RunProbe(const ClosedLoop<double>& loop, const SimulationResult<double>& result) : loop_(loop), result_(result) {}
@@ -138,6 +289,23 @@ std::optional<double> LastExit(const std::vector<Seg>& segs, double t_from,
       next_t = t;
       next_f = fv;
     }
+  }
+  return t_from;
+}
+
+// LastExit for joint j of a step response: the last time in [t_from, T] at
+// which |e_j| > band; t_from if never; nullopt if |e_j| > band at the end.
+std::optional<double> LastExitOfStep(const std::vector<Seg>& segs, int j, double target, double t_from, double band) {
+  if (segs.empty()) return std::nullopt;
+  {
+    const CubicError last(segs.back(), j, target);
+    if (std::abs(last(last.theta_end())) > band) return std::nullopt;
+  }
+  for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
+    if (it->t_end <= t_from) break;
+    const CubicError p(*it, j, target);
+    const double theta_from = it->t0 < t_from ? (t_from - it->t0) / it->h : 0.0;
+    if (const std::optional<double> theta = p.LastAbove(band, theta_from)) return p.Time(*theta);
   }
   return t_from;
 }
@@ -297,7 +465,7 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   if (!options.IsValid(&error)) throw std::invalid_argument("ComputeMetrics: " + error);
   RunMetrics m;
   m.computed = wanted;
-  const auto want = [&](const char* name) { return wanted.Has(name); };
+  const auto want = [&](MetricBit bit) { return wanted.HasIndex(bit); };
   const std::vector<Seg>& segs = result.solution.segments;
   if (segs.empty()) return m;
   const RunProbe probe(loop, result);
@@ -310,31 +478,44 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   }
   m.has_disturbance = t_d.has_value();
 
-  if (want("control_energy")) {
+  if (want(kControlEnergy)) {
     for (const Seg& s : segs) {
       m.control_energy += Gauss([&](double t) { return probe.Torque(s, t).squaredNorm(); }, s.t0, s.t_end);
     }
   }
-  const bool want_iae = want("iae"), want_itae = want("itae"), want_ise = want("ise");
-  const bool want_max_error = want("max_abs_error"), want_peak_torque = want("peak_torque");
+  const bool want_iae = want(kIae), want_itae = want(kItae), want_ise = want(kIse);
+  const bool want_max_error = want(kMaxAbsError), want_peak_torque = want(kPeakTorque);
   // iae_after and peak_deviation share one pass; they also stand in for a
   // disturbance at or after the horizon.
-  const bool want_after = want("iae_after") || want("peak_deviation");
+  const bool want_after = want(kIaeAfter) || want(kPeakDeviation);
+  const bool want_error_pass = want_iae || want_itae || want_ise || want_max_error || (want_after && t_d);
 
   for (int j = 0; j < 2; ++j) {
     JointMetrics& jm = m.joints[j];
     const auto err = [&](const Seg& s, double t) { return probe.Error(s, j, t); };
     for (const Seg& s : segs) {
+      if (is_step && want_error_pass) {
+        const CubicError p(s, j, scenario.reference.target[j]);
+        if (want_iae) jm.iae += p.IntegralOfAbs(0);
+        if (want_itae) jm.itae += p.IntegralOfAbs(1);
+        if (want_ise) jm.ise += p.IntegralOfSquare();
+        if (want_max_error) jm.max_abs_error = std::max(jm.max_abs_error, p.MaxAbs());
+        if (want_after && t_d && s.t0 >= *t_d - 1e-15) {
+          jm.iae_after = jm.iae_after.value_or(0.0) + p.IntegralOfAbs(0);
+          jm.peak_deviation = std::max(jm.peak_deviation.value_or(0.0), p.MaxAbs());
+        }
+      }
+      if (want_peak_torque) {
+        jm.peak_torque = std::max(
+            jm.peak_torque, Maximum([&](double t) { return std::abs(probe.Torque(s, t)(j)); }, s.t0, s.t_end));
+      }
+      if (is_step) continue;
       const auto e = [&](double t) { return err(s, t); };
       if (want_iae) jm.iae += IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
       if (want_itae) jm.itae += IntegralOfAbs(e, [](double t) { return t; }, s.t0, s.t_end);
       if (want_ise) jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
       if (want_max_error) {
         jm.max_abs_error = std::max(jm.max_abs_error, Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
-      }
-      if (want_peak_torque) {
-        jm.peak_torque = std::max(
-            jm.peak_torque, Maximum([&](double t) { return std::abs(probe.Torque(s, t)(j)); }, s.t0, s.t_end));
       }
       if (want_after && t_d && s.t0 >= *t_d - 1e-15) {
         jm.iae_after = jm.iae_after.value_or(0.0) + IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
@@ -343,7 +524,7 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
       }
     }
     jm.steady_state_error = std::abs(err(segs.back(), segs.back().t_end));
-    if (want("saturation_fraction") || want("torque_reversals")) {
+    if (want(kSaturationFraction) || want(kTorqueReversals)) {
       const auto& limit = scenario.actuator.torque_limit;
       internal::TorqueActivity activity(limit ? std::optional<double>((*limit)[j]) : std::nullopt);
       for (const Seg& s : segs) activity.AddStep([&](double t) { return probe.Torque(s, t)(j); }, s.t0, s.t_end);
@@ -359,10 +540,11 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
         jm.iae_after = 0.0;
         jm.peak_deviation = jm.steady_state_error;
       }
-      if (want("recovery_time")) {
+      if (want(kRecoveryTime)) {
         const double band = options.disturbance_band;
         const auto outside = [&](const Seg& s, double t) { return std::abs(err(s, t)) - band; };
-        const std::optional<double> exit = LastExit(segs, *t_d, outside);
+        const std::optional<double> exit = is_step ? LastExitOfStep(segs, j, scenario.reference.target[j], *t_d, band)
+                                                   : LastExit(segs, *t_d, outside);
         if (exit) jm.recovery_time = *exit - *t_d;
       }
     }
@@ -371,7 +553,7 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
     const double target = scenario.reference.target[j];
     const double S = target - q0;
     if (is_step && S != 0.0) {
-      if (want("rise_time")) {
+      if (want(kRiseTime)) {
         const auto progress = [&](const Seg& s, double t) { return (s.Evaluate(t)(j) - q0) / S; };
         const std::optional<double> t10 =
             FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.1; });
@@ -379,17 +561,14 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
             FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.9; });
         if (t10 && t90) jm.rise_time = *t90 - *t10;
       }
-      if (want("settling_time")) {
+      if (want(kSettlingTime)) {
         const double threshold = options.settling_band * std::abs(S);
-        jm.settling_time =
-            LastExit(segs, 0.0, [&](const Seg& s, double t) { return std::abs(err(s, t)) - threshold; });
+        jm.settling_time = LastExitOfStep(segs, j, target, 0.0, threshold);
       }
-      if (want("overshoot")) {
+      if (want(kOvershoot)) {
         const double sign = S > 0.0 ? 1.0 : -1.0;
         double peak = -std::numeric_limits<double>::infinity();
-        for (const Seg& s : segs) {
-          peak = std::max(peak, Maximum([&](double t) { return sign * (s.Evaluate(t)(j) - target); }, s.t0, s.t_end));
-        }
+        for (const Seg& s : segs) peak = std::max(peak, CubicError(s, j, target).Maximum(sign));
         jm.overshoot = 100.0 * std::max(0.0, peak) / std::abs(S);
       }
     }

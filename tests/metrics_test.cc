@@ -399,6 +399,114 @@ TEST(MetricsAnalytic, CosineReferenceErrorAndNullStepMetrics) {
   }
 }
 
+// A step response's error on one step of the dense output is a cubic in θ;
+// ComputeMetrics takes its roots and extrema from the cubic. One hand-made
+// step with e(θ) = c (θ − 0.30)(θ − 0.32)(θ − 2) on [t0, t0 + h]: its two
+// roots in the step are 0.02·h apart (an eighth of a step between samples
+// would hold both), and |e| peaks between them. Expected values: the
+// expanded polynomial integrated term by term, and max |e| from the roots of
+// e' by the quadratic formula.
+TEST(MetricsStepCubic, RootsAndExtremaComeFromTheCubic) {
+  const double t0 = 0.4, h = 0.5, c = 3.0, target = 0.7;
+  // e(θ) = c (θ³ − 2.62 θ² + (0.096 + 1.24) θ − 0.192).
+  const double a[4] = {-0.192 * c, 1.336 * c, -2.62 * c, c};
+  ScenarioOptions scenario = StepScenario({target, 0.0}, {0, 0, 0, 0});
+  SimulationResult<double> run;
+  Segment<double, 4> seg;
+  seg.t0 = t0;
+  seg.h = h;
+  seg.t_end = t0 + h;
+  seg.coeff.setZero();
+  for (int k = 0; k < 4; ++k) seg.coeff(0, k) = a[k];
+  seg.coeff(0, 0) += target;
+  run.solution.segments = {seg};
+  run.modes.resize(1);
+  const ClosedLoop<double> loop(ModelType::kPaper, Backstepping({5.0, 40.0}, {5.0, 40.0}), scenario);
+  MetricSet wanted;
+  for (const char* name : {"iae", "itae", "ise", "max_abs_error", "overshoot"}) ASSERT_TRUE(wanted.Add(name));
+  const JointMetrics m = ComputeMetrics(loop, run, MetricsOptions(), wanted).joints[0];
+
+  // ∫ θ^k over [u, v], and the error's ∫ e dt and ∫ e t dt there (t = t0 + hθ).
+  const auto moment = [](int k, double u, double v) { return (std::pow(v, k + 1) - std::pow(u, k + 1)) / (k + 1); };
+  const auto e_dt = [&](double u, double v) {
+    double sum = 0.0;
+    for (int k = 0; k < 4; ++k) sum += a[k] * moment(k, u, v);
+    return h * sum;
+  };
+  const auto e_t_dt = [&](double u, double v) {
+    double sum = 0.0;
+    for (int k = 0; k < 4; ++k) sum += a[k] * (t0 * moment(k, u, v) + h * moment(k + 1, u, v));
+    return h * sum;
+  };
+  const double iae = std::abs(e_dt(0.0, 0.30)) + std::abs(e_dt(0.30, 0.32)) + std::abs(e_dt(0.32, 1.0));
+  const double itae = std::abs(e_t_dt(0.0, 0.30)) + std::abs(e_t_dt(0.30, 0.32)) + std::abs(e_t_dt(0.32, 1.0));
+  double ise = 0.0;  // e² has coefficients Σ a_i a_k at θ^(i+k)
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k < 4; ++k) ise += a[i] * a[k] * moment(i + k, 0.0, 1.0);
+  }
+  ise *= h;
+  const auto e = [&](double th) { return a[0] + th * (a[1] + th * (a[2] + th * a[3])); };
+  // e' = 3c θ² − 5.24c θ + 1.336c.
+  const double disc = std::sqrt(5.24 * 5.24 - 12.0 * 1.336);
+  const double crit[2] = {(5.24 - disc) / 6.0, (5.24 + disc) / 6.0};
+  ASSERT_GT(crit[0], 0.30);  // the local maximum between the close roots
+  ASSERT_LT(crit[0], 0.32);
+  ASSERT_GT(crit[1], 1.0);  // the other critical point lies beyond the step
+  const double max_abs = std::max({std::abs(e(0.0)), std::abs(e(1.0)), std::abs(e(crit[0]))});
+  ASSERT_EQ(max_abs, std::abs(e(1.0)));  // |e(1)| = 1.428 > |e(0)| = 0.576
+  const double peak = std::max({e(0.0), e(1.0), e(crit[0])});  // overshoot: max of (q − target), S > 0
+  ASSERT_EQ(peak, e(crit[0]));
+
+  // 1e-12 relative: closed forms on both sides, rounding only.
+  ExpectRel(m.iae, iae, 1e-12, "iae");
+  ExpectRel(m.itae, itae, 1e-12, "itae");
+  ExpectRel(m.ise, ise, 1e-12, "ise");
+  ExpectRel(m.max_abs_error, max_abs, 1e-12, "max_abs_error");
+  ASSERT_TRUE(m.overshoot.has_value());
+  ExpectRel(*m.overshoot, 100.0 * peak / target, 1e-12, "overshoot");
+  // Without the split the middle piece's area would count with the wrong sign.
+  EXPECT_GT(iae - std::abs(e_dt(0.0, 1.0)), 1e-6);
+}
+
+// Settling and recovery on two hand-made steps of a unit step response:
+// e = 3 (θ − 0.2)(θ − 0.5)(θ − 0.8) on [0, 0.5] is outside the 2 % band at
+// both ends and at both extrema (±0.031), then e = 0.24 (1 − θ)³ on [0.5, 1]
+// (continuous at t = 0.5) decays through it once, at 0.24 (1 − θ)³ = 0.02. Recovery after a disturbance at
+// t_d = 0.6 (inside the second step) is the same crossing of the 1e-3 band.
+TEST(MetricsStepCubic, SettlingAndRecoveryAreTheLastCrossingOfTheBand) {
+  ScenarioOptions scenario = StepScenario({1.0, 0.0}, {0, 0, 0, 0});
+  Disturbance d;
+  d.joint = 0;
+  d.start = 0.6;
+  d.torque = 1e-3;
+  scenario.disturbances.push_back(d);
+  SimulationResult<double> run;
+  const auto step = [](double t0, double h, std::array<double, 4> e) {
+    Segment<double, 4> seg;
+    seg.t0 = t0;
+    seg.h = h;
+    seg.t_end = t0 + h;
+    seg.coeff.setZero();
+    for (int k = 0; k < 4; ++k) seg.coeff(0, k) = e[k];
+    seg.coeff(0, 0) += 1.0;  // q = target + e
+    return seg;
+  };
+  // 3 (θ − 0.2)(θ − 0.5)(θ − 0.8) = 3 θ³ − 4.5 θ² + 1.98 θ − 0.24; 0.24 (1 − θ)³.
+  run.solution.segments = {step(0.0, 0.5, {-0.24, 1.98, -4.5, 3.0}), step(0.5, 0.5, {0.24, -0.72, 0.72, -0.24})};
+  run.modes.resize(1);
+  const ClosedLoop<double> loop(ModelType::kPaper, Backstepping({5.0, 40.0}, {5.0, 40.0}), scenario);
+  MetricSet wanted;
+  for (const char* name : {"settling_time", "recovery_time"}) ASSERT_TRUE(wanted.Add(name));
+  const MetricsOptions options;  // settling band 2 % of |S| = 1, disturbance band 1e-3 rad
+  const JointMetrics m = ComputeMetrics(loop, run, options, wanted).joints[0];
+  const double settle = 0.5 + 0.5 * (1.0 - std::cbrt(options.settling_band / 0.24));
+  const double exit = 0.5 + 0.5 * (1.0 - std::cbrt(options.disturbance_band / 0.24));
+  ASSERT_TRUE(m.settling_time.has_value());
+  EXPECT_NEAR(*m.settling_time, settle, 1e-14);
+  ASSERT_TRUE(m.recovery_time.has_value());
+  EXPECT_NEAR(*m.recovery_time, exit - d.start, 1e-14);
+}
+
 // ---------------------------------------------------------------------------
 // Disturbances. At rest at the target q = 0 the closed loop stays exactly at
 // rest until a torque d enters joint 1 at t_d. To first order in the (tiny)

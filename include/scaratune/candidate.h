@@ -17,6 +17,7 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <utility>
@@ -60,6 +61,13 @@ class CandidateTask : public RunTask {
     nlohmann::json resolved;
     std::vector<std::pair<std::size_t, nlohmann::json::json_pointer>> parameters;
   };
+  // Copies of each tuned controller's document, reused across runs: a
+  // candidate writes every parameter, so a used copy reads as a fresh one
+  // once written, and copying a document costs as much as reading it.
+  struct ScratchDocuments {
+    std::mutex mutex;
+    std::vector<std::vector<std::unique_ptr<nlohmann::json>>> free;  // per tuned controller
+  };
 
   // Sample i's study with the spec's gains, or why the rules reject it.
   struct SampledStudies {
@@ -80,6 +88,7 @@ class CandidateTask : public RunTask {
   std::string file_;
   Study base_;  // the resolved study, for the runs
   std::optional<std::vector<TunedController>> tuned_controllers_;  // set if every parameter is a gain
+  std::shared_ptr<ScratchDocuments> scratch_ = std::make_shared<ScratchDocuments>();
   std::optional<UncertaintyOptions> uncertainty_;
   std::shared_ptr<const SampleSet> samples_;          // set with uncertainty_
   std::shared_ptr<const SampledStudies> sampled_;      // set with uncertainty_
