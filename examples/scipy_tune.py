@@ -3,7 +3,7 @@
 with `scaratune tune` on the same study at the same evaluation budget.
 
     PYTHONPATH=build/python /usr/bin/python3 examples/scipy_tune.py \
-        [studies/tuning/hybrid_step_torque_limit.json] [--method Powell] [--cli build/scaratune]
+        [studies/tuning/hybrid_step_torque_limit_nlopt.json] [--method Powell] [--cli build/scaratune]
 
 SciPy works on the unit cube, like scaratune's NLopt backend: a parameter with
 "scale": "log" maps u in [0, 1] to lower * (upper / lower)**u, a linear one to
@@ -66,7 +66,7 @@ def run_cli(cli, spec_path):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("spec", nargs="?", default="studies/tuning/hybrid_step_torque_limit.json")
+    parser.add_argument("spec", nargs="?", default="studies/tuning/hybrid_step_torque_limit_nlopt.json")
     parser.add_argument("--method", default="Powell", help="a bounded scipy.optimize.minimize method")
     parser.add_argument("--cli", default="build/scaratune")
     args = parser.parse_args()
