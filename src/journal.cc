@@ -7,7 +7,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -168,6 +170,134 @@ json JournalJson(const CostResult& r) {
   return j;
 }
 
+namespace {
+
+// JSON text of the journal's documents, keys in nlohmann's (sorted) order.
+class TextWriter {
+ public:
+  explicit TextWriter(std::string* out) : out_(*out) {}
+
+  TextWriter& Key(const char* key) {
+    Separate();
+    out_ += '"';
+    out_ += key;  // the journal's own keys: nothing to escape
+    out_ += "\":";
+    fresh_ = true;
+    return *this;
+  }
+  void Number(double v) {
+    Separate();
+    if (!std::isfinite(v)) {  // Exact(): strings for the values JSON has no number for
+      out_ += std::isnan(v) ? "\"nan\"" : v > 0 ? "\"inf\"" : "\"-inf\"";
+      return;
+    }
+    char buf[32];
+    const std::to_chars_result r = std::to_chars(buf, buf + sizeof(buf), v);
+    out_.append(buf, r.ptr);
+    // "-0" or "3" would read back as integers (-0.0 losing its sign): ".0" as nlohmann writes.
+    if (std::find_if(buf, r.ptr, [](char c) { return c == '.' || c == 'e'; }) == r.ptr) out_ += ".0";
+  }
+  void Optional(const std::optional<double>& v) {
+    if (v) {
+      Number(*v);
+    } else {
+      Raw("null");
+    }
+  }
+  void Numbers(const std::vector<double>& values) {
+    Open('[');
+    for (double v : values) Number(v);
+    Close(']');
+  }
+  void Integer(long long v) { Raw(std::to_string(v)); }
+  void Bool(bool v) { Raw(v ? "true" : "false"); }
+  void String(const std::string& s) { Raw(json(s).dump()); }
+  void Open(char c) {
+    Separate();
+    out_ += c;
+    fresh_ = true;
+  }
+  void Close(char c) {
+    out_ += c;
+    fresh_ = false;
+  }
+
+ private:
+  void Raw(const std::string& text) {
+    Separate();
+    out_ += text;
+  }
+  void Separate() {
+    if (!fresh_) out_ += ',';
+    fresh_ = false;
+  }
+
+  std::string& out_;
+  bool fresh_ = true;
+};
+
+void WriteJoint(TextWriter& w, const JointMetrics& m) {
+  w.Open('{');
+  w.Key("iae").Number(m.iae);
+  w.Key("iae_after").Optional(m.iae_after);
+  w.Key("ise").Number(m.ise);
+  w.Key("itae").Number(m.itae);
+  w.Key("max_abs_error").Number(m.max_abs_error);
+  w.Key("overshoot").Optional(m.overshoot);
+  w.Key("peak_deviation").Optional(m.peak_deviation);
+  w.Key("peak_torque").Number(m.peak_torque);
+  w.Key("recovery_time").Optional(m.recovery_time);
+  w.Key("rise_time").Optional(m.rise_time);
+  w.Key("saturation_fraction").Number(m.saturation_fraction);
+  w.Key("settling_time").Optional(m.settling_time);
+  w.Key("steady_state_error").Number(m.steady_state_error);
+  w.Key("torque_reversals").Number(m.torque_reversals);
+  w.Close('}');
+}
+
+}  // namespace
+
+std::string JournalText(const CostResult& r) {
+  std::string out;
+  out.reserve(1024);
+  TextWriter w(&out);
+  w.Open('{');
+  w.Key("constraint_values").Numbers(r.constraint_values);
+  w.Key("cost").Number(r.cost);
+  w.Key("failed").Bool(r.failed);
+  if (!r.uncertain_values.empty()) w.Key("failed_samples").Integer(r.failed_samples);
+  w.Key("failure").String(r.failure);
+  w.Key("failure_kind").String(r.failure_kind);
+  w.Key("feasible").Bool(r.feasible);
+  w.Key("metrics").Open('[');
+  for (const auto& [run, m] : r.metrics) {
+    w.Open('{');
+    if (!m.computed.IsAll()) {
+      w.Key("computed").Open('[');
+      for (const std::string& name : m.computed.Names()) w.String(name);
+      w.Close(']');
+    }
+    w.Key("control_energy").Number(m.control_energy);
+    w.Key("controller").Integer(static_cast<long long>(run.second));
+    w.Key("has_disturbance").Bool(m.has_disturbance);
+    w.Key("joints").Open('[');
+    WriteJoint(w, m.joints[0]);
+    WriteJoint(w, m.joints[1]);
+    w.Close(']');
+    w.Key("scenario").Integer(static_cast<long long>(run.first));
+    w.Close('}');
+  }
+  w.Close(']');
+  w.Key("objective_terms").Numbers(r.objective_terms);
+  if (!r.uncertain_values.empty()) {
+    w.Key("uncertain_values").Open('[');
+    for (const std::optional<double>& v : r.uncertain_values) w.Optional(v);
+    w.Close(']');
+  }
+  w.Close('}');
+  return out;
+}
+
 CostResult CostResultFromJournal(const json& j) {
   try {
     CostResult r;
@@ -316,6 +446,9 @@ void Journal::SyncLoop() {
     lock.unlock();
     if (::fdatasync(fd_) != 0) SetError("cannot fsync " + path_ + ": " + std::strerror(errno));
     lock.lock();
+    // Lines come every few hundred µs; an fsync each time kept one core of
+    // two busy in the kernel. Closing does not wait: the destructor syncs.
+    sync_wanted_.wait_for(lock, kSyncInterval, [this] { return closing_; });
   }
 }
 
@@ -357,7 +490,10 @@ std::optional<CostResult> Journal::Lookup(const std::string& key, const std::vec
 }
 
 void Journal::Append(const std::string& key, const std::vector<double>& values, const CostResult& result) {
-  const std::string line = json{{"key", key}, {"values", ExactArray(values)}, {"result", JournalJson(result)}}.dump();
+  // {"key", "result", "values"}: the order nlohmann's objects keep.
+  std::string line = "{\"key\":" + json(key).dump() + ",\"result\":" + JournalText(result) + ",\"values\":";
+  TextWriter(&line).Numbers(values);
+  line += '}';
   std::lock_guard<std::mutex> lock(write_mutex_);
   if (entries_.count(key)) return;  // a mismatched replay: the line is there already
   WriteLine(line);

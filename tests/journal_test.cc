@@ -13,6 +13,7 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -147,6 +148,40 @@ TEST(JournalJson, CostResultsRoundTripBitForBit) {
     ExpectSame(r, back);
     if (HasFailure()) break;
   }
+}
+
+// JournalText writes the document JournalJson builds, in the same key order:
+// parsed back it is that document, and nlohmann's own dump of it is the text
+// up to the numbers' spelling (shortest round trip either way).
+TEST(JournalJson, TextIsTheDocument) {
+  const std::vector<double> pool = HardDoubles(4000);
+  std::size_t next = 0;
+  while (next < pool.size()) {
+    CostResult r = SampleResult(pool, &next);
+    if (next % 2 == 0) {  // the fields of studies with terms over the uncertainty set
+      r.uncertain_values = {pool[next % pool.size()], std::nullopt};
+      r.failed_samples = 7;
+    }
+    const std::string text = JournalText(r);
+    const json parsed = json::parse(text);
+    const json document = JournalJson(r);
+    ASSERT_EQ(parsed, document) << text;
+    // Every key, nested ones too, in nlohmann's order (the same strings in both texts).
+    const auto keys = [](const std::string& t) {
+      std::vector<std::string> out;
+      const std::regex key("\"([a-z_]+)\":");
+      for (auto it = std::sregex_iterator(t.begin(), t.end(), key); it != std::sregex_iterator(); ++it) {
+        out.push_back((*it)[1]);
+      }
+      return out;
+    };
+    EXPECT_EQ(keys(text), keys(document.dump()));
+    ExpectSame(r, CostResultFromJournal(parsed));
+    if (HasFailure()) break;
+  }
+  const CostResult empty;
+  EXPECT_EQ(json::parse(JournalText(empty)), JournalJson(empty));
+  EXPECT_EQ(JournalText(empty), JournalJson(empty).dump());  // no number but 0 to spell differently
 }
 
 TEST(JournalJson, MalformedResultIsAJournalError) {

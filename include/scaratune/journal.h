@@ -3,7 +3,8 @@
 // (a killed process loses only the evaluations in flight) and fsynced by a
 // background thread (group commit: one fdatasync covers every line written
 // before it, so the optimizer never waits for the disk; an fsync here costs
-// about as much as a simulation).
+// about as much as a simulation), at most once per kSyncInterval: a line is
+// on disk within that interval plus one fsync of being written.
 //
 //   line 1:  {"scaratune_journal": 1, "command": "tune", "study": "<hash>"}
 //   then:    {"key": "tune/main/17", "values": [...], "result": {...}}
@@ -23,6 +24,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <map>
@@ -53,6 +55,10 @@ RunMetrics RunMetricsFromJournal(const nlohmann::json& j);  // throws JournalErr
 // Exact JSON form of a cost result (every field, metrics included).
 nlohmann::json JournalJson(const CostResult& result);
 CostResult CostResultFromJournal(const nlohmann::json& j);  // throws JournalError
+// The text of JournalJson(result) (the same keys in the same order, numbers in
+// shortest round-trip form), written without building the document: a journal
+// line is written on the optimizer's thread for every evaluation.
+std::string JournalText(const CostResult& result);
 
 // Identity of a study for the journal header: version, command, the spec as
 // read and with its defaults resolved.
@@ -76,6 +82,7 @@ class Journal {
   // throws (it runs inside optimizer callbacks): the first write error is
   // kept in error().
   void Append(const std::string& key, const std::vector<double>& values, const CostResult& result);
+  static constexpr std::chrono::milliseconds kSyncInterval{50};
   // Returns once every line appended so far is on disk.
   void Sync();
 
