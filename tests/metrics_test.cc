@@ -399,6 +399,19 @@ TEST(MetricsAnalytic, CosineReferenceErrorAndNullStepMetrics) {
   }
 }
 
+// One step [t0, t0 + h] of a dense solution whose joint-1 angle is target + e(θ),
+// e(θ) = Σ e_k θ^k (integrator.h, Segment); joint 2 and the velocities zero.
+Segment<double, 4> HandMadeStep(double t0, double h, std::array<double, 4> e, double target) {
+  Segment<double, 4> seg;
+  seg.t0 = t0;
+  seg.h = h;
+  seg.t_end = t0 + h;
+  seg.coeff.setZero();
+  for (int k = 0; k < 4; ++k) seg.coeff(0, k) = e[k];
+  seg.coeff(0, 0) += target;
+  return seg;
+}
+
 // A step response's error on one step of the dense output is a cubic in θ;
 // ComputeMetrics takes its roots and extrema from the cubic. One hand-made
 // step with e(θ) = c (θ − 0.30)(θ − 0.32)(θ − 2) on [t0, t0 + h]: its two
@@ -412,14 +425,7 @@ TEST(MetricsStepCubic, RootsAndExtremaComeFromTheCubic) {
   const double a[4] = {-0.192 * c, 1.336 * c, -2.62 * c, c};
   ScenarioOptions scenario = StepScenario({target, 0.0}, {0, 0, 0, 0});
   SimulationResult<double> run;
-  Segment<double, 4> seg;
-  seg.t0 = t0;
-  seg.h = h;
-  seg.t_end = t0 + h;
-  seg.coeff.setZero();
-  for (int k = 0; k < 4; ++k) seg.coeff(0, k) = a[k];
-  seg.coeff(0, 0) += target;
-  run.solution.segments = {seg};
+  run.solution.segments = {HandMadeStep(t0, h, {a[0], a[1], a[2], a[3]}, target)};
   run.modes.resize(1);
   const ClosedLoop<double> loop(ModelType::kPaper, Backstepping({5.0, 40.0}, {5.0, 40.0}), scenario);
   MetricSet wanted;
@@ -481,18 +487,9 @@ TEST(MetricsStepCubic, SettlingAndRecoveryAreTheLastCrossingOfTheBand) {
   d.torque = 1e-3;
   scenario.disturbances.push_back(d);
   SimulationResult<double> run;
-  const auto step = [](double t0, double h, std::array<double, 4> e) {
-    Segment<double, 4> seg;
-    seg.t0 = t0;
-    seg.h = h;
-    seg.t_end = t0 + h;
-    seg.coeff.setZero();
-    for (int k = 0; k < 4; ++k) seg.coeff(0, k) = e[k];
-    seg.coeff(0, 0) += 1.0;  // q = target + e
-    return seg;
-  };
   // 3 (θ − 0.2)(θ − 0.5)(θ − 0.8) = 3 θ³ − 4.5 θ² + 1.98 θ − 0.24; 0.24 (1 − θ)³.
-  run.solution.segments = {step(0.0, 0.5, {-0.24, 1.98, -4.5, 3.0}), step(0.5, 0.5, {0.24, -0.72, 0.72, -0.24})};
+  run.solution.segments = {HandMadeStep(0.0, 0.5, {-0.24, 1.98, -4.5, 3.0}, 1.0),
+                           HandMadeStep(0.5, 0.5, {0.24, -0.72, 0.72, -0.24}, 1.0)};
   run.modes.resize(1);
   const ClosedLoop<double> loop(ModelType::kPaper, Backstepping({5.0, 40.0}, {5.0, 40.0}), scenario);
   MetricSet wanted;
