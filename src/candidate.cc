@@ -112,17 +112,17 @@ void CandidateTask::SetTunedControllers(const std::vector<double>& values, std::
     }
     if (!controller) controller = std::make_unique<json>(tuned[t].resolved);
     for (const auto& [k, pointer] : tuned[t].parameters) (*controller)[pointer] = values[k];
-    std::optional<SpecError> rejected;
-    try {
-      (*controllers)[tuned[t].index] = ParseController(*controller, tuned[t].index, file_);
-    } catch (const SpecError& e) {
-      rejected = e;
-    }
-    {
+    const auto give_back = [&] {
       const std::lock_guard<std::mutex> lock(scratch_->mutex);
       scratch_->free[t].push_back(std::move(controller));
+    };
+    try {
+      (*controllers)[tuned[t].index] = ParseController(*controller, tuned[t].index, file_);
+    } catch (...) {  // a rejected candidate: the document is still whole
+      give_back();
+      throw;
     }
-    if (rejected) throw *rejected;
+    give_back();
   }
 }
 

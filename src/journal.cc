@@ -187,8 +187,8 @@ class TextWriter {
   }
   void Number(double v) {
     Separate();
-    if (!std::isfinite(v)) {  // Exact(): strings for the values JSON has no number for
-      out_ += std::isnan(v) ? "\"nan\"" : v > 0 ? "\"inf\"" : "\"-inf\"";
+    if (!std::isfinite(v)) {  // Exact()'s strings for what JSON has no number for
+      out_ += Exact(v).dump();
       return;
     }
     char buf[32];

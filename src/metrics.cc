@@ -96,15 +96,13 @@ class CubicError {
 
   double operator()(double theta) const { return a_[0] + theta * (a_[1] + theta * (a_[2] + theta * a_[3])); }
 
-  // max over the step of sign·e: at the ends or a critical point.
+  // max over the step of sign·e (or of |e|): at the ends or a critical point.
   double Maximum(double sign) const {
-    double breaks[4];
-    const int n = Breakpoints(breaks);
-    double best = -std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) best = std::max(best, sign * (*this)(breaks[i]));
-    return best;
+    return MaxAtBreakpoints([&](double p) { return sign * p; });
   }
-  double MaxAbs() const { return std::max(Maximum(1.0), Maximum(-1.0)); }
+  double MaxAbs() const {
+    return MaxAtBreakpoints([](double p) { return std::abs(p); });
+  }
 
   // ∫|e| t^order dt over the step (order 0: IAE, 1: ITAE), split at the
   // roots (one at most per monotone piece), each piece in closed form.
@@ -154,6 +152,15 @@ class CubicError {
   }
 
  private:
+  template <typename F>
+  double MaxAtBreakpoints(const F& f) const {
+    double breaks[4];
+    const int n = Breakpoints(breaks);
+    double best = -std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) best = std::max(best, f((*this)(breaks[i])));
+    return best;
+  }
+
   // A bound on |p(θ) − p(0)| over the step: Σ_k |a_k| θ_end^k.
   double Reach() const {
     return theta_end_ * (std::abs(a_[1]) + theta_end_ * (std::abs(a_[2]) + theta_end_ * std::abs(a_[3])));
@@ -494,33 +501,31 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
     JointMetrics& jm = m.joints[j];
     const auto err = [&](const Seg& s, double t) { return probe.Error(s, j, t); };
     for (const Seg& s : segs) {
-      if (is_step && want_error_pass) {
-        const CubicError p(s, j, scenario.reference.target[j]);
-        if (want_iae) jm.iae += p.IntegralOfAbs(0);
-        if (want_itae) jm.itae += p.IntegralOfAbs(1);
-        if (want_ise) jm.ise += p.IntegralOfSquare();
-        if (want_max_error) jm.max_abs_error = std::max(jm.max_abs_error, p.MaxAbs());
-        if (want_after && t_d && s.t0 >= *t_d - 1e-15) {
-          jm.iae_after = jm.iae_after.value_or(0.0) + p.IntegralOfAbs(0);
-          jm.peak_deviation = std::max(jm.peak_deviation.value_or(0.0), p.MaxAbs());
-        }
-      }
       if (want_peak_torque) {
         jm.peak_torque = std::max(
             jm.peak_torque, Maximum([&](double t) { return std::abs(probe.Torque(s, t)(j)); }, s.t0, s.t_end));
       }
-      if (is_step) continue;
-      const auto e = [&](double t) { return err(s, t); };
-      if (want_iae) jm.iae += IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
-      if (want_itae) jm.itae += IntegralOfAbs(e, [](double t) { return t; }, s.t0, s.t_end);
-      if (want_ise) jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
-      if (want_max_error) {
-        jm.max_abs_error = std::max(jm.max_abs_error, Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
+      if (!want_error_pass) continue;
+      const bool after = want_after && t_d && s.t0 >= *t_d - 1e-15;
+      double iae = 0.0, max_abs = 0.0;  // shared by the whole-horizon and the after-disturbance metrics
+      if (is_step) {
+        const CubicError p(s, j, scenario.reference.target[j]);
+        if (want_iae || after) iae = p.IntegralOfAbs(0);
+        if (want_max_error || after) max_abs = p.MaxAbs();
+        if (want_itae) jm.itae += p.IntegralOfAbs(1);
+        if (want_ise) jm.ise += p.IntegralOfSquare();
+      } else {
+        const auto e = [&](double t) { return err(s, t); };
+        if (want_iae || after) iae = IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
+        if (want_max_error || after) max_abs = Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end);
+        if (want_itae) jm.itae += IntegralOfAbs(e, [](double t) { return t; }, s.t0, s.t_end);
+        if (want_ise) jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
       }
-      if (want_after && t_d && s.t0 >= *t_d - 1e-15) {
-        jm.iae_after = jm.iae_after.value_or(0.0) + IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
-        jm.peak_deviation =
-            std::max(jm.peak_deviation.value_or(0.0), Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end));
+      if (want_iae) jm.iae += iae;
+      if (want_max_error) jm.max_abs_error = std::max(jm.max_abs_error, max_abs);
+      if (after) {
+        jm.iae_after = jm.iae_after.value_or(0.0) + iae;
+        jm.peak_deviation = std::max(jm.peak_deviation.value_or(0.0), max_abs);
       }
     }
     jm.steady_state_error = std::abs(err(segs.back(), segs.back().t_end));
