@@ -6,6 +6,11 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <functional>
+#include <mutex>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -102,10 +107,60 @@ struct Cluster::Impl {
   std::vector<int> pids;
   std::vector<std::string> hosts;
   ClusterStats stats;
-  std::uint64_t sent_task = 0;  // RunTask::id() the workers hold
+  std::vector<std::uint64_t> worker_task;  // RunTask::id() each worker holds
   bool serving = false;  // the workers are in Serve
   bool stopped = false;  // a stop ended a batch: the job is ending, the workers with it
 };
+
+namespace {
+
+// One batch being spread: an Execute call's, or one job's (RunJobs).
+struct Batch {
+  const RunTask* task = nullptr;
+  const std::vector<std::vector<double>>* candidates = nullptr;
+  const std::vector<RunRequest>* requests = nullptr;
+  std::vector<RunRecord>* records = nullptr;
+  std::uint64_t id = 0;
+  std::size_t next = 0;   // first request not handed out
+  std::size_t left = 0;   // requests not back
+  std::size_t chunk = 1;  // requests per message
+  std::vector<bool> done;
+  bool finished = false;  // every record is in (guarded by JobQueue::mutex once queued)
+};
+
+// Batches that job threads hand to the coordinator's thread, the only one
+// that calls MPI (MPI_THREAD_FUNNELED).
+struct JobQueue {
+  std::mutex mutex;
+  std::condition_variable changed;  // a batch queued or finished, a job thread ended
+  std::deque<Batch*> waiting;
+  int running = 0;  // job threads not yet ended
+};
+
+// The executor a job sees: its batches go through the queue to the pump.
+class FunnelExecutor : public RunExecutor {
+ public:
+  explicit FunnelExecutor(JobQueue* queue) : queue_(queue) {}
+  std::string Name() const override { return "mpi"; }
+  int Workers() const override { return 1; }  // a job's own jobs run in turn on its thread
+  void Execute(const RunTask& task, const std::vector<std::vector<double>>& candidates,
+               const std::vector<RunRequest>& requests, std::vector<RunRecord>* records) const override {
+    Batch b;
+    b.task = &task;
+    b.candidates = &candidates;
+    b.requests = &requests;
+    b.records = records;
+    std::unique_lock<std::mutex> lock(queue_->mutex);
+    queue_->waiting.push_back(&b);
+    queue_->changed.notify_all();
+    queue_->changed.wait(lock, [&b] { return b.finished; });
+  }
+
+ private:
+  JobQueue* queue_;
+};
+
+}  // namespace
 
 class ClusterExecutor : public RunExecutor {
  public:
@@ -115,9 +170,13 @@ class ClusterExecutor : public RunExecutor {
   int Workers() const override { return cluster_->size() * local_.Workers(); }  // the same threads on every rank
   void Execute(const RunTask& task, const std::vector<std::vector<double>>& candidates,
                const std::vector<RunRequest>& requests, std::vector<RunRecord>* records) const override;
+  void RunJobs(int jobs, const std::function<void(int, const RunExecutor&)>& body) const override;
 
  private:
   bool Stopped() const { return stop_ && stop_->load(); }
+  // Hands out the requests of `batches` and of every batch the job threads
+  // queue (if `queue`), until all are back and no job thread runs.
+  void Spread(std::vector<Batch*> batches, JobQueue* queue) const;
   Cluster* cluster_;
   Cluster::Impl* impl_;
   ThreadExecutor local_;
@@ -126,56 +185,161 @@ class ClusterExecutor : public RunExecutor {
 
 void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector<double>>& candidates,
                               const std::vector<RunRequest>& requests, std::vector<RunRecord>* records) const {
+  if ((cluster_->size() == 1 || requests.empty()) && !Stopped()) {
+    ++impl_->stats.batches;
+    impl_->stats.requests += static_cast<long>(requests.size());
+    return local_.Execute(task, candidates, requests, records);
+  }
+  Batch b;
+  b.task = &task;
+  b.candidates = &candidates;
+  b.requests = &requests;
+  b.records = records;
+  Spread({&b}, nullptr);
+}
+
+void ClusterExecutor::RunJobs(int jobs, const std::function<void(int, const RunExecutor&)>& body) const {
+  if (cluster_->size() == 1 || jobs <= 1) return RunExecutor::RunJobs(jobs, body);
+  JobQueue queue;
+  const FunnelExecutor funnel(&queue);
+  const int threads = std::min(jobs, Workers());
+  std::atomic<int> next_job{0};
+  std::exception_ptr error;
+  queue.running = threads;
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&] {
+      for (int j = next_job++; j < jobs; j = next_job++) {
+        try {
+          body(j, funnel);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(queue.mutex);
+          if (!error) error = std::current_exception();
+        }
+      }
+      std::lock_guard<std::mutex> lock(queue.mutex);
+      --queue.running;
+      queue.changed.notify_all();
+    });
+  }
+  Spread({}, &queue);
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const {
   const auto start = std::chrono::steady_clock::now();
   ClusterStats& stats = impl_->stats;
-  records->assign(requests.size(), RunRecord());
-  ++stats.batches;
-  stats.requests += static_cast<long>(requests.size());
-  const std::size_t n = requests.size();
   const int ranks = cluster_->size();
-  const auto cancel_from = [&](std::size_t i) {
-    for (; i < n; ++i) (*records)[i] = CancelledRecord(requests[i]);
+  impl_->worker_task.resize(static_cast<std::size_t>(ranks), 0);
+  std::uint64_t next_id = 1;
+  std::vector<Batch*> active;  // taken, not finished
+  const auto take = [&](Batch* b) {
+    const std::size_t n = b->requests->size();
+    b->records->assign(n, RunRecord());
+    b->id = next_id++;
+    b->left = n;
+    b->done.assign(n, false);
+    // Chunks small enough to balance 100x cost differences, large enough that a
+    // message (~50 us) stays small beside a chunk's simulations (~1 ms each).
+    b->chunk = std::clamp<std::size_t>(n / (4 * static_cast<std::size_t>(ranks)), 1, 8);
+    ++stats.batches;
+    stats.requests += static_cast<long>(n);
+    active.push_back(b);
   };
-  if (Stopped()) {
-    impl_->stopped = true;
-    return cancel_from(0);
-  }
-  if (ranks == 1 || n == 0) return local_.Execute(task, candidates, requests, records);
-
-  if (impl_->sent_task != task.id()) {
-    const std::string text = json{{"id", task.id()}, {"task", task.Describe()}}.dump();
-    MpiTimer timer(&stats.mpi_time_s);
-    for (int w = 1; w < ranks; ++w) SendText(text, w, kTask, &stats.bytes_sent);
-    impl_->sent_task = task.id();
-  }
-  // Chunks small enough to balance 100x cost differences, large enough that a
-  // message (~50 us) stays small beside a chunk's simulations (~1 ms each).
-  const std::size_t chunk = std::clamp<std::size_t>(n / (4 * static_cast<std::size_t>(ranks)), 1, 8);
-  std::size_t next = 0;
-  std::vector<bool> done(n, false);
+  const auto finish_done = [&]() {  // hands back every batch whose records are all in
+    std::vector<Batch*> still;
+    bool any = false;
+    for (Batch* b : active) {
+      if (b->left > 0) {
+        still.push_back(b);
+        continue;
+      }
+      any = true;
+      if (queue) {
+        std::lock_guard<std::mutex> lock(queue->mutex);
+        b->finished = true;
+      } else {
+        b->finished = true;
+      }
+    }
+    active.swap(still);
+    if (any && queue) queue->changed.notify_all();
+  };
+  const auto record = [&](Batch* b, std::size_t i, RunRecord&& r) {
+    (*b->records)[i] = std::move(r);
+    b->done[i] = true;
+    --b->left;
+  };
+  for (Batch* b : batches) take(b);
+  std::vector<Batch*> at_worker(static_cast<std::size_t>(ranks), nullptr);
   int busy = 0;
-  const auto send = [&](int w) {
-    const std::size_t end = std::min(n, next + chunk);
-    json work = {{"first", next}, {"requests", json::array()}};
-    for (std::size_t i = next; i < end; ++i) {
+  const auto send = [&](int w, Batch* b) {
+    const std::vector<RunRequest>& requests = *b->requests;
+    MpiTimer timer(&stats.mpi_time_s);
+    if (impl_->worker_task[w] != b->task->id()) {
+      const std::string text = json{{"id", b->task->id()}, {"task", b->task->Describe()}}.dump();
+      SendText(text, w, kTask, &stats.bytes_sent);
+      impl_->worker_task[w] = b->task->id();
+    }
+    const std::size_t end = std::min(requests.size(), b->next + b->chunk);
+    json work = {{"batch", b->id}, {"first", b->next}, {"requests", json::array()}};
+    for (std::size_t i = b->next; i < end; ++i) {
       const RunRequest& r = requests[i];
-      work["requests"].push_back({{"values", candidates[r.candidate]},
+      work["requests"].push_back({{"values", (*b->candidates)[r.candidate]},
                                   {"scenario", r.scenario},
                                   {"controller", r.controller},
                                   {"sample", r.sample}});
     }
-    MpiTimer timer(&stats.mpi_time_s);
     SendText(work.dump(), w, kWork, &stats.bytes_sent);
     ++stats.chunks_sent;
-    next = end;
+    b->next = end;
+    at_worker[w] = b;
     ++busy;
   };
-  for (int w = 1; w < ranks && next < n; ++w) send(w);
-  while (busy > 0 || next < n) {
-    if (Stopped()) break;
+  const auto next_open = [&]() -> Batch* {  // the oldest batch with requests not handed out
+    for (Batch* b : active) {
+      if (b->next < b->requests->size()) return b;
+    }
+    return nullptr;
+  };
+  bool stopped = false;
+  while (true) {
+    if (queue) {
+      std::lock_guard<std::mutex> lock(queue->mutex);
+      while (!queue->waiting.empty()) {
+        take(queue->waiting.front());
+        queue->waiting.pop_front();
+      }
+      if (active.empty() && queue->running == 0) break;
+    } else if (active.empty()) {
+      break;
+    }
+    finish_done();  // empty batches
+    stats.most_batches_at_once = std::max<long>(stats.most_batches_at_once, static_cast<long>(active.size()));
+    if (!stopped && Stopped()) stopped = impl_->stopped = true;
+    if (stopped) {  // what is not back is not run
+      for (Batch* b : active) {
+        for (std::size_t i = 0; i < b->requests->size(); ++i) {
+          if (!b->done[i]) record(b, i, CancelledRecord((*b->requests)[i]));
+        }
+      }
+      finish_done();
+      if (queue) {
+        std::unique_lock<std::mutex> lock(queue->mutex);
+        queue->changed.wait_for(lock, std::chrono::milliseconds(1));
+      }
+      continue;
+    }
+    for (int w = 1; w < ranks; ++w) {
+      if (at_worker[w]) continue;
+      Batch* b = next_open();
+      if (!b) break;
+      send(w, b);
+    }
     int flag = 0;
     MPI_Status status;
-    {
+    if (busy > 0) {
       MpiTimer timer(&stats.mpi_time_s);
       MPI_Iprobe(MPI_ANY_SOURCE, kDone, MPI_COMM_WORLD, &flag, &status);
     }
@@ -186,38 +350,38 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
         text = ReceiveText(status, &stats.bytes_received);
       }
       const json reply = json::parse(text);
+      Batch* b = at_worker[status.MPI_SOURCE];  // a worker holds one chunk at a time
+      if (!b) continue;  // a chunk of a batch cut short by a stop
       const std::size_t first = reply.at("first").get<std::size_t>();
       const json& recs = reply.at("records");
       for (std::size_t k = 0; k < recs.size(); ++k) {
-        RunRecord& r = (*records)[first + k];
-        StampRequest(requests[first + k], &r);
+        RunRecord r;
+        StampRequest((*b->requests)[first + k], &r);
         RecordFrom(recs[k], &r);
-        done[first + k] = true;
+        record(b, first + k, std::move(r));
       }
+      at_worker[status.MPI_SOURCE] = nullptr;
       --busy;
-      if (next < n) send(status.MPI_SOURCE);
+      finish_done();
       continue;
     }
-    if (next < n) {  // one run at a time, so that rank 0 answers the workers between runs
-      const std::size_t end = next + 1;
-      const std::vector<RunRequest> mine(requests.begin() + static_cast<long>(next),
-                                         requests.begin() + static_cast<long>(end));
+    if (Batch* b = next_open()) {  // one run at a time, so that rank 0 answers the workers between runs
+      const std::size_t i = b->next++;
+      const std::vector<RunRequest> mine{(*b->requests)[i]};
       std::vector<RunRecord> out;
-      local_.Execute(task, candidates, mine, &out);
-      for (std::size_t k = 0; k < out.size(); ++k) {
-        (*records)[next + k] = std::move(out[k]);
-        done[next + k] = true;
-      }
-      next = end;
+      local_.Execute(*b->task, *b->candidates, mine, &out);
+      ++stats.coordinator_runs;
+      record(b, i, std::move(out.front()));
+      finish_done();
+      continue;
+    }
+    if (queue && busy == 0) {  // nothing out: wait for a job's next batch
+      std::unique_lock<std::mutex> lock(queue->mutex);
+      queue->changed.wait_for(lock, std::chrono::milliseconds(1),
+                              [&] { return !queue->waiting.empty() || queue->running == 0; });
       continue;
     }
     std::this_thread::sleep_for(std::chrono::microseconds(100));
-  }
-  if (busy > 0 || next < n) {  // stopped: what is not back is not run
-    impl_->stopped = true;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!done[i]) (*records)[i] = CancelledRecord(requests[i]);
-    }
   }
   stats.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -307,7 +471,7 @@ std::optional<int> Cluster::Serve(int threads) {
     }
     std::vector<RunRecord> records;
     executor.Execute(*task, candidates, requests, &records);
-    json reply = {{"first", message.at("first")}, {"records", json::array()}};
+    json reply = {{"batch", message.at("batch")}, {"first", message.at("first")}, {"records", json::array()}};
     for (const RunRecord& r : records) reply["records"].push_back(RecordJson(r));
     SendText(reply.dump(), 0, kDone, nullptr);
   }

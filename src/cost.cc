@@ -347,6 +347,10 @@ CostResult Evaluator::Evaluate(const std::vector<double>& values, bool parallel_
   return Run({values}, task_, parallel_runs ? *executor_ : serial).front();
 }
 
+CostResult Evaluator::Evaluate(const std::vector<double>& values, const RunExecutor& executor) const {
+  return Run({values}, task_, executor).front();
+}
+
 std::vector<CostResult> Evaluator::EvaluateBatch(const std::vector<std::vector<double>>& batch) const {
   return Run(batch, task_, *executor_);
 }

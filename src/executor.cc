@@ -1,7 +1,9 @@
 #include "scaratune/executor.h"
 
+#include <algorithm>
 #include <atomic>
 #include <exception>
+#include <mutex>
 
 #include <omp.h>
 
@@ -55,6 +57,26 @@ void ThreadExecutor::Execute(const RunTask& task, const std::vector<std::vector<
   const int threads = omp_get_active_level() == 0 ? threads_ : 1;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && n > 1)
   for (int i = 0; i < n; ++i) RunChecked(task, candidates[requests[i].candidate], requests[i], &(*records)[i]);
+}
+
+void RunExecutor::RunJobs(int jobs, const std::function<void(int, const RunExecutor&)>& body) const {
+  if (jobs <= 0) return;
+  if (jobs == 1) return body(0, *this);
+  const int threads = omp_get_active_level() == 0 ? std::min(Workers(), jobs) : 1;
+  const SerialExecutor serial;
+  const RunExecutor& each = threads > 1 ? static_cast<const RunExecutor&>(serial) : *this;
+  std::exception_ptr error;
+  std::mutex error_mutex;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+  for (int j = 0; j < jobs; ++j) {
+    try {
+      body(j, each);
+    } catch (...) {  // an exception must not leave a parallel region
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace scaratune

@@ -506,11 +506,11 @@ std::string Journal::error() const {
 }
 
 CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const std::string& key,
-                             const std::vector<double>& values, bool parallel_runs) {
+                             const std::vector<double>& values, const RunExecutor* executor) {
   if (journal) {
     if (std::optional<CostResult> stored = journal->Lookup(key, values)) return *std::move(stored);
   }
-  CostResult result = evaluator.Evaluate(values, parallel_runs);
+  CostResult result = executor ? evaluator.Evaluate(values, *executor) : evaluator.Evaluate(values);
   // A cancelled evaluation was never run: a resumed study must run it.
   if (journal && !IsCancelled(result)) journal->Append(key, values, result);
   return result;

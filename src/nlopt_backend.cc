@@ -7,7 +7,6 @@
 #include <random>
 
 #include <nlopt.h>
-#include <omp.h>
 
 #include "scaratune/journal.h"
 
@@ -44,18 +43,18 @@ const char* NloptResultName(int code) {
   }
 }
 
+bool NloptIsRandomised(const std::string& algorithm) {
+  for (const char* key : {"RAND", "CRS2", "ISRES", "ESCH", "MLSL", "STOGO"}) {
+    if (algorithm.find(key) != std::string::npos) return true;
+  }
+  return false;
+}
+
 namespace {
 
 bool TakesConstraints(const std::string& algorithm) {
   return algorithm == "LN_COBYLA" || algorithm == "GN_ISRES" || algorithm == "GN_AGS" || algorithm == "GN_ORIG_DIRECT" ||
          algorithm == "GN_ORIG_DIRECT_L" || algorithm == "AUGLAG" || algorithm == "LN_AUGLAG";
-}
-
-bool IsRandomised(const std::string& algorithm) {
-  for (const char* key : {"RAND", "CRS2", "ISRES", "ESCH", "MLSL", "STOGO"}) {
-    if (algorithm.find(key) != std::string::npos) return true;
-  }
-  return false;
 }
 
 // Study-wide count and best feasible objective for the progress callback,
@@ -87,6 +86,7 @@ class ProgressTracker {
 // Shared by the NLopt callbacks of one phase.
 struct PhaseContext {
   const Evaluator* evaluator = nullptr;
+  const RunExecutor* executor = nullptr;  // where this phase's runs go
   const ScalarProblem* problem = nullptr;
   std::vector<EvaluationRecord>* records = nullptr;
   long budget = 0;  // evaluations this phase may add
@@ -107,8 +107,7 @@ struct PhaseContext {
     last_unit.assign(u, u + n);
     EvaluationRecord rec;
     rec.values = evaluator->space().Values(last_unit);
-    rec.result = JournaledEvaluate(*evaluator, control->journal, key_prefix + std::to_string(used), rec.values,
-                                   /*parallel_runs=*/omp_get_active_level() == 0);
+    rec.result = JournaledEvaluate(*evaluator, control->journal, key_prefix + std::to_string(used), rec.values, executor);
     records->push_back(std::move(rec));
     ++used;
     const long last = static_cast<long>(records->size()) - 1;
@@ -144,8 +143,8 @@ struct PhaseOutcome {
 };
 
 // One NLopt run of `algorithm` from `start` (unit cube), appending to `records`.
-PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
-                           const std::string& algorithm, const std::string& subsidiary, long budget,
+PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const RunExecutor& executor, const TuningOptions& tuning,
+                           const ScalarProblem& problem, const std::string& algorithm, const std::string& subsidiary, long budget,
                            const std::vector<double>& start, std::uint64_t seed, const TuneControl& control,
                            ProgressTracker* progress, const std::string& phase, const std::string& key_prefix,
                            std::vector<EvaluationRecord>* records) {
@@ -167,6 +166,7 @@ PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const TuningOptions& tuni
   nlopt_set_upper_bounds(opt, upper.data());
   PhaseContext ctx;
   ctx.evaluator = &evaluator;
+  ctx.executor = &executor;
   ctx.problem = &problem;
   ctx.records = records;
   ctx.budget = budget;
@@ -247,8 +247,9 @@ long NloptEvaluationBudget(const TuningOptions& tuning) {
 NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::vector<double>& start_values, const TuneControl& control,
                            const std::string& label, std::vector<EvaluationRecord>* out,
-                           const ProgressScope& scope) {
+                           const ProgressScope& scope, const RunExecutor* executor) {
   const OptimizerOptions& o = tuning.optimizer;
+  const RunExecutor& on = executor ? *executor : evaluator.executor();
   ProgressTracker progress(control, problem, scope.done >= 0 ? scope.done : static_cast<long>(out->size()),
                            scope.budget > 0 ? scope.budget : static_cast<long>(out->size()) + NloptEvaluationBudget(tuning));
   const auto phase_name = [&](const std::string& phase) {
@@ -268,22 +269,26 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
   const long per_start = std::max<long>(1, o.max_evaluations / o.restarts);
   std::vector<std::vector<EvaluationRecord>> per_restart(starts.size());
   std::vector<PhaseOutcome> outcomes(starts.size());
-  const bool parallel = starts.size() > 1 && !IsRandomised(o.algorithm);
-  const int threads = tuning.threads > 0 ? tuning.threads : omp_get_max_threads();
   const std::string subsidiary = o.local ? o.local->algorithm : "LN_BOBYQA";
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (parallel)
-  for (int r = 0; r < static_cast<int>(starts.size()); ++r) {
+  const auto restart = [&](int r, const RunExecutor& restart_executor) {
     try {
       const std::string phase = starts.size() > 1 ? "restart " + std::to_string(r) : std::string("main");
       const std::string shown = starts.size() > 1
                                     ? "restart " + std::to_string(r + 1) + " of " + std::to_string(starts.size())
                                     : std::string("main");
-      outcomes[r] = RunNloptPhase(evaluator, tuning, problem, o.algorithm, subsidiary, per_start, starts[r],
-                                  o.seed + r, control, &progress, phase_name(shown), label + "/" + phase + "/",
-                                  &per_restart[r]);
+      outcomes[r] = RunNloptPhase(evaluator, restart_executor, tuning, problem, o.algorithm, subsidiary, per_start,
+                                  starts[r], o.seed + r, control, &progress, phase_name(shown),
+                                  label + "/" + phase + "/", &per_restart[r]);
     } catch (const std::exception& e) {
       outcomes[r].reason = std::string("failure: ") + e.what();
     }
+  };
+  // Randomised algorithms share NLopt's global generator: their restarts run in turn.
+  const int jobs = static_cast<int>(starts.size());
+  if (jobs > 1 && !NloptIsRandomised(o.algorithm)) {
+    on.RunJobs(jobs, restart);
+  } else {
+    for (int r = 0; r < jobs; ++r) restart(r, on);
   }
   std::vector<EvaluationRecord> records;
   NloptRun run;
@@ -302,7 +307,7 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
     const EvaluationRecord* best = BestOf(problem, records);
     const std::vector<double> start = evaluator.space().Units(best->values);
     std::vector<EvaluationRecord> local_records;
-    const PhaseOutcome local = RunNloptPhase(evaluator, tuning, problem, o.local->algorithm, "LN_BOBYQA",
+    const PhaseOutcome local = RunNloptPhase(evaluator, on, tuning, problem, o.local->algorithm, "LN_BOBYQA",
                                              o.local->max_evaluations, start, o.seed, control, &progress,
                                              phase_name("local polish"), label + "/local/", &local_records);
     run.phases.push_back({{"phase", "local"},

@@ -69,7 +69,7 @@ class Context {
     if (batch) {
       results = JournaledEvaluateBatch(evaluator_, control_.journal, keys, values);
     } else {
-      results.push_back(JournaledEvaluate(evaluator_, control_.journal, keys[0], values[0], /*parallel_runs=*/true));
+      results.push_back(JournaledEvaluate(evaluator_, control_.journal, keys[0], values[0]));
     }
     // A stopped executor cancels what it had not run: the generation is not ranked.
     for (const CostResult& r : results) {

@@ -8,7 +8,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numeric>
+#include <optional>
 
 namespace scaratune {
 
@@ -234,18 +236,56 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
                                    : WeightLattice(m, std::max(1, pareto.points - 1)).size();
   const std::size_t planned = m + interior;
   const long budget = static_cast<long>(planned) * NloptEvaluationBudget(tuning);
-  const auto sub_run = [&](const std::string& label, const ScalarProblem& problem) {
-    const std::size_t before = records.size();
-    const std::string key = "sub-run " + std::to_string(result.sub_runs.size() + 1);
-    ProgressScope scope;
-    scope.phase = key + " of " + std::to_string(planned) + " (" + label + ")";
-    scope.budget = budget;
-    const NloptRun run = MinimizeWithNlopt(evaluator, tuning, problem, evaluator.space().InitialValues(), control,
-                                           key, &records, scope);
-    absorb();
-    result.sub_runs.push_back({{"run", label}, {"evaluations", records.size() - before}, {"reason", run.reason}});
-  };
   const auto interrupted = [&]() { return control.stop && control.stop->load(); };
+  // NLopt sub-runs, numbered on from the ones before. Independent ones (the
+  // interior levels or weights) go side by side as the executor's jobs, each
+  // into its own records; they are absorbed in their order, so the archive
+  // does not depend on where or when they ran.
+  struct SubRun {
+    std::string label;
+    ScalarProblem problem;
+  };
+  const auto sub_runs = [&](const std::vector<SubRun>& runs) {
+    const std::size_t first = result.sub_runs.size();
+    const long done_before = static_cast<long>(records.size());
+    std::vector<std::vector<EvaluationRecord>> own(runs.size());
+    std::vector<std::optional<NloptRun>> ended(runs.size());
+    // TuneControl::progress is never called concurrently: one lock over the jobs.
+    std::mutex progress_mutex;
+    TuneControl job_control = control;
+    if (control.progress) {
+      job_control.progress = [&](const TuneProgress& p) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        control.progress(p);
+      };
+    }
+    const auto body = [&](int j, const RunExecutor& executor) {
+      if (interrupted()) return;
+      const std::string key = "sub-run " + std::to_string(first + j + 1);
+      ProgressScope scope;
+      scope.phase = key + " of " + std::to_string(planned) + " (" + runs[j].label + ")";
+      scope.done = done_before;
+      scope.budget = budget;
+      ended[j] = MinimizeWithNlopt(evaluator, tuning, runs[j].problem, evaluator.space().InitialValues(), job_control,
+                                   key, &own[j], scope, &executor);
+    };
+    const int jobs = static_cast<int>(runs.size());
+    if (jobs > 1 && !NloptIsRandomised(tuning.optimizer.algorithm)) {
+      evaluator.executor().RunJobs(jobs, body);
+    } else {
+      for (int j = 0; j < jobs; ++j) body(j, evaluator.executor());
+    }
+    for (std::size_t j = 0; j < runs.size(); ++j) {
+      if (!ended[j]) continue;
+      const long offset = static_cast<long>(records.size());
+      for (EvaluationRecord& rec : own[j]) {
+        rec.evaluation += offset;
+        records.push_back(std::move(rec));
+      }
+      absorb();
+      result.sub_runs.push_back({{"run", runs[j].label}, {"evaluations", own[j].size()}, {"reason", ended[j]->reason}});
+    }
+  };
 
   const bool population_method =
       pareto.method != ParetoMethod::kEpsilonConstraint && pareto.method != ParetoMethod::kWeightedSum;
@@ -267,11 +307,15 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
 
   // Anchors: each objective alone.
   std::vector<double> lo(m, std::numeric_limits<double>::infinity()), hi(m, -std::numeric_limits<double>::infinity());
-  for (std::size_t k = 0; k < m && !interrupted() && !population_method; ++k) {
-    ScalarProblem p;
-    p.objective = objective_k(k);
-    p.constraints = tuning_constraints;
-    sub_run("anchor " + std::to_string(k + 1), p);
+  if (!population_method) {
+    std::vector<SubRun> anchors;
+    for (std::size_t k = 0; k < m; ++k) {
+      ScalarProblem p;
+      p.objective = objective_k(k);
+      p.constraints = tuning_constraints;
+      anchors.push_back({"anchor " + std::to_string(k + 1), p});
+    }
+    sub_runs(anchors);
   }
   for (const EvaluationRecord& e : archive.front()) {
     for (std::size_t k = 0; k < m; ++k) {
@@ -296,8 +340,8 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
           for (int j = 0; j < pareto.points; ++j) levels.push_back({level(1, i), level(2, j)});
         }
       }
+      std::vector<SubRun> interior_runs;
       for (const std::vector<double>& eps : levels) {
-        if (interrupted()) break;
         ScalarProblem p;
         p.objective = objective_k(0);
         p.constraints = tuning_constraints;
@@ -308,11 +352,12 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
               [k, e, scale](const CostResult& r) { return r.failed ? 1.0 : (r.objective_terms[k] - e) / scale; });
           label += " " + std::to_string(e);
         }
-        sub_run(label, p);
+        interior_runs.push_back({label, p});
       }
+      sub_runs(interior_runs);
     } else {
+      std::vector<SubRun> interior_runs;
       for (const std::vector<double>& w : WeightLattice(m, std::max(1, pareto.points - 1))) {
-        if (interrupted()) break;
         ScalarProblem p;
         p.objective = [w, range, failure_cost](const CostResult& r) {
           if (r.failed) return failure_cost;
@@ -323,8 +368,9 @@ ParetoResult RunPareto(const Study& study, const TuneControl& control) {
         p.constraints = tuning_constraints;
         std::string label = "weights";
         for (double v : w) label += " " + std::to_string(v);
-        sub_run(label, p);
+        interior_runs.push_back({label, p});
       }
+      sub_runs(interior_runs);
     }
   }
 

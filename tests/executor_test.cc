@@ -1,6 +1,6 @@
 // Where runs execute (executor.h) and the Evaluator on top of it (cost.h):
 // records come back in request order whatever ran first, exceptions become
-// records, a batch is one call to the executor, and the Evaluator's fast
+// records, independent jobs run side by side, a batch is one call to the executor, and the Evaluator's fast
 // candidate path gives the bits of the full spec path.
 #include <gtest/gtest.h>
 
@@ -84,6 +84,42 @@ TEST(Executor, AnExceptionBecomesAnInternalErrorRecord) {
   EXPECT_FALSE(records[3].metrics.has_value());
   EXPECT_EQ(records[3].result.status, SolverStatus::kInternalError);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(records[i].result.status, SolverStatus::kOk);
+}
+
+// RunJobs: every job once, side by side on the workers; each job then sees
+// a serial executor (its runs stay on its thread); one job sees the executor.
+TEST(Executor, JobsRunOnceEachSideBySideWithSerialRuns) {
+  const ThreadExecutor executor(2);
+  std::vector<std::atomic<int>> runs(5);
+  std::atomic<int> running{0}, most{0}, serial_views{0};
+  executor.RunJobs(5, [&](int j, const RunExecutor& each) {
+    const int now = ++running;
+    for (int seen = most.load(); now > seen && !most.compare_exchange_weak(seen, now);) {
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (each.Name() == "serial") ++serial_views;
+    ++runs[j];
+    --running;
+  });
+  for (int j = 0; j < 5; ++j) EXPECT_EQ(runs[j].load(), 1) << j;
+  EXPECT_EQ(most.load(), 2);
+  EXPECT_EQ(serial_views.load(), 5);
+  const RunExecutor* seen = nullptr;
+  executor.RunJobs(1, [&](int, const RunExecutor& each) { seen = &each; });
+  EXPECT_EQ(seen, &executor);
+}
+
+TEST(Executor, AJobsExceptionComesBackAfterEveryJobEnded) {
+  const ThreadExecutor executor(2);
+  std::atomic<int> ended{0};
+  EXPECT_THROW(executor.RunJobs(4,
+                                [&](int j, const RunExecutor&) {
+                                  if (j == 1) throw std::runtime_error("planted");
+                                  std::this_thread::sleep_for(std::chrono::milliseconds(10));
+                                  ++ended;
+                                }),
+               std::runtime_error);
+  EXPECT_EQ(ended.load(), 3);
 }
 
 // Counts calls and requests, then runs them serially.

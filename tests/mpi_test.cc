@@ -45,7 +45,7 @@ std::string Masked(const std::string& text) {
 }
 
 // Two scenarios (so one candidate's runs spread too) and a constraint;
-// parallel restarts are off so the evaluation order is the study's own.
+// one start, so the evaluation order is the study's own.
 json Study(int threads, double k2_upper = 5000) {
   return {{"name", "mpi_study"},
           {"simulation", {{"duration", 0.5}, {"output_step", 0.01}, {"rtol", 1e-8}, {"atol", 1e-11}}},
@@ -123,6 +123,34 @@ TEST_F(Mpi, PagmoTuneGivesTheSameFilesOnOneTwoAndThreeRanks) {
   }
 }
 
+// The most batches rank 0 spread at once, from its `mpi:` line.
+long MostBatchesAtOnce(const std::string& err) {
+  std::smatch m;
+  static const std::regex line("at most ([0-9]+) batches at once");
+  return std::regex_search(err, m, line) ? std::stol(m[1]) : -1;
+}
+
+// Restarts are independent searches: under mpirun they run side by side,
+// their single candidates on different ranks, with the same files.
+TEST_F(Mpi, NloptRestartsRunSideBySideOnTheRanksWithTheSameFiles) {
+  json study = Study(1);
+  study["tuning"]["optimizer"]["restarts"] = 4;
+  study["tuning"]["optimizer"]["max_evaluations"] = 80;
+  study["scenarios"].erase(1);
+  study["tuning"]["objective"][0]["scenario"] = "a";
+  study["tuning"]["constraints"][0]["scenario"] = "a";
+  study["tuning"]["constraints"][0]["joint"] = 2;  // joint 1 of "a" does not move
+  Write("r.json", study.dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " tune r.json --out plain", &err), 0) << err;
+  for (int np : {2, 3}) {
+    const std::string out = "np" + std::to_string(np);
+    ASSERT_EQ(Shell(Mpirun(np) + Cli() + " tune r.json --out " + out, &err), 0) << out << ": " << err;
+    EXPECT_EQ(MostBatchesAtOnce(err), np) << err;
+    ExpectSameResults("plain", out);
+  }
+}
+
 TEST_F(Mpi, ParetoGivesTheSameFrontOnOneAndThreeRanks) {
   json study = Study(1);
   study["tuning"]["optimizer"]["max_evaluations"] = 30;
@@ -133,6 +161,7 @@ TEST_F(Mpi, ParetoGivesTheSameFrontOnOneAndThreeRanks) {
   std::string err;
   ASSERT_EQ(Shell(Cli() + " pareto p.json --out plain", &err), 0) << err;
   ASSERT_EQ(Shell(Mpirun(3) + Cli() + " pareto p.json --out np3", &err), 0) << err;
+  EXPECT_EQ(MostBatchesAtOnce(err), 3) << err;  // the anchors, then the levels, side by side
   EXPECT_EQ(Masked(ReadText(dir_ + "/plain/pareto.json")), Masked(ReadText(dir_ + "/np3/pareto.json")));
   for (const auto& e : fs::directory_iterator(dir_ + "/plain/front")) {
     const std::string name = e.path().filename().string();

@@ -6,13 +6,18 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
 #include <sstream>
+#include <thread>
 
+#include "scaratune/journal.h"
 #include "scaratune/pareto.h"
 #include "test_util.h"
 
@@ -355,6 +360,51 @@ TEST(ParetoStudy, SameFrontOnOneAndTwoThreads) {
   EXPECT_EQ(a.knee, b.knee);
   EXPECT_EQ(a.evaluations, b.evaluations);
   EXPECT_EQ(a.baseline_epsilon, b.baseline_epsilon);
+}
+
+// The sub-runs run side by side on two threads, each into its own records:
+// the evaluations are still numbered in sub-run order (the journal key of
+// every front point names its sub-run and its index there), and progress is
+// never reported from two threads at once.
+TEST(ParetoStudy, SideBySideSubRunsAreNumberedInSubRunOrder) {
+  const std::string pareto = R"({"objectives": [{"metric": "ise", "joint": 2}, {"metric": "peak_torque", "joint": 2}],
+                                  "points": 4})";
+  const AnalyticStudy spec(pareto, R"({"algorithm": "LN_COBYLA", "max_evaluations": 12})", 2);
+  const std::string path = ::testing::TempDir() + "/pareto_order_" + std::to_string(::getpid()) + ".jsonl";
+  std::atomic<int> reporting{0};
+  std::atomic<bool> overlapped{false};
+  ParetoResult result;
+  {
+    std::string warnings;
+    Journal journal(path, "pareto", "order", /*resume=*/false, &warnings);
+    TuneControl control;
+    control.journal = &journal;
+    control.progress = [&](const TuneProgress&) {
+      if (++reporting > 1) overlapped = true;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      --reporting;
+    };
+    result = RunPareto(spec.Load(), control);
+  }
+  EXPECT_FALSE(overlapped.load());
+  ASSERT_EQ(result.sub_runs.size(), 2u + 4u);
+  std::vector<long> block_end;  // last evaluation of each sub-run
+  long total = 0;
+  for (const nlohmann::json& run : result.sub_runs) block_end.push_back(total += run.at("evaluations").get<long>());
+  std::string warnings;
+  Journal stored(path, "pareto", "order", /*resume=*/true, &warnings);
+  ASSERT_GT(result.front.size(), 4u);
+  std::set<std::size_t> sub_runs_on_front;
+  for (const EvaluationRecord& e : result.front) {
+    const std::size_t j = std::lower_bound(block_end.begin(), block_end.end(), e.evaluation) - block_end.begin();
+    ASSERT_LT(j, block_end.size()) << e.evaluation;
+    const long first = j == 0 ? 1 : block_end[j - 1] + 1;
+    const std::string key = "sub-run " + std::to_string(j + 1) + "/main/" + std::to_string(e.evaluation - first);
+    EXPECT_TRUE(stored.Lookup(key, e.values).has_value()) << "evaluation " << e.evaluation << " as " << key;
+    sub_runs_on_front.insert(j);
+  }
+  EXPECT_GT(sub_runs_on_front.size(), 2u);  // not just the anchors
+  std::filesystem::remove(path);
 }
 
 // Three objectives: 3 anchors, then points × points ε levels of objectives 2

@@ -6,8 +6,11 @@
 //
 // Scheduling: the coordinator cuts a batch into chunks of a few requests and
 // hands the next chunk to whichever worker returns one (candidates differ in
-// cost by 100×); between messages it simulates chunks itself. Records are
-// put back in request order, so results do not depend on the rank count.
+// cost by 100×); between messages it simulates single runs itself. Records
+// are put back in request order, so results do not depend on the rank count.
+// Independent searches (RunExecutor::RunJobs: NLopt restarts, ε-constraint
+// levels) run on threads of the coordinator whose batches queue for its main
+// thread, the only one that calls MPI; their runs are spread the same way.
 //
 // A worker learns what to run from the task's description (RunTask::Describe),
 // sent once per task, and rebuilds the task from it (RebuildRunTask). Before
@@ -57,7 +60,9 @@ struct ClusterStats {
   long bytes_sent = 0;      // requests to workers
   long bytes_received = 0;  // records from workers
   double mpi_time_s = 0.0;  // coordinator time inside MPI calls
-  double wall_time_s = 0.0;  // coordinator time inside Execute
+  double wall_time_s = 0.0;  // coordinator time spreading batches
+  long coordinator_runs = 0;  // runs the coordinator simulated itself
+  long most_batches_at_once = 0;  // batches spread side by side (jobs, RunExecutor::RunJobs)
   nlohmann::json ToJson() const;
 };
 

@@ -103,6 +103,8 @@ class Evaluator {
   // `parallel_runs`: the candidate's runs go to the executor; otherwise they
   // run one after the other on the calling thread.
   CostResult Evaluate(const std::vector<double>& values, bool parallel_runs = true) const;
+  // The candidate's runs on `executor` (a job's, RunExecutor::RunJobs).
+  CostResult Evaluate(const std::vector<double>& values, const RunExecutor& executor) const;
   // Every run of every candidate as one batch on the executor; costs in batch order.
   std::vector<CostResult> EvaluateBatch(const std::vector<std::vector<double>>& batch) const;
   // The same batch on another executor (a caller's thread count, say).

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,6 +59,13 @@ class RunExecutor {
   // outcome of requests[i]. Never throws.
   virtual void Execute(const RunTask& task, const std::vector<std::vector<double>>& candidates,
                        const std::vector<RunRequest>& requests, std::vector<RunRecord>* records) const = 0;
+  // Runs `jobs` independent searches side by side (NLopt restarts,
+  // ε-constraint levels): body(j, executor) sends job j's batches to
+  // `executor`. A job's records do not depend on where its runs ran, so
+  // neither does its result. This default runs the jobs on Workers() OpenMP
+  // threads, each job's runs serial on its thread (a single job runs on this
+  // executor). The first exception of a body is rethrown after every job ended.
+  virtual void RunJobs(int jobs, const std::function<void(int job, const RunExecutor& executor)>& body) const;
 };
 
 // One request after the other on the calling thread.

@@ -116,8 +116,9 @@ class Journal {
 
 // Evaluates `values` through the journal of `journal` (may be null): the
 // stored result if `key` is in it, else a fresh evaluation that is appended.
+// `executor`: where the runs go (a job's, RunExecutor::RunJobs); null: the evaluator's.
 CostResult JournaledEvaluate(const Evaluator& evaluator, Journal* journal, const std::string& key,
-                             const std::vector<double>& values, bool parallel_runs = true);
+                             const std::vector<double>& values, const RunExecutor* executor = nullptr);
 
 // The batch form: each key is looked up, the misses are evaluated as one
 // Evaluator::EvaluateBatch and appended in batch order once the batch is done,

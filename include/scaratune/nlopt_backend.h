@@ -2,8 +2,9 @@
 // cube, any algorithm by name; constraints go to algorithms that take them
 // (COBYLA, ISRES, AGS, ORIG_DIRECT) or through AUGLAG with the chosen
 // algorithm as the subsidiary; an optional local polish from the best point;
-// `restarts` independent starts run in parallel (deterministic algorithms) or
-// one after another (randomised ones: NLopt's generator is global).
+// `restarts` independent starts run side by side on the executor's workers
+// (deterministic algorithms) or one after another (randomised ones: NLopt's
+// generator is global).
 #pragma once
 
 #include <string>
@@ -36,10 +37,12 @@ long NloptEvaluationBudget(const TuningOptions& tuning);
 // local polish) on `problem`, from `start_values`; appends every evaluation
 // to `records` (numbered on from its size). `label` names the run in journal
 // keys ("<label>/<phase>/<index>") and must be unique within a study.
+// `executor`: where the runs go (null: the evaluator's); restarts are its
+// RunJobs, so they run side by side on threads or ranks.
 NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::vector<double>& start_values, const TuneControl& control,
                            const std::string& label, std::vector<EvaluationRecord>* records,
-                           const ProgressScope& scope = ProgressScope());
+                           const ProgressScope& scope = ProgressScope(), const RunExecutor* executor = nullptr);
 
 // "GN_DIRECT_L under AUGLAG (1500 evaluations), then LN_COBYLA local polish (500)".
 std::string NloptStrategyDescription(const TuningOptions& tuning);
@@ -48,6 +51,10 @@ std::string NloptStrategyDescription(const TuningOptions& tuning);
 // point, its evaluations into result->history and its ending into result->summary.
 void TuneWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const TuneControl& control,
                    TuningResult* result);
+
+// True for the algorithms that draw from NLopt's global generator: two runs
+// of them cannot go side by side.
+bool NloptIsRandomised(const std::string& algorithm);
 
 // Name of an NLopt result code ("xtol_reached", "roundoff_limited", ...).
 const char* NloptResultName(int code);
