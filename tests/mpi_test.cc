@@ -78,6 +78,8 @@ class Mpi : public scaratune_test::TempDirTest {
   std::string Cli() const { return Quote(SCARATUNE_CLI); }
   std::string Mpirun(int np) const { return std::string(kMpirun) + " -np " + std::to_string(np) + " "; }
 
+  void KillAWorkerThenResume(const json& optimizer);
+
   void ExpectSameResults(const std::string& a, const std::string& b) {
     for (const char* f : {"result.json", "best_spec.json", "history.csv"}) {
       EXPECT_EQ(Masked(ReadText(dir_ + "/" + a + "/" + f)), Masked(ReadText(dir_ + "/" + b + "/" + f)))
@@ -223,9 +225,10 @@ TEST_F(Mpi, ARankThatReadsAnotherStudyIsRefusedBeforeAnyEvaluation) {
   EXPECT_FALSE(fs::exists(dir_ + "/out/journal.jsonl")) << "nothing may run before the ranks agree";
 }
 
-TEST_F(Mpi, AKilledWorkerEndsTheJobAndTheStudyResumesUnderAnotherRankCount) {
-  json study = Study(1);  // ISRES spends its whole budget (COBYLA stops at ~85 here)
-  study["tuning"]["optimizer"] = {{"algorithm", "GN_ISRES"}, {"max_evaluations", 600}, {"seed", 7}};
+// `optimizer` must spend its whole budget of 600 (COBYLA stops at ~85 here).
+void Mpi::KillAWorkerThenResume(const json& optimizer) {
+  json study = Study(1);
+  study["tuning"]["optimizer"] = optimizer;
   Write("k.json", study.dump(2));
   std::string err;
   ASSERT_EQ(Shell(Cli() + " tune k.json --out plain", &err), 0) << err;
@@ -257,6 +260,16 @@ TEST_F(Mpi, AKilledWorkerEndsTheJobAndTheStudyResumesUnderAnotherRankCount) {
 
   ASSERT_EQ(Shell(Mpirun(3) + Cli() + " tune k.json --out killed --resume", &err), 0) << err;
   ExpectSameResults("plain", "killed");
+}
+
+TEST_F(Mpi, AKilledWorkerEndsTheJobAndTheStudyResumesUnderAnotherRankCount) {
+  KillAWorkerThenResume({{"algorithm", "GN_ISRES"}, {"max_evaluations", 600}, {"seed", 7}});
+}
+
+// The same with restarts side by side: the batches queued by rank 0's job
+// threads are cancelled, the jobs end, and the resumed study is the same.
+TEST_F(Mpi, AKilledWorkerEndsAStudyOfRestartsSideBySide) {
+  KillAWorkerThenResume({{"algorithm", "GN_DIRECT_L"}, {"max_evaluations", 600}, {"restarts", 4}});
 }
 
 }  // namespace mpi_test
