@@ -283,13 +283,18 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
       impl_->worker_task[w] = b->task->id();
     }
     const std::size_t end = std::min(requests.size(), b->next + b->chunk);
-    json work = {{"batch", b->id}, {"first", b->next}, {"requests", json::array()}};
+    // Each candidate once per chunk: its scenarios and samples name it by index.
+    json work = {{"batch", b->id}, {"first", b->next}, {"candidates", json::array()}, {"requests", json::array()}};
+    std::vector<std::pair<std::size_t, std::size_t>> sent;  // (candidate in the batch, index in the chunk)
     for (std::size_t i = b->next; i < end; ++i) {
       const RunRequest& r = requests[i];
-      work["requests"].push_back({{"values", (*b->candidates)[r.candidate]},
-                                  {"scenario", r.scenario},
-                                  {"controller", r.controller},
-                                  {"sample", r.sample}});
+      auto it = std::find_if(sent.begin(), sent.end(), [&r](const auto& p) { return p.first == r.candidate; });
+      if (it == sent.end()) {
+        work["candidates"].push_back((*b->candidates)[r.candidate]);
+        it = sent.insert(sent.end(), {r.candidate, sent.size()});
+      }
+      work["requests"].push_back(
+          {{"candidate", it->second}, {"scenario", r.scenario}, {"controller", r.controller}, {"sample", r.sample}});
     }
     SendText(work.dump(), w, kWork, &stats.bytes_sent);
     ++stats.chunks_sent;
@@ -463,10 +468,10 @@ std::optional<int> Cluster::Serve(int threads) {
       continue;
     }
     std::vector<std::vector<double>> candidates;
+    for (const json& c : message.at("candidates")) candidates.push_back(c.get<std::vector<double>>());
     std::vector<RunRequest> requests;
     for (const json& r : message.at("requests")) {
-      candidates.push_back(r.at("values").get<std::vector<double>>());
-      requests.push_back({candidates.size() - 1, r.at("scenario").get<std::size_t>(),
+      requests.push_back({r.at("candidate").get<std::size_t>(), r.at("scenario").get<std::size_t>(),
                           r.at("controller").get<std::size_t>(), r.at("sample").get<long>()});
     }
     std::vector<RunRecord> records;
