@@ -66,13 +66,15 @@ scaratune_dependency(Pagmo 2.18)
 
 include(GNUInstallDirs)
 
-execute_process(COMMAND git rev-parse --short HEAD
-                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE SCARATUNE_GIT_REVISION
-                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT SCARATUNE_GIT_REVISION)
-  set(SCARATUNE_GIT_REVISION "unknown")
-endif()
+# The revision is read at every build (not once at configure time, which left
+# results of later commits naming an old one), into a header that changes only
+# with the commit.
+set(SCARATUNE_REVISION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/scaratune_revision.h)
+add_custom_target(scaratune_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${SCARATUNE_REVISION_HEADER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/revision.cmake
+  BYPRODUCTS ${SCARATUNE_REVISION_HEADER}
+  VERBATIM)
 
 add_library(scaratune
   src/model.cc
@@ -119,8 +121,9 @@ target_compile_definitions(scaratune PUBLIC JSON_DIAGNOSTICS=1)
 # Only src/version.cc sees the version and revision, so a new commit recompiles
 # one small file, not the library (and ccache keeps the rest); a file with its own
 # definitions is left out of the unity batches, so that file is the small one.
-set_source_files_properties(src/version.cc PROPERTIES COMPILE_DEFINITIONS
-  "SCARATUNE_VERSION=\"${PROJECT_VERSION}\";SCARATUNE_GIT_REVISION=\"${SCARATUNE_GIT_REVISION}\"")
+set_source_files_properties(src/version.cc PROPERTIES COMPILE_DEFINITIONS "SCARATUNE_VERSION=\"${PROJECT_VERSION}\""
+                            INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_dependencies(scaratune scaratune_revision)
 # -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
 target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds;-Wno-stringop-overflow>")
 # Eigen's EIGEN_STRONG_INLINE is a plain `inline` on GCC and Clang, and GCC then

@@ -1,5 +1,7 @@
 #include "scaratune/version.h"
 
+#include "scaratune_revision.h"  // generated at build time (cmake/revision.cmake)
+
 namespace scaratune {
 
 const char* Version() { return SCARATUNE_VERSION; }

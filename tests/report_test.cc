@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 
 #include "scaratune/runs.h"
 #include "scaratune/spec.h"
+#include "scaratune/version.h"
 
 namespace scaratune {
 namespace report_test {
@@ -35,6 +37,23 @@ const Figure* Find(const std::vector<Figure>& figures, const std::string& file) 
     if (f.file == file) return &f;
   }
   return nullptr;
+}
+
+// Results name the commit they came from: the build reads the revision at
+// every build, not once at configure time.
+TEST(ReportProvenance, TheRevisionIsTheCheckoutsHead) {
+  if (std::string(GitRevision()) == "unknown") GTEST_SKIP() << "not built from a git checkout";
+  const std::string command = std::string("git -C ") + SCARATUNE_SOURCE_DIR + " rev-parse --short HEAD 2>/dev/null";
+  std::string head;
+  if (FILE* pipe = ::popen(command.c_str(), "r")) {
+    char buf[64] = {0};
+    if (std::fgets(buf, sizeof buf, pipe)) head = buf;
+    ::pclose(pipe);
+  }
+  while (!head.empty() && (head.back() == '\n' || head.back() == ' ')) head.pop_back();
+  if (head.empty()) GTEST_SKIP() << "no git here";
+  EXPECT_EQ(GitRevision(), head) << "rebuild: the binary names another commit than the checkout's";
+  EXPECT_EQ(Provenance(TwoScenarios()).at("git_revision"), head);
 }
 
 TEST(ReportFigures, TorqueFiguresDrawTheLimitAndTrackingShowsErrorsFirst) {
