@@ -188,6 +188,7 @@ void ClusterExecutor::Execute(const RunTask& task, const std::vector<std::vector
   if ((cluster_->size() == 1 || requests.empty()) && !Stopped()) {
     ++impl_->stats.batches;
     impl_->stats.requests += static_cast<long>(requests.size());
+    impl_->stats.coordinator_runs += static_cast<long>(requests.size());
     return local_.Execute(task, candidates, requests, records);
   }
   Batch b;
