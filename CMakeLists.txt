@@ -84,6 +84,7 @@ add_library(scaratune
   src/json_reader.cc
   src/spec.cc
   src/spec_sensor.cc
+  src/spec_ceres.cc
   src/spec_uncertainty.cc
   src/spec_term.cc
   src/sensor.cc

@@ -70,9 +70,9 @@ void TuneWithCeres(const Evaluator& evaluator, const TuningOptions& tuning, cons
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = static_cast<int>(tuning.optimizer.max_iterations);
   options.update_state_every_iteration = true;
-  // The least-squares cost of tracking errors is tiny in absolute terms
-  // (rad²·s); Ceres' absolute gradient test would stop at the start.
-  options.gradient_tolerance = 0.0;
+  options.function_tolerance = tuning.optimizer.function_tolerance;
+  options.gradient_tolerance = tuning.optimizer.gradient_tolerance;
+  options.parameter_tolerance = tuning.optimizer.parameter_tolerance;
   options.logging_type = ceres::SILENT;
   const ScalarProblem tuning_problem = TuningProblem(tuning);
   // Iteration 0, every iteration and the final point.

@@ -324,24 +324,7 @@ void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, con
       o->local = local;
     }
   } else {
-    r.CheckObject(j, p, {"library", "max_iterations", "sample_step", "torque_weight", "scenario", "controller"});
-    if (JsonReader::Has(j, "max_iterations"))
-      o->max_iterations = r.Integer(j["max_iterations"], p + "/max_iterations", 1, 100000L);
-    if (JsonReader::Has(j, "sample_step")) o->sample_step = r.Positive(j["sample_step"], p + "/sample_step");
-    if (study.simulation.duration / o->sample_step > 1e6) {
-      r.Fail(p + "/sample_step", "sample_step " + Shown(o->sample_step) + " gives more than 1e6 residual samples");
-    }
-    if (JsonReader::Has(j, "torque_weight")) o->torque_weight = r.NonNegative(j["torque_weight"], p + "/torque_weight");
-    if (JsonReader::Has(j, "scenario")) {
-      o->residual_scenarios = ReadScenarioSelection(r, j["scenario"], p + "/scenario", study);
-    } else {
-      for (std::size_t i = 0; i < study.scenarios.size(); ++i) o->residual_scenarios.push_back(i);
-    }
-    if (JsonReader::Has(j, "controller")) {
-      const int c = j["controller"].is_string() ? ControllerIndex(study, j["controller"].get<std::string>()) : -1;
-      if (c < 0) r.Expected(p + "/controller", j["controller"], "the name of a controller of this study");
-      o->residual_controller = static_cast<std::size_t>(c);
-    }
+    ReadCeresOptimizer(r, j, p, study, o);
   }
 }
 

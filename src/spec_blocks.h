@@ -1,5 +1,5 @@
 // Readers and writers of single study-file blocks, internal to the spec layer:
-// one file per block (spec_sensor.cc, spec_term.cc, spec_uncertainty.cc), each with its
+// one file per block (spec_sensor.cc, spec_term.cc, spec_uncertainty.cc, spec_ceres.cc), each with its
 // read and write side by side. spec.cc calls them.
 #pragma once
 
@@ -54,6 +54,10 @@ nlohmann::json PlantJson(const PlantOptions& plant);
 void ReadSensor(const JsonReader& r, const nlohmann::json& j, const std::string& p,
                 const std::optional<double>& sample_time, SensorOptions* sensor);
 nlohmann::json SensorJson(const SensorOptions& sensor);
+
+// tuning.optimizer with `"library": "ceres"`, at pointer `p` (spec_ceres.cc).
+void ReadCeresOptimizer(const JsonReader& r, const nlohmann::json& j, const std::string& p, const Study& study,
+                        OptimizerOptions* o);
 
 // A scenario name, a list of names, or "all", at pointer `p`.
 std::vector<std::size_t> ReadScenarioSelection(const JsonReader& r, const nlohmann::json& j, const std::string& p,

@@ -58,8 +58,13 @@ json ToJson(const CostResult& c) {
 json ToJson(const OptimizerOptions& o, const TuningOptions& t) {
   json j;
   if (o.library == OptimizerLibrary::kCeres) {
-    j = {{"library", "ceres"}, {"max_iterations", o.max_iterations}, {"sample_step", o.sample_step},
-         {"torque_weight", o.torque_weight}};
+    j = {{"library", "ceres"},
+         {"max_iterations", o.max_iterations},
+         {"sample_step", o.sample_step},
+         {"torque_weight", o.torque_weight},
+         {"function_tolerance", o.function_tolerance},
+         {"gradient_tolerance", o.gradient_tolerance},
+         {"parameter_tolerance", o.parameter_tolerance}};
   } else if (o.library == OptimizerLibrary::kPagmo) {
     const PagmoOptions& pg = o.pagmo;
     j = {{"library", "pagmo"}, {"algorithm", ToString(pg.algorithm)}, {"population", pg.population},

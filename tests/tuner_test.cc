@@ -262,7 +262,8 @@ TEST(TunerCeres, ReachesTheClosedFormOptimumUpToTheResidualQuadrature) {
                  {"objective", json::array({{{"metric", "ise"}, {"joint", 1}},
                                             {{"metric", "control_energy"}, {"weight", kTorqueWeight}}})},
                  {"optimizer",
-                  {{"library", "ceres"}, {"max_iterations", 50}, {"sample_step", kSampleStep}, {"torque_weight", kTorqueWeight}}}};
+                  {{"library", "ceres"}, {"max_iterations", 50}, {"sample_step", kSampleStep}, {"torque_weight", kTorqueWeight},
+                   {"function_tolerance", 1e-8}}}};  // 100x below Ceres' default: a bound 10x tighter
   const Study study = Parse(ExactStudy(1, 40.0, tuning));
   const ParameterSpace space(study.tuning->parameters);
   const TrackingResiduals grid(study, space, study.tuning->optimizer);
@@ -311,7 +312,7 @@ TEST(TunerCeres, ReachesTheClosedFormOptimumUpToTheResidualQuadrature) {
   }
   const double rho = 1.0 - F2 / H;
   ASSERT_LT(std::abs(rho), 1.0) << "Gauss–Newton would not converge; the bound below does not apply";
-  const double ftol = ceres::Solver::Options().function_tolerance;  // the tuner leaves it at Ceres' default
+  const double ftol = study.tuning->optimizer.function_tolerance;
   const double e_bound = std::sqrt(2.0 * ftol * F(x_disc) / (F2 * (1.0 - rho * rho)));
   const double k_bound = k_disc * L * e_bound;  // dk/dx = L k
 
@@ -334,6 +335,32 @@ TEST(TunerCeres, ReachesTheClosedFormOptimumUpToTheResidualQuadrature) {
   std::printf("  trapezoid sum vs integral at k1*: %.3e relative\n", J_disc(k_cont) / J_cont(k_cont) - 1);
   // The recorded cost is the Evaluator's (ISE + w·control energy) at that k1.
   EXPECT_NEAR(r.history.back().result.cost, J_cont(k), kCostRelAccuracy * J_cont(k));
+}
+
+// The spec's stopping rules reach Ceres: each run stops by the one left on,
+// and Ceres' message quotes the spec's value.
+TEST(TunerCeres, StopsByTheSpecsTolerances) {
+  const auto run = [](const json& tolerances) {
+    json optimizer = {{"library", "ceres"}, {"max_iterations", 200}, {"sample_step", 0.01},
+                      {"torque_weight", kTorqueWeight}, {"function_tolerance", 0.0}, {"gradient_tolerance", 0.0},
+                      {"parameter_tolerance", 0.0}};
+    optimizer.update(tolerances);
+    const json tuning = {{"parameters", K1Parameter(1)},  // the interior optimum of the test above
+                         {"objective", json::array({{{"metric", "ise"}, {"joint", 1}},
+                                                    {{"metric", "control_energy"}, {"weight", kTorqueWeight}}})},
+                         {"optimizer", optimizer}};
+    return Tune(Parse(ExactStudy(1, 40.0, tuning)));
+  };
+  const TuningResult loose = run({{"function_tolerance", 1e-3}});
+  EXPECT_NE(loose.summary.message.find("Function tolerance reached"), std::string::npos) << loose.summary.message;
+  EXPECT_NE(loose.summary.message.find("<= 1.000000e-03"), std::string::npos) << loose.summary.message;
+  const TuningResult tight = run({{"function_tolerance", 1e-12}});
+  EXPECT_GT(tight.history.size(), loose.history.size());
+  const TuningResult step = run({{"parameter_tolerance", 1e-4}});
+  EXPECT_NE(step.summary.message.find("Parameter tolerance reached"), std::string::npos) << step.summary.message;
+  EXPECT_NE(step.summary.message.find("<= 1.000000e-04"), std::string::npos) << step.summary.message;
+  const TuningResult gradient = run({{"gradient_tolerance", 1e-300}, {"function_tolerance", 1e-14}});
+  EXPECT_EQ(gradient.summary.termination_reason, "CONVERGENCE") << gradient.summary.message;
 }
 
 // ---------------------------------------------------------------------------

@@ -76,6 +76,13 @@ struct OptimizerOptions {
   double torque_weight = 0.0;   // weight of the sampled torque residuals
   std::vector<std::size_t> residual_scenarios;
   std::size_t residual_controller = 0;
+  // Ceres' stopping rules (ceres::Solver::Options): |Δcost|/cost, max-norm of
+  // the projected gradient, relative step norm. The gradient test is off by
+  // default: the least-squares cost of tracking errors is tiny in absolute
+  // terms (rad²·s), and Ceres' absolute test would stop at the start.
+  double function_tolerance = 1e-6;
+  double gradient_tolerance = 0.0;
+  double parameter_tolerance = 1e-8;
   // pagmo (pagmo_options.h)
   PagmoOptions pagmo;
 };
