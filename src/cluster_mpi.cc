@@ -7,13 +7,13 @@
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
-#include <deque>
-#include <exception>
-#include <functional>
-#include <mutex>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
+#include <exception>
 #include <fstream>
+#include <functional>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -277,9 +277,9 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
   int busy = 0;
   const auto send = [&](int w, Batch* b) {
     const std::vector<RunRequest>& requests = *b->requests;
-    MpiTimer timer(&stats.mpi_time_s);
     if (impl_->worker_task[w] != b->task->id()) {
       const std::string text = json{{"id", b->task->id()}, {"task", b->task->Describe()}}.dump();
+      MpiTimer timer(&stats.mpi_time_s);
       SendText(text, w, kTask, &stats.bytes_sent);
       impl_->worker_task[w] = b->task->id();
     }
@@ -297,7 +297,11 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
       work["requests"].push_back(
           {{"candidate", it->second}, {"scenario", r.scenario}, {"controller", r.controller}, {"sample", r.sample}});
     }
-    SendText(work.dump(), w, kWork, &stats.bytes_sent);
+    const std::string text = work.dump();
+    {
+      MpiTimer timer(&stats.mpi_time_s);
+      SendText(text, w, kWork, &stats.bytes_sent);
+    }
     ++stats.chunks_sent;
     b->next = end;
     at_worker[w] = b;

@@ -107,7 +107,8 @@ struct PhaseContext {
     last_unit.assign(u, u + n);
     EvaluationRecord rec;
     rec.values = evaluator->space().Values(last_unit);
-    rec.result = JournaledEvaluate(*evaluator, control->journal, key_prefix + std::to_string(used), rec.values, executor);
+    rec.result =
+        JournaledEvaluate(*evaluator, control->journal, key_prefix + std::to_string(used), rec.values, executor);
     records->push_back(std::move(rec));
     ++used;
     const long last = static_cast<long>(records->size()) - 1;
@@ -144,8 +145,8 @@ struct PhaseOutcome {
 
 // One NLopt run of `algorithm` from `start` (unit cube), appending to `records`.
 PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const RunExecutor& executor, const TuningOptions& tuning,
-                           const ScalarProblem& problem, const std::string& algorithm, const std::string& subsidiary, long budget,
-                           const std::vector<double>& start, std::uint64_t seed, const TuneControl& control,
+                           const ScalarProblem& problem, const std::string& algorithm, const std::string& subsidiary,
+                           long budget, const std::vector<double>& start, std::uint64_t seed, const TuneControl& control,
                            ProgressTracker* progress, const std::string& phase, const std::string& key_prefix,
                            std::vector<EvaluationRecord>* records) {
   const unsigned n = static_cast<unsigned>(start.size());
