@@ -4,6 +4,7 @@
 #include <functional>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace scaratune {
 namespace {
@@ -19,11 +20,12 @@ constexpr double kGaussWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.56
                                     0.4786286704993665, 0.2369268850561891};
 
 template <typename F>
-double Gauss(const F& f, double a, double b) {
+auto Gauss(const F& f, double a, double b) {
+  using R = decltype(f(a));  // double, or a Jet
   const double mid = 0.5 * (a + b), half = 0.5 * (b - a);
-  double sum = 0.0;
+  R sum = R(0.0);
   for (int i = 0; i < 5; ++i) sum += kGaussWeight[i] * f(mid + half * kGaussNode[i]);
-  return sum * half;
+  return R(sum * half);
 }
 
 double SampleTime(double a, double b, int i) { return i == kSamples ? b : a + (b - a) * i / kSamples; }
@@ -86,96 +88,139 @@ double IntegralOfAbs(const F& f, const W& weight, double a, double b) {
 // Joint j's error on one step of a step response: the dense output minus a
 // constant target is a cubic p(θ), θ = (t − t0)/h (integrator.h, Segment),
 // so its roots and extrema come from the cubic itself, not from sampling.
+// T is double, or a ceres::Jet whose parts are ∂/∂p of the coefficients: the
+// roots, critical points and crossings are then located on the value parts,
+// and the results carry their derivatives. Those need nothing from the
+// motion of a root under ∫|e| (e = 0 there) nor of an interior maximum
+// (p′ = 0 there); a crossing time gets the implicit-function rule (Crossing).
+template <typename T>
 class CubicError {
  public:
-  CubicError(const Seg& s, int j, double target) : t0_(s.t0), h_(s.h) {
-    for (int k = 0; k < 4; ++k) a_[k] = s.coeff(j, k);
+  CubicError(const Segment<T, 4>& s, int j, double target) : t0_(s.t0), h_(s.h) {
+    for (int k = 0; k < 4; ++k) {
+      a_[k] = s.coeff(j, k);
+      v_[k] = Value(a_[k]);
+    }
     a_[0] -= target;
+    v_[0] -= target;
     theta_end_ = s.h > 0.0 ? (s.t_end - s.t0) / s.h : 0.0;
   }
 
-  double operator()(double theta) const { return a_[0] + theta * (a_[1] + theta * (a_[2] + theta * a_[3])); }
+  T operator()(double theta) const { return a_[0] + theta * (a_[1] + theta * (a_[2] + theta * a_[3])); }
+  double ValueAt(double theta) const { return v_[0] + theta * (v_[1] + theta * (v_[2] + theta * v_[3])); }
 
   // max over the step of sign·e (or of |e|): at the ends or a critical point.
-  double Maximum(double sign) const {
-    return MaxAtBreakpoints([&](double p) { return sign * p; });
+  T Maximum(double sign) const {
+    return MaxAtBreakpoints([&](const T& p) { return sign * p; });
   }
-  double MaxAbs() const {
-    return MaxAtBreakpoints([](double p) { return std::abs(p); });
+  T MaxAbs() const {
+    return MaxAtBreakpoints([](const T& p) { return Abs(p); });
   }
 
   // ∫|e| t^order dt over the step (order 0: IAE, 1: ITAE), split at the
   // roots (one at most per monotone piece), each piece in closed form.
-  double IntegralOfAbs(int order) const {
-    if (Reach() < std::abs(a_[0])) return std::abs(Integral(0.0, theta_end_, order));  // no root
+  T IntegralOfAbs(int order) const {
+    if (Reach() < std::abs(v_[0])) return Abs(Integral(0.0, theta_end_, order));  // no root
     double breaks[4];
     const int n = Breakpoints(breaks);
-    double sum = 0.0, left = 0.0;
-    double p_prev = (*this)(0.0);
+    T sum = T(0.0);
+    double left = 0.0;
+    double p_prev = ValueAt(0.0);
     for (int i = 1; i < n; ++i) {
-      const double p = (*this)(breaks[i]);
+      const double p = ValueAt(breaks[i]);
       if ((p_prev < 0.0 && p > 0.0) || (p_prev > 0.0 && p < 0.0)) {
         const double root = Root(breaks[i - 1], p_prev, breaks[i], p);
-        sum += std::abs(Integral(left, root, order));
+        sum += Abs(Integral(left, root, order));
         left = root;
       }
       p_prev = p;
     }
-    return sum + std::abs(Integral(left, theta_end_, order));
+    return sum + Abs(Integral(left, theta_end_, order));
   }
   // The last θ in [θ_from, θ_end] at which |p| > band: θ_end itself if
-  // |p(θ_end)| > band; nullopt if |p| ≤ band on the whole range.
-  std::optional<double> LastAbove(double band, double theta_from) const {
-    if (std::abs(a_[0]) + Reach() <= band) return std::nullopt;
+  // |p(θ_end)| > band; nullopt if |p| ≤ band on the whole range. *crossing
+  // (if given) says whether θ is a crossing of ±band rather than θ_end.
+  std::optional<double> LastAbove(double band, double theta_from, bool* crossing = nullptr) const {
+    if (crossing) *crossing = false;
+    if (std::abs(v_[0]) + Reach() <= band) return std::nullopt;
     double breaks[4];
     const int n = Breakpoints(breaks);
     for (int i = n - 1; i > 0; --i) {
       const double v = breaks[i];
       if (v <= theta_from) break;
       const double u = std::max(breaks[i - 1], theta_from);
-      const double pv = (*this)(v);
+      const double pv = ValueAt(v);
       if (std::abs(pv) > band) return v;
-      const double pu = (*this)(u);
+      const double pu = ValueAt(u);
       if (std::abs(pu) > band) {  // p monotone on [u, v]: one crossing of ±band
         const double level = std::copysign(band, pu);
+        if (crossing) *crossing = true;
         return Root(u, pu - level, v, pv - level, level);
       }
     }
     return std::nullopt;
   }
 
+  // The time of a crossing of a constant level at θ, as T: dt/dp =
+  // −h (∂p/∂p)/p′(θ), the implicit-function rule (for double, the time).
+  T Crossing(double theta) const {
+    if constexpr (std::is_same_v<T, double>) {
+      return Time(theta);
+    } else {
+      const double slope = v_[1] + theta * (2.0 * v_[2] + theta * 3.0 * v_[3]);  // dp/dθ
+      T out(Time(theta));
+      if (slope != 0.0) out.v = (-h_ / slope) * (*this)(theta).v;
+      return out;
+    }
+  }
+
   double Time(double theta) const { return t0_ + h_ * theta; }
   double theta_end() const { return theta_end_; }
 
-  double IntegralOfSquare() const {
-    return h_ * Gauss([&](double th) { const double e = (*this)(th); return e * e; }, 0.0, theta_end_);
+  T IntegralOfSquare() const {
+    return h_ * Gauss([&](double th) { const T e = (*this)(th); return T(e * e); }, 0.0, theta_end_);
   }
 
  private:
+  static T Abs(const T& x) {
+    if constexpr (std::is_same_v<T, double>) {
+      return std::abs(x);
+    } else {
+      return Value(x) < 0.0 ? -x : x;
+    }
+  }
+
   template <typename F>
-  double MaxAtBreakpoints(const F& f) const {
+  T MaxAtBreakpoints(const F& f) const {
     double breaks[4];
     const int n = Breakpoints(breaks);
-    double best = -std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) best = std::max(best, f((*this)(breaks[i])));
+    T best = T(-std::numeric_limits<double>::infinity());
+    for (int i = 0; i < n; ++i) {
+      const T candidate = f((*this)(breaks[i]));
+      if constexpr (std::is_same_v<T, double>) {
+        best = std::max(best, candidate);
+      } else {
+        if (Value(candidate) > Value(best)) best = candidate;
+      }
+    }
     return best;
   }
 
   // A bound on |p(θ) − p(0)| over the step: Σ_k |a_k| θ_end^k.
   double Reach() const {
-    return theta_end_ * (std::abs(a_[1]) + theta_end_ * (std::abs(a_[2]) + theta_end_ * std::abs(a_[3])));
+    return theta_end_ * (std::abs(v_[1]) + theta_end_ * (std::abs(v_[2]) + theta_end_ * std::abs(v_[3])));
   }
 
   // ∫ e t^order dt for θ in [u, v]: t = t0 + hθ, so h ∫ p (t0 + hθ)^order dθ.
-  double Integral(double u, double v, int order) const {
+  T Integral(double u, double v, int order) const {
     // Antiderivatives of p and of θ p, vanishing at 0.
     constexpr double k3 = 1.0 / 3.0, k5 = 1.0 / 5.0;  // multiplications: a division per term costs more than the rest
-    const auto P0 = [&](double x) { return x * (a_[0] + x * (0.5 * a_[1] + x * (k3 * a_[2] + x * 0.25 * a_[3]))); };
+    const auto P0 = [&](double x) { return T(x * (a_[0] + x * (0.5 * a_[1] + x * (k3 * a_[2] + x * 0.25 * a_[3])))); };
     const auto P1 = [&](double x) {
-      return x * x * (0.5 * a_[0] + x * (k3 * a_[1] + x * (0.25 * a_[2] + x * k5 * a_[3])));
+      return T(x * x * (0.5 * a_[0] + x * (k3 * a_[1] + x * (0.25 * a_[2] + x * k5 * a_[3]))));
     };
-    const double i0 = P0(v) - P0(u);
-    return order == 0 ? h_ * i0 : h_ * (t0_ * i0 + h_ * (P1(v) - P1(u)));
+    const T i0 = P0(v) - P0(u);
+    return order == 0 ? T(h_ * i0) : T(h_ * (t0_ * i0 + h_ * (P1(v) - P1(u))));
   }
 
   // 0, the critical points in (0, θ_end) (roots of p' = a1 + 2 a2 θ + 3 a3 θ²), θ_end.
@@ -183,7 +228,7 @@ class CubicError {
     int n = 0;
     breaks[n++] = 0.0;
     double roots[2];
-    const int m = QuadraticRoots(3.0 * a_[3], 2.0 * a_[2], a_[1], roots);
+    const int m = QuadraticRoots(3.0 * v_[3], 2.0 * v_[2], v_[1], roots);
     for (int i = 0; i < m; ++i) {
       if (roots[i] > 0.0 && roots[i] < theta_end_) breaks[n++] = roots[i];
     }
@@ -198,10 +243,10 @@ class CubicError {
     const bool rising = gv > gu;
     double x = u - gu * (v - u) / (gv - gu);
     for (int it = 0; it < 60; ++it) {
-      const double px = (*this)(x) - level;
+      const double px = ValueAt(x) - level;
       if (px == 0.0) return x;
       ((px > 0.0) == rising ? v : u) = x;
-      const double slope = a_[1] + x * (2.0 * a_[2] + x * 3.0 * a_[3]);
+      const double slope = v_[1] + x * (2.0 * v_[2] + x * 3.0 * v_[3]);
       double next = slope != 0.0 ? x - px / slope : 0.5 * (u + v);
       if (!(next > u && next < v)) next = 0.5 * (u + v);
       if (std::abs(next - x) <= 4.0 * std::numeric_limits<double>::epsilon() || next == x) return next;
@@ -230,7 +275,8 @@ class CubicError {
   }
 
   double t0_, h_;
-  double a_[4];
+  T a_[4];
+  double v_[4];  // value parts of a_
   double theta_end_;
 };
 
@@ -302,19 +348,25 @@ std::optional<double> LastExit(const std::vector<Seg>& segs, double t_from,
 
 // LastExit for joint j of a step response: the last time in [t_from, T] at
 // which |e_j| > band; t_from if never; nullopt if |e_j| > band at the end.
-std::optional<double> LastExitOfStep(const std::vector<Seg>& segs, int j, double target, double t_from, double band) {
+// As T: a crossing carries dt/dp (CubicError::Crossing); t_from does not move.
+template <typename T>
+std::optional<T> LastExitOfStep(const std::vector<Segment<T, 4>>& segs, int j, double target, double t_from,
+                                double band) {
   if (segs.empty()) return std::nullopt;
   {
-    const CubicError last(segs.back(), j, target);
-    if (std::abs(last(last.theta_end())) > band) return std::nullopt;
+    const CubicError<T> last(segs.back(), j, target);
+    if (std::abs(last.ValueAt(last.theta_end())) > band) return std::nullopt;
   }
   for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
     if (it->t_end <= t_from) break;
-    const CubicError p(*it, j, target);
+    const CubicError<T> p(*it, j, target);
     const double theta_from = it->t0 < t_from ? (t_from - it->t0) / it->h : 0.0;
-    if (const std::optional<double> theta = p.LastAbove(band, theta_from)) return p.Time(*theta);
+    bool crossing = false;
+    if (const std::optional<double> theta = p.LastAbove(band, theta_from, &crossing)) {
+      return crossing ? p.Crossing(*theta) : T(p.Time(*theta));
+    }
   }
-  return t_from;
+  return T(t_from);
 }
 
 }  // namespace
@@ -509,7 +561,7 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
       const bool after = want_after && t_d && s.t0 >= *t_d - 1e-15;
       double iae = 0.0, max_abs = 0.0;  // shared by the whole-horizon and the after-disturbance metrics
       if (is_step) {
-        const CubicError p(s, j, scenario.reference.target[j]);
+        const CubicError<double> p(s, j, scenario.reference.target[j]);
         if (want_iae || after) iae = p.IntegralOfAbs(0);
         if (want_max_error || after) max_abs = p.MaxAbs();
         if (want_itae) jm.itae += p.IntegralOfAbs(1);
@@ -573,12 +625,68 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
       if (want(kOvershoot)) {
         const double sign = S > 0.0 ? 1.0 : -1.0;
         double peak = -std::numeric_limits<double>::infinity();
-        for (const Seg& s : segs) peak = std::max(peak, CubicError(s, j, target).Maximum(sign));
+        for (const Seg& s : segs) peak = std::max(peak, CubicError<double>(s, j, target).Maximum(sign));
         jm.overshoot = 100.0 * std::max(0.0, peak) / std::abs(S);
       }
     }
   }
   return m;
 }
+
+template <typename T>
+std::array<StepErrorMetrics<T>, 2> ComputeStepErrorMetrics(const SimulationResult<T>& result,
+                                                           const ScenarioOptions& scenario,
+                                                           const MetricsOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("ComputeStepErrorMetrics: " + error);
+  if (scenario.reference.type != ReferenceType::kStep) {
+    throw std::invalid_argument("ComputeStepErrorMetrics: the reference is not a step");
+  }
+  std::array<StepErrorMetrics<T>, 2> out;
+  const std::vector<Segment<T, 4>>& segs = result.solution.segments;
+  if (segs.empty()) return out;
+  const auto by_value = [](const T& a, const T& b) { return Value(b) > Value(a) ? b : a; };
+  for (int j = 0; j < 2; ++j) {
+    StepErrorMetrics<T>& m = out[j];
+    const double target = scenario.reference.target[j];
+    m.ise = m.iae = m.itae = m.max_abs_error = T(0.0);
+    for (const Segment<T, 4>& s : segs) {
+      const CubicError<T> p(s, j, target);
+      m.iae += p.IntegralOfAbs(0);
+      m.itae += p.IntegralOfAbs(1);
+      m.ise += p.IntegralOfSquare();
+      m.max_abs_error = by_value(m.max_abs_error, p.MaxAbs());
+    }
+    {
+      const CubicError<T> last(segs.back(), j, target);
+      const T e_end = last(last.theta_end());
+      m.steady_state_error = Value(e_end) < 0.0 ? T(-e_end) : e_end;
+    }
+    const double S = target - scenario.initial_state[j];
+    if (S == 0.0) continue;
+    m.settling_time = LastExitOfStep<T>(segs, j, target, 0.0, options.settling_band * std::abs(S));
+    const double sign = S > 0.0 ? 1.0 : -1.0;
+    T peak = T(-std::numeric_limits<double>::infinity());
+    for (const Segment<T, 4>& s : segs) peak = by_value(peak, CubicError<T>(s, j, target).Maximum(sign));
+    // max(0, peak): at 0 the overshoot is not differentiable, and its parts are those of the side taken.
+    m.overshoot = T(100.0 / std::abs(S)) * (Value(peak) > 0.0 ? peak : T(0.0));
+  }
+  return out;
+}
+
+template std::array<StepErrorMetrics<double>, 2> ComputeStepErrorMetrics(const SimulationResult<double>&,
+                                                                          const ScenarioOptions&,
+                                                                          const MetricsOptions&);
+#define SCARATUNE_STEP_ERROR_METRICS(N)                                                                      \
+  template std::array<StepErrorMetrics<ceres::Jet<double, N>>, 2> ComputeStepErrorMetrics(                  \
+      const SimulationResult<ceres::Jet<double, N>>&, const ScenarioOptions&, const MetricsOptions&);
+SCARATUNE_STEP_ERROR_METRICS(1)
+SCARATUNE_STEP_ERROR_METRICS(2)
+SCARATUNE_STEP_ERROR_METRICS(3)
+SCARATUNE_STEP_ERROR_METRICS(4)
+SCARATUNE_STEP_ERROR_METRICS(6)
+SCARATUNE_STEP_ERROR_METRICS(8)
+SCARATUNE_STEP_ERROR_METRICS(12)
+#undef SCARATUNE_STEP_ERROR_METRICS
 
 }  // namespace scaratune

@@ -820,5 +820,112 @@ TEST(MetricsOnPaperStudy, BacksteppingStepMatchesTheLinearErrorDynamics) {
   }
 }
 
+// ---------------------------------------------------------------------------
+// Gradients of the step-error metrics (ComputeStepErrorMetrics on Jets)
+// against 4th-order central differences of ComputeMetrics on double runs,
+// at rtol 1e-10 (issue 16: within 1e-5 relative).
+
+using Jet3 = ceres::Jet<double, 3>;
+
+// Gradients of `doc`'s step metrics with respect to the three gains that
+// gain_of(c, i) names (a generic lambda: it is called on double and Jet
+// parameters), against 4th-order central differences at relative step 1e-3.
+template <typename GainOf>
+void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of, bool with_overshoot) {
+  const Study study = ParseStudy(nlohmann::json::parse(doc), "gradient_step.json");
+  const ScenarioOptions& scenario = study.scenarios[0];
+  const ControllerParams<double>& base = study.controllers[0].params;
+  ControllerParams<Jet3> c = CastGains<Jet3>(base);
+  for (int i = 0; i < 3; ++i) gain_of(c, i).v[i] = 1.0;
+  const SimulationResult<Jet3> jet = Simulate<Jet3>(study.controller_model, c, scenario, study.simulation);
+  ASSERT_EQ(jet.status, SolverStatus::kOk) << jet.message;
+  const std::array<StepErrorMetrics<Jet3>, 2> g = ComputeStepErrorMetrics(jet, scenario, study.metrics);
+
+  const auto metrics_at = [&](const ControllerParams<double>& p) {
+    const SimulationResult<double> r = Simulate<double>(study.controller_model, p, scenario, study.simulation);
+    EXPECT_EQ(r.status, SolverStatus::kOk) << r.message;
+    return ComputeMetrics(ClosedLoop<double>(study.controller_model, p, scenario), r, study.metrics);
+  };
+  const RunMetrics at_base = metrics_at(base);
+  struct Named {
+    const char* name;
+    std::function<double(const JointMetrics&)> of_double;
+    std::function<Jet3(const StepErrorMetrics<Jet3>&)> of_jet;
+  };
+  std::vector<Named> metrics = {
+      {"ise", [](const JointMetrics& m) { return m.ise; }, [](const auto& m) { return m.ise; }},
+      {"iae", [](const JointMetrics& m) { return m.iae; }, [](const auto& m) { return m.iae; }},
+      {"itae", [](const JointMetrics& m) { return m.itae; }, [](const auto& m) { return m.itae; }},
+      {"max_abs_error", [](const JointMetrics& m) { return m.max_abs_error; },
+       [](const auto& m) { return m.max_abs_error; }},
+      {"settling_time", [](const JointMetrics& m) { return m.settling_time.value(); },
+       [](const auto& m) { return m.settling_time.value(); }},
+  };
+  if (with_overshoot) {
+    metrics.push_back({"overshoot", [](const JointMetrics& m) { return m.overshoot.value(); },
+                       [](const auto& m) { return m.overshoot.value(); }});
+  }
+  std::array<std::array<RunMetrics, 4>, 3> moved;  // per gain: +2h, +h, −h, −2h
+  std::array<double, 3> h{}, gain{};
+  for (int i = 0; i < 3; ++i) {
+    ControllerParams<double> p = base;
+    gain[i] = gain_of(p, i);
+    h[i] = 1e-3 * gain[i];
+    const double steps[4] = {2.0, 1.0, -1.0, -2.0};
+    for (int k = 0; k < 4; ++k) {
+      p = base;
+      gain_of(p, i) += steps[k] * h[i];
+      moved[i][k] = metrics_at(p);
+    }
+  }
+  for (int j = 0; j < 2; ++j) {
+    for (const Named& metric : metrics) {
+      SCOPED_TRACE(std::string(metric.name) + ", joint " + std::to_string(j + 1));
+      const Jet3 value = metric.of_jet(g[j]);
+      // The two forms of the same metric: the Jet run's value parts are the double run's.
+      EXPECT_NEAR(value.a, metric.of_double(at_base.joints[j]), 1e-9 * std::abs(value.a) + 1e-15);
+      for (int i = 0; i < 3; ++i) {
+        const auto f = [&](int k) { return metric.of_double(moved[i][k].joints[j]); };
+        const double fd = (-f(0) + 8.0 * f(1) - 8.0 * f(2) + f(3)) / (12.0 * h[i]);
+        // Relative to the metric's scale over a unit relative change of the gain, so that a
+        // derivative near 0 is judged against the size of the others, not against itself.
+        const double scale = std::max(std::abs(fd), std::abs(value.a) / gain[i]);
+        EXPECT_NEAR(value.v[i], fd, 1e-5 * scale) << "gain " << i << ": jet " << value.v[i] << ", difference " << fd;
+      }
+    }
+  }
+}
+
+// Backstepping on a step with the plant's inertia 1.6 times the model's (so
+// that both joints overshoot, 0.84 % and 0.74 %, and settle by 0.19 s); k1 of
+// both joints and k2 of joint 2, whose dynamics couple.
+TEST(MetricsGradient, StepErrorMetricsOfMismatchedBacksteppingMatchDifferences) {
+  ExpectStepGradientsMatchDifferences(R"({
+    "name": "gradient_step",
+    "simulation": {"duration": 0.6, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
+    "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 0.5]}, "plant": {"inertia_scale": 1.6}}],
+    "controllers": [{"name": "b", "type": "backstepping", "k1": [30, 20], "k2": [60, 40]}]})",
+                                      [](auto& c, int i) -> auto& {
+                                        return i == 0 ? c.backstepping.k1(0)
+                                                      : i == 1 ? c.backstepping.k1(1) : c.backstepping.k2(1);
+                                      },
+                                      /*with_overshoot=*/true);
+}
+
+// The paper's hybrid (its gains, settling in 4 ms) on the same step: T_C, k1
+// of joint 1 and KP of joint 2. Its overshoot is 1e-16 % and 5e-7 %, round-off
+// of a response that does not overshoot, so it is left out.
+TEST(MetricsGradient, StepErrorMetricsOfThePapersHybridMatchDifferences) {
+  ExpectStepGradientsMatchDifferences(R"({
+    "name": "gradient_step",
+    "simulation": {"duration": 0.05, "output_step": 0.001, "rtol": 1e-10, "atol": 1e-13},
+    "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 0.5]}}],
+    "controllers": [{"name": "h", "type": "hybrid"}]})",
+                                      [](auto& c, int i) -> auto& {
+                                        return i == 0 ? c.T_C : i == 1 ? c.backstepping.k1(0) : c.pch.KP(1);
+                                      },
+                                      /*with_overshoot=*/false);
+}
+
 }  // namespace metrics_test
 }  // namespace scaratune
