@@ -646,21 +646,39 @@ std::array<StepErrorMetrics<T>, 2> ComputeStepErrorMetrics(const SimulationResul
   const std::vector<Segment<T, 4>>& segs = result.solution.segments;
   if (segs.empty()) return out;
   const auto by_value = [](const T& a, const T& b) { return Value(b) > Value(a) ? b : a; };
+  std::optional<double> t_d;  // the first disturbance's start (a breakpoint: a step starts there)
+  for (const Disturbance& d : scenario.disturbances) {
+    if (!t_d || d.start < *t_d) t_d = d.start;
+  }
   for (int j = 0; j < 2; ++j) {
     StepErrorMetrics<T>& m = out[j];
     const double target = scenario.reference.target[j];
     m.ise = m.iae = m.itae = m.max_abs_error = T(0.0);
     for (const Segment<T, 4>& s : segs) {
       const CubicError<T> p(s, j, target);
-      m.iae += p.IntegralOfAbs(0);
+      const T iae = p.IntegralOfAbs(0), max_abs = p.MaxAbs();
+      m.iae += iae;
       m.itae += p.IntegralOfAbs(1);
       m.ise += p.IntegralOfSquare();
-      m.max_abs_error = by_value(m.max_abs_error, p.MaxAbs());
+      m.max_abs_error = by_value(m.max_abs_error, max_abs);
+      if (t_d && s.t0 >= *t_d - 1e-15) {
+        m.iae_after = m.iae_after.value_or(T(0.0)) + iae;
+        m.peak_deviation = by_value(m.peak_deviation.value_or(T(0.0)), max_abs);
+      }
     }
     {
       const CubicError<T> last(segs.back(), j, target);
       const T e_end = last(last.theta_end());
       m.steady_state_error = Value(e_end) < 0.0 ? T(-e_end) : e_end;
+    }
+    if (t_d) {
+      if (!m.iae_after) {  // a disturbance at or after the horizon
+        m.iae_after = T(0.0);
+        m.peak_deviation = m.steady_state_error;
+      }
+      if (const std::optional<T> exit = LastExitOfStep<T>(segs, j, target, *t_d, options.disturbance_band)) {
+        m.recovery_time = *exit - *t_d;
+      }
     }
     const double S = target - scenario.initial_state[j];
     if (S == 0.0) continue;

@@ -831,7 +831,8 @@ using Jet3 = ceres::Jet<double, 3>;
 // gain_of(c, i) names (a generic lambda: it is called on double and Jet
 // parameters), against 4th-order central differences at relative step 1e-3.
 template <typename GainOf>
-void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of, bool with_overshoot) {
+void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of, bool with_overshoot,
+                                         bool with_disturbance = false) {
   const Study study = ParseStudy(nlohmann::json::parse(doc), "gradient_step.json");
   const ScenarioOptions& scenario = study.scenarios[0];
   const ControllerParams<double>& base = study.controllers[0].params;
@@ -864,6 +865,14 @@ void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of,
   if (with_overshoot) {
     metrics.push_back({"overshoot", [](const JointMetrics& m) { return m.overshoot.value(); },
                        [](const auto& m) { return m.overshoot.value(); }});
+  }
+  if (with_disturbance) {
+    metrics.push_back({"iae_after", [](const JointMetrics& m) { return m.iae_after.value(); },
+                       [](const auto& m) { return m.iae_after.value(); }});
+    metrics.push_back({"peak_deviation", [](const JointMetrics& m) { return m.peak_deviation.value(); },
+                       [](const auto& m) { return m.peak_deviation.value(); }});
+    metrics.push_back({"recovery_time", [](const JointMetrics& m) { return m.recovery_time.value(); },
+                       [](const auto& m) { return m.recovery_time.value(); }});
   }
   std::array<std::array<RunMetrics, 4>, 3> moved;  // per gain: +2h, +h, −h, −2h
   std::array<double, 3> h{}, gain{};
@@ -910,6 +919,22 @@ TEST(MetricsGradient, StepErrorMetricsOfMismatchedBacksteppingMatchDifferences) 
                                                       : i == 1 ? c.backstepping.k1(1) : c.backstepping.k2(1);
                                       },
                                       /*with_overshoot=*/true);
+}
+
+// The same loop with a torque pulse on joint 2 (5 N·m over [0.3, 0.35] s)
+// after it has settled: the after-disturbance metrics too.
+TEST(MetricsGradient, DisturbanceMetricsOfMismatchedBacksteppingMatchDifferences) {
+  ExpectStepGradientsMatchDifferences(R"({
+    "name": "gradient_step",
+    "simulation": {"duration": 0.8, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
+    "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 0.5]}, "plant": {"inertia_scale": 1.6},
+                   "disturbances": [{"joint": 2, "start": 0.3, "end": 0.35, "torque": 5}]}],
+    "controllers": [{"name": "b", "type": "backstepping", "k1": [30, 20], "k2": [60, 40]}]})",
+                                      [](auto& c, int i) -> auto& {
+                                        return i == 0 ? c.backstepping.k1(0)
+                                                      : i == 1 ? c.backstepping.k1(1) : c.backstepping.k2(1);
+                                      },
+                                      /*with_overshoot=*/true, /*with_disturbance=*/true);
 }
 
 // The paper's hybrid (its gains, settling in 4 ms) on the same step: T_C, k1

@@ -128,8 +128,8 @@ class TorqueActivity {
 RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
                           const MetricsOptions& options, const MetricSet& wanted = MetricSet::All());
 
-// The error metrics of a step response (ComputeMetrics' definitions, without
-// the disturbance ones) on T = double or ceres::Jet<double, N>
+// The error metrics of a step response (ComputeMetrics' definitions; all but
+// the rise time and the torque ones) on T = double or ceres::Jet<double, N>
 // (N = 1, 2, 3, 4, 6, 8, 12), the type a simulation ran on: with Jets, whose
 // parts are ∂/∂p of the parameters the simulation carried, each metric comes
 // with its gradient, on the same cubic pieces of the dense solution and the
@@ -138,8 +138,9 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
 //    integrand vanishes there, so their motion adds nothing);
 //  - max |e| and the overshoot at the located maximum (an end of a step or a
 //    critical point: the envelope rule);
-//  - the settling time by the implicit-function rule at the located
-//    crossing, dt*/dp = −(∂e/∂p)/ė.
+//  - the settling and recovery times by the implicit-function rule at the
+//    located crossing, dt*/dp = −(∂e/∂p)/ė (the disturbance's start does
+//    not move).
 // A tie between two maxima, or an overshoot of exactly 0, is a kink: the
 // parts are those of the side taken. Throws std::invalid_argument unless the
 // reference is a step.
@@ -148,6 +149,7 @@ struct StepErrorMetrics {
   T ise = T(0.0), iae = T(0.0), itae = T(0.0), max_abs_error = T(0.0), steady_state_error = T(0.0);
   std::optional<T> settling_time;  // null as in JointMetrics (never settles, or S_j = 0)
   std::optional<T> overshoot;      // null if S_j = 0
+  std::optional<T> iae_after, peak_deviation, recovery_time;  // with a disturbance, as in JointMetrics
 };
 template <typename T>
 std::array<StepErrorMetrics<T>, 2> ComputeStepErrorMetrics(const SimulationResult<T>& result,
