@@ -85,6 +85,7 @@ add_library(scaratune
   src/spec.cc
   src/spec_sensor.cc
   src/spec_ceres.cc
+  src/spec_gradient.cc
   src/spec_uncertainty.cc
   src/spec_term.cc
   src/sensor.cc
@@ -102,6 +103,7 @@ add_library(scaratune
   src/cluster.cc
   src/output_lock.cc
   src/cost.cc
+  src/gradient.cc
   src/tuner.cc
   src/nlopt_backend.cc
   src/ceres_backend.cc
@@ -193,6 +195,10 @@ if(SCARATUNE_BUILD_BENCH)
   add_executable(scaratune_evaluator_bench bench/evaluator_bench.cc)
   target_link_libraries(scaratune_evaluator_bench PRIVATE scaratune::scaratune benchmark::benchmark)
   target_compile_definitions(scaratune_evaluator_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # A cost-plus-gradient evaluation against one cost evaluation (issue 16).
+  add_executable(scaratune_gradient_bench bench/gradient_bench.cc)
+  target_link_libraries(scaratune_gradient_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+  target_compile_definitions(scaratune_gradient_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   # The C++ baseline of bench/python_batch_bench.py (README "Use as a library").
   add_executable(scaratune_batch_bench bench/evaluator_batch_bench.cc)
   target_link_libraries(scaratune_batch_bench PRIVATE scaratune::scaratune benchmark::benchmark)

@@ -13,6 +13,31 @@
 
 namespace scaratune::bench {
 
+// The hybrid unit step as a tuning study: one scenario, rtol 1e-6, the 12
+// gains and T_C on log scales (a/1 linear), objective ITAE of the slower joint.
+inline constexpr const char* kHybridUnitStepTuning = R"({
+  "version": 1, "name": "bench_hybrid_unit_step",
+  "simulation": {"duration": 2.0, "rtol": 1e-6, "atol": 1e-9},
+  "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 1]}}],
+  "controllers": [{"name": "hybrid", "type": "hybrid"}],
+  "tuning": {
+    "parameters": [
+      {"path": "/controllers/0/T_C", "lower": 0.005, "upper": 1.0, "scale": "log"},
+      {"path": "/controllers/0/backstepping/k1/0", "lower": 1.0, "upper": 1e4, "scale": "log"},
+      {"path": "/controllers/0/backstepping/k1/1", "lower": 1.0, "upper": 1e4, "scale": "log"},
+      {"path": "/controllers/0/backstepping/k2/0", "lower": 1.0, "upper": 1e6, "scale": "log"},
+      {"path": "/controllers/0/backstepping/k2/1", "lower": 1.0, "upper": 1e6, "scale": "log"},
+      {"path": "/controllers/0/pch/KP/0", "lower": 10.0, "upper": 1e7, "scale": "log"},
+      {"path": "/controllers/0/pch/KP/1", "lower": 10.0, "upper": 1e7, "scale": "log"},
+      {"path": "/controllers/0/pch/KD/0", "lower": 0.01, "upper": 1e5, "scale": "log"},
+      {"path": "/controllers/0/pch/KD/1", "lower": 0.01, "upper": 1e5, "scale": "log"},
+      {"path": "/controllers/0/pch/a/0", "lower": 1e-4, "upper": 1.0, "scale": "log"},
+      {"path": "/controllers/0/pch/a/1", "lower": -0.01, "upper": 0.01},
+      {"path": "/controllers/0/pch/a/2", "lower": 1e-5, "upper": 1.0, "scale": "log"}],
+    "objective": [{"metric": "itae", "scenario": "step", "joint": "max"}],
+    "optimizer": {"algorithm": "LN_BOBYQA", "max_evaluations": 100},
+    "threads": 1}})";
+
 struct Case {
   std::string name;
   ControllerParams<double> controller;

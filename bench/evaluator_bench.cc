@@ -24,36 +24,15 @@
 #include "scaratune/executor.h"
 #include "scaratune/runs.h"
 
+#include "bench_cases.h"
+
 namespace {
 
 using namespace scaratune;
 
 const Study& UnitStepStudy() {
-  static const Study study = [] {
-    const nlohmann::json doc = nlohmann::json::parse(R"({
-      "version": 1, "name": "bench_hybrid_unit_step",
-      "simulation": {"duration": 2.0, "rtol": 1e-6, "atol": 1e-9},
-      "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 1]}}],
-      "controllers": [{"name": "hybrid", "type": "hybrid"}],
-      "tuning": {
-        "parameters": [
-          {"path": "/controllers/0/T_C", "lower": 0.005, "upper": 1.0, "scale": "log"},
-          {"path": "/controllers/0/backstepping/k1/0", "lower": 1.0, "upper": 1e4, "scale": "log"},
-          {"path": "/controllers/0/backstepping/k1/1", "lower": 1.0, "upper": 1e4, "scale": "log"},
-          {"path": "/controllers/0/backstepping/k2/0", "lower": 1.0, "upper": 1e6, "scale": "log"},
-          {"path": "/controllers/0/backstepping/k2/1", "lower": 1.0, "upper": 1e6, "scale": "log"},
-          {"path": "/controllers/0/pch/KP/0", "lower": 10.0, "upper": 1e7, "scale": "log"},
-          {"path": "/controllers/0/pch/KP/1", "lower": 10.0, "upper": 1e7, "scale": "log"},
-          {"path": "/controllers/0/pch/KD/0", "lower": 0.01, "upper": 1e5, "scale": "log"},
-          {"path": "/controllers/0/pch/KD/1", "lower": 0.01, "upper": 1e5, "scale": "log"},
-          {"path": "/controllers/0/pch/a/0", "lower": 1e-4, "upper": 1.0, "scale": "log"},
-          {"path": "/controllers/0/pch/a/1", "lower": -0.01, "upper": 0.01},
-          {"path": "/controllers/0/pch/a/2", "lower": 1e-5, "upper": 1.0, "scale": "log"}],
-        "objective": [{"metric": "itae", "scenario": "step", "joint": "max"}],
-        "optimizer": {"algorithm": "LN_BOBYQA", "max_evaluations": 100},
-        "threads": 1}})");
-    return ParseStudy(doc, "bench_hybrid_unit_step.json");
-  }();
+  static const Study study =
+      ParseStudy(nlohmann::json::parse(bench::kHybridUnitStepTuning), "bench_hybrid_unit_step.json");
   return study;
 }
 

@@ -5,6 +5,8 @@
 #include <limits>
 #include <set>
 
+#include "term_reduction.h"
+
 namespace scaratune {
 
 using nlohmann::json;
@@ -62,15 +64,6 @@ CostResult FailedCost(const TuningOptions& tuning, const std::string& kind, cons
   return out;
 }
 
-// The larger of two metric values, or a non-finite one if either is: std::max
-// drops a NaN (std::max(3.0, NaN) is 3) and a −inf, which must instead reach
-// CostFromRuns' finiteness check and fail the candidate as non_finite.
-double Worse(double a, double b) {
-  if (!std::isfinite(a)) return a;
-  if (!std::isfinite(b)) return b;
-  return std::max(a, b);
-}
-
 }  // namespace
 
 const char* FailureKind(SolverStatus status) {
@@ -95,37 +88,13 @@ namespace {
 // `find(scenario, controller)` gives the run (or null).
 template <typename Find>
 std::optional<double> TermValueOf(const MetricTerm& term, const Find& find) {
-  double aggregate = 0.0;
-  for (std::size_t k = 0; k < term.scenarios.size(); ++k) {
-    const RunRecord* run = find(term.scenarios[k], term.controller);
-    if (!run || !run->metrics) return std::nullopt;
-    const auto joint_value = [&](int j) {
-      const std::optional<double> v = MetricValue(*run->metrics, term.metric, j);
-      // A null metric takes the penalty; a non-finite one makes the term non-finite (a failure).
-      return v ? *v : term.penalty;
-    };
-    double v = 0.0;
-    switch (term.joint) {
-      case JointSelector::kJoint1:
-        v = joint_value(0);
-        break;
-      case JointSelector::kJoint2:
-        v = joint_value(1);
-        break;
-      case JointSelector::kMax:
-        v = Worse(joint_value(0), joint_value(1));
-        break;
-      case JointSelector::kSum:
-        v = term.metric == "control_energy" ? joint_value(0) : joint_value(0) + joint_value(1);
-        break;
-    }
-    if (term.aggregate == Aggregate::kWorst) {
-      aggregate = k == 0 ? v : Worse(aggregate, v);
-    } else {
-      aggregate += v / static_cast<double>(term.scenarios.size());
-    }
-  }
-  return aggregate;
+  return internal::ReduceTerm<double>(
+      term, [&](std::size_t s, std::size_t c, int j) -> std::optional<std::optional<double>> {
+        const RunRecord* run = find(s, c);
+        if (!run || !run->metrics) return std::nullopt;
+        // A null metric takes the penalty; a non-finite one makes the term non-finite (a failure).
+        return MetricValue(*run->metrics, term.metric, j);
+      });
 }
 
 // The runs of one uncertainty sample, by (scenario, controller).

@@ -161,6 +161,17 @@ json JournalJson(const CostResult& r) {
             {"failure", r.failure},
             {"failure_kind", r.failure_kind},
             {"metrics", metrics}};
+  if (r.gradient) {  // only gradient evaluations (gradient.h)
+    const auto rows = [](const std::vector<std::vector<double>>& m) {
+      json out = json::array();
+      for (const std::vector<double>& row : m) out.push_back(ExactArray(row));
+      return out;
+    };
+    j["gradient"] = {{"cost", ExactArray(r.gradient->cost)},
+                     {"objective_terms", rows(r.gradient->objective_terms)},
+                     {"constraint_values", rows(r.gradient->constraint_values)},
+                     {"not_differentiable", r.gradient->not_differentiable}};
+  }
   if (!r.uncertain_values.empty()) {  // only studies with terms over the uncertainty set
     json values = json::array();
     for (const std::optional<double>& v : r.uncertain_values) values.push_back(ExactOptional(v));
@@ -269,6 +280,21 @@ std::string JournalText(const CostResult& r) {
   w.Key("failure").String(r.failure);
   w.Key("failure_kind").String(r.failure_kind);
   w.Key("feasible").Bool(r.feasible);
+  if (r.gradient) {
+    const auto rows = [&](const std::vector<std::vector<double>>& m) {
+      w.Open('[');
+      for (const std::vector<double>& row : m) w.Numbers(row);
+      w.Close(']');
+    };
+    w.Key("gradient").Open('{');
+    w.Key("constraint_values");
+    rows(r.gradient->constraint_values);
+    w.Key("cost").Numbers(r.gradient->cost);
+    w.Key("not_differentiable").String(r.gradient->not_differentiable);
+    w.Key("objective_terms");
+    rows(r.gradient->objective_terms);
+    w.Close('}');
+  }
   w.Key("metrics").Open('[');
   for (const auto& [run, m] : r.metrics) {
     w.Open('{');
@@ -310,6 +336,16 @@ CostResult CostResultFromJournal(const json& j) {
     r.failure_kind = j.at("failure_kind").get<std::string>();
     for (const json& m : j.at("metrics")) {
       r.metrics[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = RunMetricsFromJournal(m);
+    }
+    if (j.contains("gradient")) {
+      const json& g = j.at("gradient");
+      const auto rows = [](const json& m) {
+        std::vector<std::vector<double>> out;
+        for (const json& row : m) out.push_back(ExactArrayFrom(row));
+        return out;
+      };
+      r.gradient = CostGradient{ExactArrayFrom(g.at("cost")), rows(g.at("objective_terms")),
+                                rows(g.at("constraint_values")), g.at("not_differentiable").get<std::string>()};
     }
     if (j.contains("uncertain_values")) {
       for (const json& v : j.at("uncertain_values")) r.uncertain_values.push_back(ExactOptionalFrom(v));

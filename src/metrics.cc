@@ -30,19 +30,22 @@ auto Gauss(const F& f, double a, double b) {
 
 double SampleTime(double a, double b, int i) { return i == kSamples ? b : a + (b - a) * i / kSamples; }
 
-// max of f on [a, b]: scan, then golden-section refinement around the best sample.
+// The maximum of f on [a, b] and where it is: scan, then golden-section
+// refinement around the best sample.
 template <typename F>
-double Maximum(const F& f, double a, double b) {
-  double best = -std::numeric_limits<double>::infinity();
+std::pair<double, double> ArgMaximum(const F& f, double a, double b) {
+  double best = -std::numeric_limits<double>::infinity(), best_t = a;
   int best_i = 0;
   for (int i = 0; i <= kSamples; ++i) {
-    const double v = f(SampleTime(a, b, i));
+    const double t = SampleTime(a, b, i);
+    const double v = f(t);
     if (v > best) {
       best = v;
+      best_t = t;
       best_i = i;
     }
   }
-  if (best_i == 0 || best_i == kSamples) return best;
+  if (best_i == 0 || best_i == kSamples) return {best_t, best};
   double lo = SampleTime(a, b, best_i - 1), hi = SampleTime(a, b, best_i + 1);
   const double r = 0.5 * (std::sqrt(5.0) - 1.0);
   double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
@@ -62,26 +65,46 @@ double Maximum(const F& f, double a, double b) {
       f2 = f(x2);
     }
   }
-  return std::max(best, std::max(f1, f2));
+  if (f2 > best && f2 >= f1) return {x2, f2};
+  if (f1 > best) return {x1, f1};
+  return {best_t, best};
 }
 
-// ∫|f| over [a, b], split at the sign changes of f.
-template <typename F, typename W>
-double IntegralOfAbs(const F& f, const W& weight, double a, double b) {
-  double sum = 0.0;
+template <typename F>
+double Maximum(const F& f, double a, double b) {
+  return ArgMaximum(f, a, b).second;
+}
+
+template <typename T>
+T AbsOf(const T& x) {
+  if constexpr (std::is_same_v<T, double>) {
+    return std::abs(x);
+  } else {
+    return Value(x) < 0.0 ? T(-x) : x;
+  }
+}
+
+// ∫|f|·weight over [a, b], split at the sign changes of f, located on its
+// values `value(t)` = Value(f(t)) (f = 0 there: the roots' motion adds
+// nothing to a Jet's parts).
+template <typename F, typename V, typename W>
+auto IntegralOfAbs(const F& f, const V& value, const W& weight, double a, double b) {
+  using R = decltype(f(a));  // double, or a Jet
+  const auto abs_weighted = [&](double s) { return R(AbsOf(f(s)) * weight(s)); };
+  R sum = R(0.0);
   double left = a;
-  double f_prev = f(a);
+  double f_prev = value(a);
   for (int i = 1; i <= kSamples; ++i) {
     const double t = SampleTime(a, b, i);
-    const double fv = f(t);
+    const double fv = value(t);
     if ((f_prev < 0.0 && fv > 0.0) || (f_prev > 0.0 && fv < 0.0)) {
-      const double root = internal::LocateRoot(f, SampleTime(a, b, i - 1), f_prev, t, fv);
-      sum += Gauss([&](double s) { return std::abs(f(s)) * weight(s); }, left, root);
+      const double root = internal::LocateRoot(value, SampleTime(a, b, i - 1), f_prev, t, fv);
+      sum += Gauss(abs_weighted, left, root);
       left = root;
     }
     f_prev = fv;
   }
-  sum += Gauss([&](double s) { return std::abs(f(s)) * weight(s); }, left, b);
+  sum += Gauss(abs_weighted, left, b);
   return sum;
 }
 
@@ -537,11 +560,7 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   }
   m.has_disturbance = t_d.has_value();
 
-  if (want(kControlEnergy)) {
-    for (const Seg& s : segs) {
-      m.control_energy += Gauss([&](double t) { return probe.Torque(s, t).squaredNorm(); }, s.t0, s.t_end);
-    }
-  }
+  if (want(kControlEnergy)) m.control_energy = ControlEnergy(loop, result);
   const bool want_iae = want(kIae), want_itae = want(kItae), want_ise = want(kIse);
   const bool want_max_error = want(kMaxAbsError), want_peak_torque = want(kPeakTorque);
   // iae_after and peak_deviation share one pass; they also stand in for a
@@ -568,9 +587,9 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
         if (want_ise) jm.ise += p.IntegralOfSquare();
       } else {
         const auto e = [&](double t) { return err(s, t); };
-        if (want_iae || after) iae = IntegralOfAbs(e, [](double) { return 1.0; }, s.t0, s.t_end);
+        if (want_iae || after) iae = IntegralOfAbs(e, e, [](double) { return 1.0; }, s.t0, s.t_end);
         if (want_max_error || after) max_abs = Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end);
-        if (want_itae) jm.itae += IntegralOfAbs(e, [](double t) { return t; }, s.t0, s.t_end);
+        if (want_itae) jm.itae += IntegralOfAbs(e, e, [](double t) { return t; }, s.t0, s.t_end);
         if (want_ise) jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
       }
       if (want_iae) jm.iae += iae;
@@ -634,77 +653,140 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
 }
 
 template <typename T>
-std::array<StepErrorMetrics<T>, 2> ComputeStepErrorMetrics(const SimulationResult<T>& result,
-                                                           const ScenarioOptions& scenario,
-                                                           const MetricsOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("ComputeStepErrorMetrics: " + error);
-  if (scenario.reference.type != ReferenceType::kStep) {
-    throw std::invalid_argument("ComputeStepErrorMetrics: the reference is not a step");
+T ControlEnergy(const ClosedLoop<T>& loop, const SimulationResult<T>& result) {
+  T energy = T(0.0);
+  for (const Segment<T, 4>& s : result.solution.segments) {
+    energy += Gauss(
+        [&](double t) { return T(loop.AppliedTorque(t, s.Evaluate(t), result.modes[s.mode]).squaredNorm()); }, s.t0,
+        s.t_end);
   }
-  std::array<StepErrorMetrics<T>, 2> out;
+  return energy;
+}
+
+// Joint j of the dense output on step s at t, from the value parts only
+// (the same operations as Segment::Evaluate, so the same bits).
+template <typename T>
+double StateValue(const Segment<T, 4>& s, int j, double t) {
+  const double theta = (t - s.t0) / s.h;
+  return Value(s.coeff(j, 0)) +
+         theta * (Value(s.coeff(j, 1)) + theta * (Value(s.coeff(j, 2)) + theta * Value(s.coeff(j, 3))));
+}
+
+template <typename T>
+std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& result, const ScenarioOptions& scenario,
+                                                   const MetricsOptions& options, const MetricSet& wanted) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("ComputeErrorMetrics: " + error);
+  std::array<ErrorMetrics<T>, 2> out;
   const std::vector<Segment<T, 4>>& segs = result.solution.segments;
   if (segs.empty()) return out;
+  const bool is_step = scenario.reference.type == ReferenceType::kStep;
   const auto by_value = [](const T& a, const T& b) { return Value(b) > Value(a) ? b : a; };
+  const auto want = [&](MetricBit bit) { return wanted.HasIndex(bit); };
   std::optional<double> t_d;  // the first disturbance's start (a breakpoint: a step starts there)
   for (const Disturbance& d : scenario.disturbances) {
     if (!t_d || d.start < *t_d) t_d = d.start;
   }
+  const bool want_after = t_d && (want(kIaeAfter) || want(kPeakDeviation));
+  const bool want_iae = want(kIae), want_itae = want(kItae), want_ise = want(kIse), want_max = want(kMaxAbsError);
   for (int j = 0; j < 2; ++j) {
-    StepErrorMetrics<T>& m = out[j];
+    ErrorMetrics<T>& m = out[j];
     const double target = scenario.reference.target[j];
     m.ise = m.iae = m.itae = m.max_abs_error = T(0.0);
     for (const Segment<T, 4>& s : segs) {
-      const CubicError<T> p(s, j, target);
-      const T iae = p.IntegralOfAbs(0), max_abs = p.MaxAbs();
+      const bool after = want_after && s.t0 >= *t_d - 1e-15;
+      if (!(want_iae || want_itae || want_ise || want_max || after)) continue;
+      T iae = T(0.0), max_abs = T(0.0);
+      if (is_step) {
+        const CubicError<T> p(s, j, target);
+        if (want_iae || after) iae = p.IntegralOfAbs(0);
+        if (want_max || after) max_abs = p.MaxAbs();
+        if (want_itae) m.itae += p.IntegralOfAbs(1);
+        if (want_ise) m.ise += p.IntegralOfSquare();
+      } else {
+        const auto e = [&](double t) { return T(s.Evaluate(t)(j) - EvaluateReference(scenario.reference, t).qd(j)); };
+        const auto e_value = [&](double t) {
+          return StateValue(s, j, t) - EvaluateReference(scenario.reference, t).qd(j);
+        };
+        if (want_iae || after) iae = IntegralOfAbs(e, e_value, [](double) { return 1.0; }, s.t0, s.t_end);
+        if (want_max || after) {
+          // The envelope rule: the maximum's parts are those at the located maximum.
+          max_abs = AbsOf(e(ArgMaximum([&](double t) { return std::abs(e_value(t)); }, s.t0, s.t_end).first));
+        }
+        if (want_itae) m.itae += IntegralOfAbs(e, e_value, [](double t) { return t; }, s.t0, s.t_end);
+        if (want_ise) m.ise += Gauss([&](double t) { const T v = e(t); return T(v * v); }, s.t0, s.t_end);
+      }
       m.iae += iae;
-      m.itae += p.IntegralOfAbs(1);
-      m.ise += p.IntegralOfSquare();
       m.max_abs_error = by_value(m.max_abs_error, max_abs);
-      if (t_d && s.t0 >= *t_d - 1e-15) {
+      if (after) {
         m.iae_after = m.iae_after.value_or(T(0.0)) + iae;
         m.peak_deviation = by_value(m.peak_deviation.value_or(T(0.0)), max_abs);
       }
     }
     {
-      const CubicError<T> last(segs.back(), j, target);
-      const T e_end = last(last.theta_end());
-      m.steady_state_error = Value(e_end) < 0.0 ? T(-e_end) : e_end;
+      const Segment<T, 4>& last = segs.back();
+      const T e_end = T(last.Evaluate(last.t_end)(j) - EvaluateReference(scenario.reference, last.t_end).qd(j));
+      m.steady_state_error = AbsOf(e_end);
     }
-    if (t_d) {
-      if (!m.iae_after) {  // a disturbance at or after the horizon
-        m.iae_after = T(0.0);
-        m.peak_deviation = m.steady_state_error;
-      }
+    if (want_after && !m.iae_after) {  // a disturbance at or after the horizon
+      m.iae_after = T(0.0);
+      m.peak_deviation = m.steady_state_error;
+    }
+    if (!is_step) continue;
+    if (t_d && want(kRecoveryTime)) {
       if (const std::optional<T> exit = LastExitOfStep<T>(segs, j, target, *t_d, options.disturbance_band)) {
         m.recovery_time = *exit - *t_d;
       }
     }
     const double S = target - scenario.initial_state[j];
     if (S == 0.0) continue;
-    m.settling_time = LastExitOfStep<T>(segs, j, target, 0.0, options.settling_band * std::abs(S));
-    const double sign = S > 0.0 ? 1.0 : -1.0;
-    T peak = T(-std::numeric_limits<double>::infinity());
-    for (const Segment<T, 4>& s : segs) peak = by_value(peak, CubicError<T>(s, j, target).Maximum(sign));
-    // max(0, peak): at 0 the overshoot is not differentiable, and its parts are those of the side taken.
-    m.overshoot = T(100.0 / std::abs(S)) * (Value(peak) > 0.0 ? peak : T(0.0));
+    if (want(kSettlingTime)) {
+      m.settling_time = LastExitOfStep<T>(segs, j, target, 0.0, options.settling_band * std::abs(S));
+    }
+    if (want(kOvershoot)) {
+      const double sign = S > 0.0 ? 1.0 : -1.0;
+      T peak = T(-std::numeric_limits<double>::infinity());
+      for (const Segment<T, 4>& s : segs) peak = by_value(peak, CubicError<T>(s, j, target).Maximum(sign));
+      // max(0, peak): at 0 the overshoot is not differentiable, and its parts are those of the side taken.
+      m.overshoot = T(100.0 / std::abs(S)) * (Value(peak) > 0.0 ? peak : T(0.0));
+    }
   }
   return out;
 }
 
-template std::array<StepErrorMetrics<double>, 2> ComputeStepErrorMetrics(const SimulationResult<double>&,
-                                                                          const ScenarioOptions&,
-                                                                          const MetricsOptions&);
-#define SCARATUNE_STEP_ERROR_METRICS(N)                                                                      \
-  template std::array<StepErrorMetrics<ceres::Jet<double, N>>, 2> ComputeStepErrorMetrics(                  \
-      const SimulationResult<ceres::Jet<double, N>>&, const ScenarioOptions&, const MetricsOptions&);
-SCARATUNE_STEP_ERROR_METRICS(1)
-SCARATUNE_STEP_ERROR_METRICS(2)
-SCARATUNE_STEP_ERROR_METRICS(3)
-SCARATUNE_STEP_ERROR_METRICS(4)
-SCARATUNE_STEP_ERROR_METRICS(6)
-SCARATUNE_STEP_ERROR_METRICS(8)
-SCARATUNE_STEP_ERROR_METRICS(12)
-#undef SCARATUNE_STEP_ERROR_METRICS
+std::string WhyNoGradient(const std::string& metric, ReferenceType reference) {
+  for (const char* name : {"ise", "iae", "itae", "max_abs_error", "steady_state_error", "iae_after", "peak_deviation",
+                           "control_energy"}) {
+    if (metric == name) return "";
+  }
+  if (metric == "settling_time" || metric == "overshoot" || metric == "recovery_time") {
+    if (reference == ReferenceType::kStep) return "";
+    return metric + " has a gradient only on a step reference";
+  }
+  if (metric == "saturation_fraction" || metric == "torque_reversals") {
+    return metric + " is piecewise constant or counts events: it has no useful gradient";
+  }
+  if (metric == "rise_time" || metric == "peak_torque") return "the gradient of " + metric + " is not implemented yet";
+  return "\"" + metric + "\" has no gradient";
+}
+
+template std::array<ErrorMetrics<double>, 2> ComputeErrorMetrics(const SimulationResult<double>&,
+                                                                 const ScenarioOptions&, const MetricsOptions&,
+                                                                 const MetricSet&);
+template double ControlEnergy(const ClosedLoop<double>&, const SimulationResult<double>&);
+#define SCARATUNE_ERROR_METRICS(N)                                                                         \
+  template std::array<ErrorMetrics<ceres::Jet<double, N>>, 2> ComputeErrorMetrics(                         \
+      const SimulationResult<ceres::Jet<double, N>>&, const ScenarioOptions&, const MetricsOptions&,      \
+      const MetricSet&);                                                                                   \
+  template ceres::Jet<double, N> ControlEnergy(const ClosedLoop<ceres::Jet<double, N>>&,                   \
+                                               const SimulationResult<ceres::Jet<double, N>>&);
+SCARATUNE_ERROR_METRICS(1)
+SCARATUNE_ERROR_METRICS(2)
+SCARATUNE_ERROR_METRICS(3)
+SCARATUNE_ERROR_METRICS(4)
+SCARATUNE_ERROR_METRICS(6)
+SCARATUNE_ERROR_METRICS(8)
+SCARATUNE_ERROR_METRICS(12)
+#undef SCARATUNE_ERROR_METRICS
 
 }  // namespace scaratune

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <random>
 
 #include <nlopt.h>
 
+#include "scaratune/gradient.h"
 #include "scaratune/journal.h"
 
 namespace scaratune {
@@ -54,7 +56,8 @@ namespace {
 
 bool TakesConstraints(const std::string& algorithm) {
   return algorithm == "LN_COBYLA" || algorithm == "GN_ISRES" || algorithm == "GN_AGS" || algorithm == "GN_ORIG_DIRECT" ||
-         algorithm == "GN_ORIG_DIRECT_L" || algorithm == "AUGLAG" || algorithm == "LN_AUGLAG";
+         algorithm == "GN_ORIG_DIRECT_L" || algorithm == "AUGLAG" || algorithm == "LN_AUGLAG" ||
+         algorithm == "LD_MMA" || algorithm == "LD_CCSAQ" || algorithm == "LD_SLSQP";
 }
 
 // Study-wide count and best feasible objective for the progress callback,
@@ -86,6 +89,7 @@ class ProgressTracker {
 // Shared by the NLopt callbacks of one phase.
 struct PhaseContext {
   const Evaluator* evaluator = nullptr;
+  const GradientEvaluator* gradient = nullptr;  // set for a gradient algorithm
   const RunExecutor* executor = nullptr;  // where this phase's runs go
   const ScalarProblem* problem = nullptr;
   std::vector<EvaluationRecord>* records = nullptr;
@@ -100,15 +104,18 @@ struct PhaseContext {
   std::vector<double> last_unit;
   std::string key_prefix;  // journal keys: key_prefix + index in the phase
 
-  const CostResult& Evaluate(unsigned n, const double* u) {
-    if (!records->empty() && last_unit.size() == n && std::equal(last_unit.begin(), last_unit.end(), u)) {
+  // `with_gradient`: NLopt asks for the gradient at u (it may not, e.g. CCSA's inner iterations).
+  const CostResult& Evaluate(unsigned n, const double* u, bool with_gradient = false) {
+    if (!records->empty() && last_unit.size() == n && std::equal(last_unit.begin(), last_unit.end(), u) &&
+        (!with_gradient || records->back().result.gradient)) {
       return records->back().result;
     }
     last_unit.assign(u, u + n);
     EvaluationRecord rec;
     rec.values = evaluator->space().Values(last_unit);
-    rec.result =
-        JournaledEvaluate(*evaluator, control->journal, key_prefix + std::to_string(used), rec.values, executor);
+    const std::string key = key_prefix + std::to_string(used);
+    rec.result = with_gradient ? JournaledEvaluateGradient(*gradient, control->journal, key, rec.values)
+                               : JournaledEvaluate(*evaluator, control->journal, key, rec.values, executor);
     records->push_back(std::move(rec));
     ++used;
     const long last = static_cast<long>(records->size()) - 1;
@@ -123,9 +130,17 @@ struct PhaseContext {
   }
 };
 
-double NloptObjective(unsigned n, const double* u, double*, void* data) {
+// ∂/∂u into NLopt's array (zeros where the point has none: a failed candidate).
+void CopyGradient(const std::vector<double>& parts, unsigned n, double* grad) {
+  for (unsigned i = 0; i < n; ++i) grad[i] = i < parts.size() ? parts[i] : 0.0;
+}
+
+double NloptObjective(unsigned n, const double* u, double* grad, void* data) {
   auto* ctx = static_cast<PhaseContext*>(data);
-  return ctx->problem->objective(ctx->Evaluate(n, u));
+  const bool with_gradient = grad && ctx->gradient;
+  const CostResult& r = ctx->Evaluate(n, u, with_gradient);
+  if (with_gradient) CopyGradient(ctx->problem->objective_gradient(r), n, grad);
+  return ctx->problem->objective(r);
 }
 
 struct ConstraintData {
@@ -133,9 +148,12 @@ struct ConstraintData {
   std::size_t index;
 };
 
-double NloptConstraint(unsigned n, const double* u, double*, void* data) {
+double NloptConstraint(unsigned n, const double* u, double* grad, void* data) {
   auto* c = static_cast<ConstraintData*>(data);
-  return c->ctx->problem->constraints[c->index](c->ctx->Evaluate(n, u));
+  const bool with_gradient = grad && c->ctx->gradient;
+  const CostResult& r = c->ctx->Evaluate(n, u, with_gradient);
+  if (with_gradient) CopyGradient(c->ctx->problem->constraint_gradients[c->index](r), n, grad);
+  return c->ctx->problem->constraints[c->index](r);
 }
 
 struct PhaseOutcome {
@@ -144,7 +162,8 @@ struct PhaseOutcome {
 };
 
 // One NLopt run of `algorithm` from `start` (unit cube), appending to `records`.
-PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const RunExecutor& executor, const TuningOptions& tuning,
+PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const GradientEvaluator* gradient, const RunExecutor& executor,
+                           const TuningOptions& tuning,
                            const ScalarProblem& problem, const std::string& algorithm, const std::string& subsidiary,
                            long budget, const std::vector<double>& start, std::uint64_t seed, const TuneControl& control,
                            ProgressTracker* progress, const std::string& phase, const std::string& key_prefix,
@@ -167,6 +186,7 @@ PhaseOutcome RunNloptPhase(const Evaluator& evaluator, const RunExecutor& execut
   nlopt_set_upper_bounds(opt, upper.data());
   PhaseContext ctx;
   ctx.evaluator = &evaluator;
+  ctx.gradient = gradient;
   ctx.executor = &executor;
   ctx.problem = &problem;
   ctx.records = records;
@@ -271,13 +291,20 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
   std::vector<std::vector<EvaluationRecord>> per_restart(starts.size());
   std::vector<PhaseOutcome> outcomes(starts.size());
   const std::string subsidiary = o.local ? o.local->algorithm : "LN_BOBYQA";
+  // The cost's gradient for a gradient algorithm (the spec reader checked that it has one).
+  std::unique_ptr<GradientEvaluator> gradient;
+  if (IsNloptGradientAlgorithm(o.algorithm)) {
+    if (!problem.objective_gradient) throw std::invalid_argument(o.algorithm + ": this problem has no gradient");
+    gradient = std::make_unique<GradientEvaluator>(evaluator);
+  }
   const auto restart = [&](int r, const RunExecutor& restart_executor) {
     try {
       const std::string phase = starts.size() > 1 ? "restart " + std::to_string(r) : std::string("main");
       const std::string shown = starts.size() > 1
                                     ? "restart " + std::to_string(r + 1) + " of " + std::to_string(starts.size())
                                     : std::string("main");
-      outcomes[r] = RunNloptPhase(evaluator, restart_executor, tuning, problem, o.algorithm, subsidiary, per_start,
+      outcomes[r] = RunNloptPhase(evaluator, gradient.get(), restart_executor, tuning, problem, o.algorithm, subsidiary,
+                                  per_start,
                                   starts[r], o.seed + r, control, &progress, phase_name(shown),
                                   label + "/" + phase + "/", &per_restart[r]);
     } catch (const std::exception& e) {
@@ -308,7 +335,7 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
     const EvaluationRecord* best = BestOf(problem, records);
     const std::vector<double> start = evaluator.space().Units(best->values);
     std::vector<EvaluationRecord> local_records;
-    const PhaseOutcome local = RunNloptPhase(evaluator, on, tuning, problem, o.local->algorithm, "LN_BOBYQA",
+    const PhaseOutcome local = RunNloptPhase(evaluator, nullptr, on, tuning, problem, o.local->algorithm, "LN_BOBYQA",
                                              o.local->max_evaluations, start, o.seed, control, &progress,
                                              phase_name("local polish"), label + "/local/", &local_records);
     run.phases.push_back({{"phase", "local"},

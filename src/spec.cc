@@ -42,6 +42,23 @@ std::string Printable(const std::string& s) {
 
 }  // namespace
 
+// The NLopt gradient algorithms a tuning study may name (gradient.h gives the cost's gradient).
+constexpr const char* kNloptGradientAlgorithms[] = {"LD_MMA", "LD_CCSAQ", "LD_SLSQP", "LD_LBFGS",
+                                                    "LD_TNEWTON_PRECOND_RESTART"};
+
+std::string NloptGradientAlgorithmList() {
+  std::string list;
+  for (const char* name : kNloptGradientAlgorithms) list += (list.empty() ? "" : ", ") + std::string(name);
+  return list;
+}
+
+bool IsNloptGradientAlgorithm(const std::string& algorithm) {
+  for (const char* name : kNloptGradientAlgorithms) {
+    if (algorithm == name) return true;
+  }
+  return false;
+}
+
 SpecError::SpecError(const std::string& file, const std::string& pointer, const std::string& message)
     : std::runtime_error(Printable(file + ": " + (pointer.empty() ? std::string("") : pointer + ": ") + message)),
       file_(file),
@@ -293,11 +310,14 @@ void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, con
     if (JsonReader::Has(j, "algorithm")) {
       o->algorithm = r.String(j["algorithm"], p + "/algorithm");
       if (nlopt_algorithm_from_string(o->algorithm.c_str()) < 0) {
-        r.Expected(p + "/algorithm", j["algorithm"], "a derivative-free NLopt algorithm: " + NloptNames(false));
+        r.Expected(p + "/algorithm", j["algorithm"],
+                   "an NLopt algorithm, derivative-free: " + NloptNames(false) +
+                       "; or with gradients: " + NloptGradientAlgorithmList());
       }
       const char c = o->algorithm.size() > 1 ? o->algorithm[1] : ' ';
-      if (c == 'D') {
-        r.Fail(p + "/algorithm", "\"" + o->algorithm + "\" needs gradients; use a derivative-free (GN_/LN_) algorithm");
+      if (c == 'D' && !IsNloptGradientAlgorithm(o->algorithm)) {
+        r.Fail(p + "/algorithm", "\"" + o->algorithm + "\" is not one of the gradient algorithms taken: " +
+                                     NloptGradientAlgorithmList() + "; or use a derivative-free (GN_/LN_) one");
       }
     }
     if (JsonReader::Has(j, "max_evaluations"))
@@ -439,6 +459,16 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
     }
   }
   if (JsonReader::Has(j, "optimizer")) ReadOptimizer(r, j["optimizer"], p + "/optimizer", *study, pagmo_method, &t.optimizer);
+  if (t.optimizer.library == OptimizerLibrary::kNlopt && IsNloptGradientAlgorithm(t.optimizer.algorithm)) {
+    if (objective_optional) {
+      r.Fail(p + "/optimizer/algorithm", "\"" + t.optimizer.algorithm +
+                                             "\": gradient algorithms tune the cost of \"tuning\"; a pareto study "
+                                             "needs a derivative-free (GN_/LN_) one");
+    }
+    if (const auto why = WhyNotDifferentiable(*study, t)) {
+      r.Fail(why->first, "\"" + t.optimizer.algorithm + "\" needs the cost's gradient: " + why->second);
+    }
+  }
   if (t.optimizer.library == OptimizerLibrary::kCeres) {
     if (!t.constraints.empty()) r.Fail(p + "/constraints", "the Ceres backend takes bounds only, no constraints");
     for (std::size_t i = 0; i < t.objective.size(); ++i) {

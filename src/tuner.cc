@@ -64,8 +64,10 @@ const EvaluationRecord* BestOf(const ScalarProblem& problem, const std::vector<E
 ScalarProblem TuningProblem(const TuningOptions& tuning) {
   ScalarProblem problem;
   problem.objective = [](const CostResult& r) { return r.cost; };
+  problem.objective_gradient = [](const CostResult& r) { return r.gradient->cost; };
   for (std::size_t i = 0; i < tuning.constraints.size(); ++i) {
     problem.constraints.push_back([i](const CostResult& r) { return r.constraint_values[i]; });
+    problem.constraint_gradients.push_back([i](const CostResult& r) { return r.gradient->constraint_values[i]; });
   }
   return problem;
 }

@@ -821,7 +821,7 @@ TEST(MetricsOnPaperStudy, BacksteppingStepMatchesTheLinearErrorDynamics) {
 }
 
 // ---------------------------------------------------------------------------
-// Gradients of the step-error metrics (ComputeStepErrorMetrics on Jets)
+// Gradients of the step-error metrics (ComputeErrorMetrics on Jets)
 // against 4th-order central differences of ComputeMetrics on double runs,
 // at rtol 1e-10 (issue 16: within 1e-5 relative).
 
@@ -830,9 +830,16 @@ using Jet3 = ceres::Jet<double, 3>;
 // Gradients of `doc`'s step metrics with respect to the three gains that
 // gain_of(c, i) names (a generic lambda: it is called on double and Jet
 // parameters), against 4th-order central differences at relative step 1e-3.
+struct GradientCase {
+  bool step = true;  // the settling time (and the overshoot, if set) only on steps
+  bool overshoot = false;
+  bool disturbance = false;
+  bool steady_state_error = true;  // false where e(T) is round-off
+  double relative_step = 1e-3;     // of the differences
+};
+
 template <typename GainOf>
-void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of, bool with_overshoot,
-                                         bool with_disturbance = false) {
+void ExpectGradientsMatchDifferences(const char* doc, const GainOf& gain_of, GradientCase what) {
   const Study study = ParseStudy(nlohmann::json::parse(doc), "gradient_step.json");
   const ScenarioOptions& scenario = study.scenarios[0];
   const ControllerParams<double>& base = study.controllers[0].params;
@@ -840,7 +847,8 @@ void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of,
   for (int i = 0; i < 3; ++i) gain_of(c, i).v[i] = 1.0;
   const SimulationResult<Jet3> jet = Simulate<Jet3>(study.controller_model, c, scenario, study.simulation);
   ASSERT_EQ(jet.status, SolverStatus::kOk) << jet.message;
-  const std::array<StepErrorMetrics<Jet3>, 2> g = ComputeStepErrorMetrics(jet, scenario, study.metrics);
+  const std::array<ErrorMetrics<Jet3>, 2> g = ComputeErrorMetrics(jet, scenario, study.metrics);
+  const Jet3 energy = ControlEnergy(ClosedLoop<Jet3>(study.controller_model, c, scenario), jet);
 
   const auto metrics_at = [&](const ControllerParams<double>& p) {
     const SimulationResult<double> r = Simulate<double>(study.controller_model, p, scenario, study.simulation);
@@ -851,7 +859,7 @@ void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of,
   struct Named {
     const char* name;
     std::function<double(const JointMetrics&)> of_double;
-    std::function<Jet3(const StepErrorMetrics<Jet3>&)> of_jet;
+    std::function<Jet3(const ErrorMetrics<Jet3>&)> of_jet;
   };
   std::vector<Named> metrics = {
       {"ise", [](const JointMetrics& m) { return m.ise; }, [](const auto& m) { return m.ise; }},
@@ -859,27 +867,35 @@ void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of,
       {"itae", [](const JointMetrics& m) { return m.itae; }, [](const auto& m) { return m.itae; }},
       {"max_abs_error", [](const JointMetrics& m) { return m.max_abs_error; },
        [](const auto& m) { return m.max_abs_error; }},
-      {"settling_time", [](const JointMetrics& m) { return m.settling_time.value(); },
-       [](const auto& m) { return m.settling_time.value(); }},
   };
-  if (with_overshoot) {
+  if (what.steady_state_error) {
+    metrics.push_back({"steady_state_error", [](const JointMetrics& m) { return m.steady_state_error; },
+                       [](const auto& m) { return m.steady_state_error; }});
+  }
+  if (what.step) {
+    metrics.push_back({"settling_time", [](const JointMetrics& m) { return m.settling_time.value(); },
+                       [](const auto& m) { return m.settling_time.value(); }});
+  }
+  if (what.overshoot) {
     metrics.push_back({"overshoot", [](const JointMetrics& m) { return m.overshoot.value(); },
                        [](const auto& m) { return m.overshoot.value(); }});
   }
-  if (with_disturbance) {
+  if (what.disturbance) {
     metrics.push_back({"iae_after", [](const JointMetrics& m) { return m.iae_after.value(); },
                        [](const auto& m) { return m.iae_after.value(); }});
     metrics.push_back({"peak_deviation", [](const JointMetrics& m) { return m.peak_deviation.value(); },
                        [](const auto& m) { return m.peak_deviation.value(); }});
-    metrics.push_back({"recovery_time", [](const JointMetrics& m) { return m.recovery_time.value(); },
-                       [](const auto& m) { return m.recovery_time.value(); }});
+    if (what.step) {
+      metrics.push_back({"recovery_time", [](const JointMetrics& m) { return m.recovery_time.value(); },
+                         [](const auto& m) { return m.recovery_time.value(); }});
+    }
   }
   std::array<std::array<RunMetrics, 4>, 3> moved;  // per gain: +2h, +h, −h, −2h
   std::array<double, 3> h{}, gain{};
   for (int i = 0; i < 3; ++i) {
     ControllerParams<double> p = base;
     gain[i] = gain_of(p, i);
-    h[i] = 1e-3 * gain[i];
+    h[i] = what.relative_step * gain[i];
     const double steps[4] = {2.0, 1.0, -1.0, -2.0};
     for (int k = 0; k < 4; ++k) {
       p = base;
@@ -887,20 +903,28 @@ void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of,
       moved[i][k] = metrics_at(p);
     }
   }
+  // Relative to the metric's scale over a unit relative change of the gain, so that a
+  // derivative near 0 is judged against the size of the others, not against itself.
+  const auto expect_derivatives = [&](const Jet3& value, const std::function<double(const RunMetrics&)>& of) {
+    for (int i = 0; i < 3; ++i) {
+      const auto f = [&](int k) { return of(moved[i][k]); };
+      const double fd = (-f(0) + 8.0 * f(1) - 8.0 * f(2) + f(3)) / (12.0 * h[i]);
+      const double scale = std::max(std::abs(fd), std::abs(value.a) / gain[i]);
+      EXPECT_NEAR(value.v[i], fd, 1e-5 * scale) << "gain " << i << ": jet " << value.v[i] << ", difference " << fd;
+    }
+  };
+  {
+    SCOPED_TRACE("control_energy");
+    EXPECT_NEAR(energy.a, at_base.control_energy, 1e-9 * std::abs(energy.a));
+    expect_derivatives(energy, [](const RunMetrics& m) { return m.control_energy; });
+  }
   for (int j = 0; j < 2; ++j) {
     for (const Named& metric : metrics) {
       SCOPED_TRACE(std::string(metric.name) + ", joint " + std::to_string(j + 1));
       const Jet3 value = metric.of_jet(g[j]);
       // The two forms of the same metric: the Jet run's value parts are the double run's.
       EXPECT_NEAR(value.a, metric.of_double(at_base.joints[j]), 1e-9 * std::abs(value.a) + 1e-15);
-      for (int i = 0; i < 3; ++i) {
-        const auto f = [&](int k) { return metric.of_double(moved[i][k].joints[j]); };
-        const double fd = (-f(0) + 8.0 * f(1) - 8.0 * f(2) + f(3)) / (12.0 * h[i]);
-        // Relative to the metric's scale over a unit relative change of the gain, so that a
-        // derivative near 0 is judged against the size of the others, not against itself.
-        const double scale = std::max(std::abs(fd), std::abs(value.a) / gain[i]);
-        EXPECT_NEAR(value.v[i], fd, 1e-5 * scale) << "gain " << i << ": jet " << value.v[i] << ", difference " << fd;
-      }
+      expect_derivatives(value, [&](const RunMetrics& m) { return metric.of_double(m.joints[j]); });
     }
   }
 }
@@ -909,7 +933,7 @@ void ExpectStepGradientsMatchDifferences(const char* doc, const GainOf& gain_of,
 // that both joints overshoot, 0.84 % and 0.74 %, and settle by 0.19 s); k1 of
 // both joints and k2 of joint 2, whose dynamics couple.
 TEST(MetricsGradient, StepErrorMetricsOfMismatchedBacksteppingMatchDifferences) {
-  ExpectStepGradientsMatchDifferences(R"({
+  ExpectGradientsMatchDifferences(R"({
     "name": "gradient_step",
     "simulation": {"duration": 0.6, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
     "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 0.5]}, "plant": {"inertia_scale": 1.6}}],
@@ -918,13 +942,13 @@ TEST(MetricsGradient, StepErrorMetricsOfMismatchedBacksteppingMatchDifferences) 
                                         return i == 0 ? c.backstepping.k1(0)
                                                       : i == 1 ? c.backstepping.k1(1) : c.backstepping.k2(1);
                                       },
-                                      /*with_overshoot=*/true);
+                                  GradientCase{true, true, false});
 }
 
 // The same loop with a torque pulse on joint 2 (5 N·m over [0.3, 0.35] s)
 // after it has settled: the after-disturbance metrics too.
 TEST(MetricsGradient, DisturbanceMetricsOfMismatchedBacksteppingMatchDifferences) {
-  ExpectStepGradientsMatchDifferences(R"({
+  ExpectGradientsMatchDifferences(R"({
     "name": "gradient_step",
     "simulation": {"duration": 0.8, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
     "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 0.5]}, "plant": {"inertia_scale": 1.6},
@@ -934,14 +958,15 @@ TEST(MetricsGradient, DisturbanceMetricsOfMismatchedBacksteppingMatchDifferences
                                         return i == 0 ? c.backstepping.k1(0)
                                                       : i == 1 ? c.backstepping.k1(1) : c.backstepping.k2(1);
                                       },
-                                      /*with_overshoot=*/true, /*with_disturbance=*/true);
+                                  GradientCase{true, true, true});
 }
 
 // The paper's hybrid (its gains, settling in 4 ms) on the same step: T_C, k1
-// of joint 1 and KP of joint 2. Its overshoot is 1e-16 % and 5e-7 %, round-off
-// of a response that does not overshoot, so it is left out.
+// of joint 1 and KP of joint 2. Its overshoot is 1e-16 % and 5e-7 %, and its
+// e(T) 5e-17 rad: round-off of a response that does not overshoot and has
+// settled, so they are left out.
 TEST(MetricsGradient, StepErrorMetricsOfThePapersHybridMatchDifferences) {
-  ExpectStepGradientsMatchDifferences(R"({
+  ExpectGradientsMatchDifferences(R"({
     "name": "gradient_step",
     "simulation": {"duration": 0.05, "output_step": 0.001, "rtol": 1e-10, "atol": 1e-13},
     "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 0.5]}}],
@@ -949,7 +974,28 @@ TEST(MetricsGradient, StepErrorMetricsOfThePapersHybridMatchDifferences) {
                                       [](auto& c, int i) -> auto& {
                                         return i == 0 ? c.T_C : i == 1 ? c.backstepping.k1(0) : c.pch.KP(1);
                                       },
-                                      /*with_overshoot=*/false);
+                                  GradientCase{true, false, false, false});
+}
+
+// The paper's hybrid tracking the cosine (its gains) with the plant's
+// inertia 1.3 times the model's and a torque pulse on joint 1: the error
+// metrics off a step (roots and maxima located by sampling and refinement,
+// not in closed form) and the control energy; T_C, k2 of joint 1 and KD of
+// joint 2. The differences step by 1e-5 of each gain: ∫|e| of joint 1 has
+// near-tangent zero crossings, and at 1e-3 (1e-4) the 4th-order difference
+// of its IAE, ITAE and IAE after the pulse is 0.7 % (0.1 %) from the Jet's
+// derivative, closing in on it as the step shrinks.
+TEST(MetricsGradient, TrackingMetricsOfMismatchedHybridMatchDifferences) {
+  ExpectGradientsMatchDifferences(R"({
+    "name": "gradient_tracking",
+    "simulation": {"duration": 1.0, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
+    "scenarios": [{"name": "tracking", "reference": {"type": "cosine"}, "plant": {"inertia_scale": 1.3},
+                   "disturbances": [{"joint": 1, "start": 0.5, "end": 0.55, "torque": 20}]}],
+    "controllers": [{"name": "h", "type": "hybrid", "T_C": 0.05}]})",
+                                  [](auto& c, int i) -> auto& {
+                                    return i == 0 ? c.T_C : i == 1 ? c.backstepping.k2(0) : c.pch.KD(1);
+                                  },
+                                  GradientCase{false, false, true, true, 1e-5});
 }
 
 }  // namespace metrics_test

@@ -151,6 +151,16 @@ json CeresTuneStudy() {
   return d;
 }
 
+// SLSQP on the cost's exact gradient (gradient.h) under the overshoot
+// constraint: the journal's lines of gradient evaluations hold the gradient.
+json GradientTuneStudy() {
+  json d = BaseStudy("resume_gradient", 2);
+  d["tuning"]["objective"] = json::array({{{"metric", "ise"}, {"joint", "sum"}, {"scenario", {"step2", "step12"}}},
+                                          {{"metric", "control_energy"}, {"weight", 1e-6}, {"scenario", "step2"}}});
+  d["tuning"]["optimizer"] = {{"algorithm", "LD_SLSQP"}, {"max_evaluations", 40}};
+  return d;
+}
+
 // The journal's lines after its header (the header names the spec, which differs in `threads`).
 std::vector<std::string> JournalEntries(const std::string& path) {
   std::vector<std::string> lines = Lines(ReadText(path));
@@ -510,6 +520,31 @@ TEST_F(Resume, CeresKilledOrInterruptedResumesToTheUninterruptedResults) {
   EXPECT_LT(partial["evaluations"].get<long>(), total - 1);
   ASSERT_EQ(RunToEnd({"tune", spec, "--out", stopped, "--resume"}, &err), 0) << err;
   ExpectSameFiles(ref, stopped, json_files, text_files);
+}
+
+// A gradient study killed half-way replays the journaled gradient evaluations
+// (none recomputed: the resumed run appends only what the killed one had not
+// written) and ends with the uninterrupted run's files.
+TEST_F(Resume, GradientStudyKilledResumesToTheUninterruptedResults) {
+  const std::string spec = Write("gradient.json", GradientTuneStudy());
+  const std::string ref = dir_ + "/reference", killed = dir_ + "/killed";
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", ref}), 0);
+  const long total = LineCount(ref + "/journal.jsonl");
+  ASSERT_GT(total, 8);
+  long with_gradient = 0;  // SLSQP's line search asks for values only
+  for (const std::string& line : JournalEntries(ref + "/journal.jsonl")) {
+    with_gradient += json::parse(line).at("result").contains("gradient");
+  }
+  EXPECT_GT(with_gradient, total / 2);
+  EXPECT_EQ(SignalAt({"tune", spec, "--out", killed}, killed + "/journal.jsonl", total / 2, SIGKILL), -SIGKILL);
+  const long written = LineCount(killed + "/journal.jsonl") - 1;
+  std::string err;
+  ASSERT_EQ(RunToEnd({"tune", spec, "--out", killed, "--resume"}, &err), 0) << err;
+  EXPECT_NE(err.find("journal: " + std::to_string(written) + " replayed + " + std::to_string(total - 1 - written) +
+                     " new"),
+            std::string::npos)
+      << err;
+  ExpectSameFiles(ref, killed, {"result.json", "best_spec.json"}, {"history.csv", "journal.jsonl"});
 }
 
 }  // namespace resume_test

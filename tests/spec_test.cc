@@ -545,6 +545,32 @@ TEST(SpecErrors, UnknownAlgorithmListsTheValidNames) {
   EXPECT_TRUE(FailsAt(doc, "/tuning/optimizer/algorithm", "LN_BOBYQA"));
 }
 
+// NLopt's gradient algorithms (gradient.h) need a cost with a gradient: the
+// error names the field that has none.
+TEST(SpecErrors, GradientAlgorithmsNeedTheCostsGradient) {
+  const auto tuning = [](const std::string& algorithm, const json& objective) {
+    return With([&](json& d) {
+      d["tuning"] = {{"parameters", {{{"path", "/controllers/0/T_C"}, {"lower", 0.01}, {"upper", 1.0}}}},
+                     {"objective", objective},
+                     {"optimizer", {{"algorithm", algorithm}}}};
+    });
+  };
+  const json ise = {{{"metric", "ise"}, {"joint", "sum"}}};
+  EXPECT_EQ(ParseStudy(tuning("LD_MMA", ise), kFile).tuning->optimizer.algorithm, "LD_MMA");
+  EXPECT_TRUE(FailsAt(tuning("LD_SLSQP", {{{"metric", "torque_reversals"}}}), "/tuning/objective/0/metric",
+                      "\"LD_SLSQP\" needs the cost's gradient: torque_reversals"));
+  EXPECT_TRUE(FailsAt(tuning("LD_AUGLAG", ise), "/tuning/optimizer/algorithm",
+                      "LD_MMA, LD_CCSAQ, LD_SLSQP, LD_LBFGS, LD_TNEWTON_PRECOND_RESTART"));
+  EXPECT_TRUE(FailsAt(tuning("LD_MMMA", ise), "/tuning/optimizer/algorithm", "with gradients: LD_MMA"));
+  json other_parameter = tuning("LD_LBFGS", ise);
+  other_parameter["tuning"]["parameters"][0] = {{"path", "/plant/inertia_scale"}, {"lower", 0.5}, {"upper", 2}};
+  EXPECT_TRUE(FailsAt(other_parameter, "/tuning/parameters/0/path", "controller gains only"));
+  json pareto = tuning("LD_MMA", ise);
+  pareto["tuning"].erase("objective");
+  pareto["pareto"] = {{"objectives", {{{"metric", "ise"}, {"joint", 1}}, {{"metric", "ise"}, {"joint", 2}}}}};
+  EXPECT_TRUE(FailsAt(pareto, "/tuning/optimizer/algorithm", "a pareto study needs a derivative-free"));
+}
+
 TEST(SpecErrors, Rk4NeedsAStepAndOnlyRk4TakesOne) {
   EXPECT_TRUE(FailsAt(With([](json& d) { d["simulation"] = {{"integrator", "rk4"}}; }), "/simulation/step", "step"));
   EXPECT_TRUE(FailsAt(With([](json& d) { d["simulation"] = {{"step", 1e-4}}; }), "/simulation/step", "rk4"));

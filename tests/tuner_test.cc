@@ -248,6 +248,67 @@ TEST(TunerNlopt, ConstrainedOptimumIsOnTheConstraintBoundary) {
 }
 
 // ---------------------------------------------------------------------------
+// NLopt's gradient algorithms (gradient.h), on the step of joint 1, whose
+// torques are known in closed form (see the top of this file).
+
+constexpr double kEnergyWeight = 5e-6;  // puts k1* near 20
+const double kMSquaredAt0 = kM11At0 * kM11At0 + kM21At0 * kM21At0;  // tau = (M11(0), M21(0)) u
+
+// ISE and control energy of the joint-1 step in closed form: ∫e² + w M² ∫u².
+double IseAndEnergy(double k1, double weight) {
+  const StepResponse r = Response(k1, kK2, 1.0);
+  return r.e.SquareIntegral(kDuration) + weight * kMSquaredAt0 * r.u.SquareIntegral(kDuration);
+}
+
+TEST(TunerNloptGradient, LbfgsAndMmaReachTheClosedFormOptimum) {
+  const auto cost = [](double k1) { return IseAndEnergy(k1, kEnergyWeight); };
+  const double k_star = GoldenMin(cost, kLower, kUpper);
+  const double J2 = SecondDerivative(cost, k_star);
+  const double delta = kCostRelAccuracy * cost(k_star);
+  for (const std::string algorithm : {"LD_LBFGS", "LD_MMA", "LD_SLSQP", "LD_CCSAQ", "LD_TNEWTON_PRECOND_RESTART"}) {
+    SCOPED_TRACE(algorithm);
+    const json tuning = {
+        {"parameters", K1Parameter(1)},
+        {"objective", json::array({{{"metric", "ise"}, {"joint", 1}},
+                                   {{"metric", "control_energy"}, {"weight", kEnergyWeight}}})},
+        {"optimizer", {{"algorithm", algorithm}, {"max_evaluations", 100}, {"xtol_rel", 1e-10}}}};
+    const TuningResult r = Tune(Parse(ExactStudy(1, 60.0, tuning)));
+    ASSERT_EQ(r.best.values.size(), 1u);
+    const double k = r.best.values[0];
+    EXPECT_NEAR(r.best.result.cost, cost(k), delta) << "simulated cost at the optimum";
+    EXPECT_NEAR(k, k_star, std::sqrt(4.0 * delta / J2)) << "k1* = " << k_star;
+    std::printf("  %s: closed-form k1* = %.10g, tuner k1 = %.10g (%ld evaluations, %s)\n", algorithm.c_str(), k_star,
+                k, r.summary.evaluations, r.summary.termination_reason.c_str());
+  }
+}
+
+// ISE of joint 1 falls with k1, the control energy E(k1) = M² ∫u² rises with
+// it: under E ≤ E(30) the optimum is k1 = 30, on the constraint. SLSQP, MMA
+// and CCSAQ take the constraint and its gradient; LBFGS goes through AUGLAG.
+TEST(TunerNloptGradient, ActiveConstraintEndsOnTheBoundary) {
+  const double k_bound = 30.0;
+  const double energy_bound = IseAndEnergy(k_bound, 1.0) - IseAndEnergy(k_bound, 0.0);
+  ASSERT_GT(IseAndEnergy(31.0, 1.0) - IseAndEnergy(31.0, 0.0), energy_bound);  // E rises with k1
+  for (const std::string algorithm : {"LD_SLSQP", "LD_MMA", "LD_CCSAQ", "LD_LBFGS"}) {
+    SCOPED_TRACE(algorithm);
+    const json tuning = {
+        {"parameters", K1Parameter(1)},
+        {"objective", json::array({{{"metric", "ise"}, {"joint", 1}}})},
+        {"constraints", json::array({{{"metric", "control_energy"}, {"max", energy_bound}, {"scale", energy_bound}}})},
+        {"optimizer", {{"algorithm", algorithm}, {"max_evaluations", 300}, {"xtol_rel", 1e-12}}}};
+    const TuningResult r = Tune(Parse(ExactStudy(1, 10.0, tuning)));
+    ASSERT_TRUE(r.best.result.feasible) << r.summary.message;
+    const double k = r.best.values[0];
+    // Feasible: k1 ≤ 30 up to the simulated energy's accuracy (1e-10 relative:
+    // E ∝ k1² near 30, so 5e-11 of k1); on the boundary to the x tolerance.
+    EXPECT_LE(k, k_bound * (1 + 1e-10));
+    EXPECT_GT(k, k_bound * (1 - 1e-8)) << r.summary.message;
+    std::printf("  %s: k1 = %.17g, %ld evaluations, %s\n", algorithm.c_str(), k, r.summary.evaluations,
+                r.summary.message.c_str());
+  }
+}
+
+// ---------------------------------------------------------------------------
 // Ceres
 
 // Step on joint 1; residuals e_1, e_2 (≡ 0), √w tau_1, √w tau_2 with

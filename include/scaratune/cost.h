@@ -41,6 +41,16 @@
 
 namespace scaratune {
 
+// ∂/∂u of a cost result's numbers, u the parameters on the unit cube
+// (parameters.h), as a GradientEvaluator gives them (gradient.h).
+struct CostGradient {
+  std::vector<double> cost;
+  std::vector<std::vector<double>> objective_terms;    // per term
+  std::vector<std::vector<double>> constraint_values;  // per constraint, of g_i
+  // Why these parts (zeros) are not the gradient at this point; "" if they are.
+  std::string not_differentiable;
+};
+
 struct CostResult {
   double cost = 0.0;
   std::vector<double> objective_terms;
@@ -60,6 +70,8 @@ struct CostResult {
   std::vector<std::optional<double>> uncertain_values;
   // Failed samples (see above).
   long failed_samples = 0;
+  // Set by a GradientEvaluator only.
+  std::optional<CostGradient> gradient;
 };
 
 // The result of a candidate whose runs were not run because the study was stopped.

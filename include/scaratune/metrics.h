@@ -128,12 +128,11 @@ class TorqueActivity {
 RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
                           const MetricsOptions& options, const MetricSet& wanted = MetricSet::All());
 
-// The error metrics of a step response (ComputeMetrics' definitions; all but
-// the rise time and the torque ones) on T = double or ceres::Jet<double, N>
-// (N = 1, 2, 3, 4, 6, 8, 12), the type a simulation ran on: with Jets, whose
-// parts are ∂/∂p of the parameters the simulation carried, each metric comes
-// with its gradient, on the same cubic pieces of the dense solution and the
-// same quadrature as the values:
+// The error metrics of a run (ComputeMetrics' definitions) on T = double or
+// ceres::Jet<double, N> (N = 1, 2, 3, 4, 6, 8, 12), the type a simulation ran
+// on: with Jets, whose parts are ∂/∂p of the parameters the simulation
+// carried, each metric comes with its gradient, on the same dense solution
+// and the same quadrature as the values:
 //  - ∫|e|, ∫t|e| split at the roots, which are located on the values (the
 //    integrand vanishes there, so their motion adds nothing);
 //  - max |e| and the overshoot at the located maximum (an end of a step or a
@@ -141,19 +140,31 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
 //  - the settling and recovery times by the implicit-function rule at the
 //    located crossing, dt*/dp = −(∂e/∂p)/ė (the disturbance's start does
 //    not move).
-// A tie between two maxima, or an overshoot of exactly 0, is a kink: the
-// parts are those of the side taken. Throws std::invalid_argument unless the
-// reference is a step.
+// On a step reference, e is a cubic on each step and all of this is in
+// closed form; on another reference the settling time, overshoot and
+// recovery time are null (as in JointMetrics; WhyNoGradient says so). A tie
+// between two maxima, or an overshoot of exactly 0, is a kink: the parts are
+// those of the side taken.
 template <typename T>
-struct StepErrorMetrics {
+struct ErrorMetrics {
   T ise = T(0.0), iae = T(0.0), itae = T(0.0), max_abs_error = T(0.0), steady_state_error = T(0.0);
   std::optional<T> settling_time;  // null as in JointMetrics (never settles, or S_j = 0)
   std::optional<T> overshoot;      // null if S_j = 0
   std::optional<T> iae_after, peak_deviation, recovery_time;  // with a disturbance, as in JointMetrics
 };
+// Only the `wanted` ones are computed (the others hold their defaults), but
+// the steady-state error always is.
 template <typename T>
-std::array<StepErrorMetrics<T>, 2> ComputeStepErrorMetrics(const SimulationResult<T>& result,
-                                                           const ScenarioOptions& scenario,
-                                                           const MetricsOptions& options);
+std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& result, const ScenarioOptions& scenario,
+                                                   const MetricsOptions& options,
+                                                   const MetricSet& wanted = MetricSet::All());
+// ∫ tauᵀtau dt of the applied torque (ComputeMetrics' control_energy), with
+// its gradient on Jets: tau depends on the state's and the gains' parts.
+template <typename T>
+T ControlEnergy(const ClosedLoop<T>& loop, const SimulationResult<T>& result);
+
+// "" if ComputeErrorMetrics or ControlEnergy give `metric`'s gradient on a
+// reference of this type; otherwise why not, for messages.
+std::string WhyNoGradient(const std::string& metric, ReferenceType reference);
 
 }  // namespace scaratune

@@ -4,8 +4,10 @@
 // what was expected; unknown keys are errors.
 #pragma once
 
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -118,5 +120,13 @@ bool SetControllerGain(const std::string& relative, const T& value, ControllerPa
   if (hybrid && relative == "/T_C") return c->T_C = value, true;
   return false;
 }
+
+// At most this many parameters in a study whose cost has a gradient (gradient.h).
+constexpr std::size_t kMaxGradientParameters = 12;
+
+// Where and why the tuning cost of `study` (with tuning block `tuning`) has no
+// gradient: {JSON pointer, reason}; nullopt if it has one (gradient.h).
+std::optional<std::pair<std::string, std::string>> WhyNotDifferentiable(const Study& study,
+                                                                         const TuningOptions& tuning);
 
 }  // namespace scaratune

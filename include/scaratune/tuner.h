@@ -90,6 +90,10 @@ std::map<std::string, long> CountFailures(const std::vector<EvaluationRecord>& r
 struct ScalarProblem {
   std::function<double(const CostResult&)> objective;
   std::vector<std::function<double(const CostResult&)>> constraints;
+  // ∂/∂u of the above from a result's gradient (gradient.h); unset where the
+  // problem has none (gradient algorithms need them).
+  std::function<std::vector<double>(const CostResult&)> objective_gradient;
+  std::vector<std::function<std::vector<double>(const CostResult&)>> constraint_gradients;
 };
 ScalarProblem TuningProblem(const TuningOptions& tuning);
 

@@ -53,6 +53,12 @@ struct MetricTerm {
 
 enum class OptimizerLibrary { kNlopt, kCeres, kPagmo };
 
+// The NLopt gradient algorithms a tuning study may name ("LD_MMA", "LD_CCSAQ",
+// "LD_SLSQP", "LD_LBFGS", "LD_TNEWTON_PRECOND_RESTART"; gradient.h gives the
+// cost's gradient), and their list for messages.
+bool IsNloptGradientAlgorithm(const std::string& algorithm);
+std::string NloptGradientAlgorithmList();
+
 struct NloptLocalOptions {
   std::string algorithm = "LN_BOBYQA";
   long max_evaluations = 300;

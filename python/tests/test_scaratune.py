@@ -164,7 +164,11 @@ def test_cost_batch_releases_the_gil():
     spec = backstepping_study(threads=1)
     spec["simulation"]["rtol"], spec["simulation"]["atol"] = 1e-6, 1e-9
     study = scaratune.load_study(spec)
-    batch = np.tile([[1000.0, 1000.0]], (100, 1))
+    # A batch long enough to tell on any machine: about 0.2 s, sized from a timed one.
+    start = time.perf_counter()
+    study.cost_batch(np.tile([[1000.0, 1000.0]], (20, 1)))
+    per_candidate = (time.perf_counter() - start) / 20
+    batch = np.tile([[1000.0, 1000.0]], (max(100, int(0.2 / per_candidate)), 1))
     elapsed = []
 
     def run():

@@ -1,0 +1,58 @@
+// Exact gradients of a study's tuning cost: the candidate's runs simulated on
+// ceres::Jet, whose parts are the forward sensitivities ∂x/∂p of the discrete
+// solution (simulator.h), the metrics of metrics.h on those Jets, and the
+// cost's own reduction (cost.h: joints, scenarios, weight and scale) on Jets
+// too. The values are those of the double runs bit for bit, so the result is
+// Evaluator::Evaluate's with CostResult::gradient set. Derivatives are taken
+// in the unit cube of the parameters (parameters.h): ∂/∂u = ∂/∂value ·
+// dvalue/du, (upper − lower) on a linear scale, value · ln(upper/lower) on a
+// log one.
+//
+// A study's cost has a gradient when every parameter is a controller gain
+// (k1, k2, KP, KD, a, T_C), there are at most kMaxGradientParameters, no term
+// is over the uncertainty set, and every term's metric has one on its
+// scenarios' references (WhyNoGradient; spec.h's WhyNotDifferentiable
+// applies these rules). At a point where it is not
+// differentiable (a failed or rejected candidate, a null metric that takes its
+// penalty) the parts are zeros and gradient->not_differentiable says why;
+// a tie between two joints under "max" or two scenarios under "worst" takes
+// the parts of the first.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "scaratune/cost.h"
+#include "scaratune/journal.h"
+
+namespace scaratune {
+
+class GradientEvaluator {
+ public:
+  // Throws std::invalid_argument if the cost has no gradient (WhyNotDifferentiable).
+  explicit GradientEvaluator(const Evaluator& evaluator);
+
+  // Evaluator::Evaluate(values) with result.gradient set.
+  CostResult Evaluate(const std::vector<double>& values) const;
+  const Evaluator& evaluator() const { return evaluator_; }
+
+ private:
+  template <int N>
+  CostResult EvaluateOn(const std::vector<double>& values) const;
+  // The failed or rejected result, with zero parts saying why.
+  CostResult WithoutGradient(CostResult result, const std::string& why) const;
+
+  const Evaluator& evaluator_;
+  std::vector<std::pair<std::size_t, std::size_t>> runs_;  // (scenario, controller) the terms need
+  std::vector<std::size_t> controller_;                    // of each parameter
+  std::vector<std::string> relative_;                      // each parameter's pointer below its controller
+};
+
+// JournaledEvaluate for gradient evaluations: a stored result is used only if
+// it holds its gradient.
+CostResult JournaledEvaluateGradient(const GradientEvaluator& gradient, Journal* journal, const std::string& key,
+                                     const std::vector<double>& values);
+
+}  // namespace scaratune
