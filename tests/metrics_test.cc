@@ -977,6 +977,30 @@ TEST(MetricsGradient, StepErrorMetricsOfThePapersHybridMatchDifferences) {
                                   GradientCase{true, false, false, false});
 }
 
+// The mismatched backstepping step through a 20 N·m torque limit behind a
+// 1 ms zero-order hold, on a plant with viscous and Coulomb friction the
+// controller does not model: the torque is at the limit 16 % (joint 1) and
+// 6 % (joint 2) of the 0.8 s, joint 2 overshoots by 154 % (`scaratune
+// simulate` of this study); the held torque is a Jet of the gains at each
+// sample, and at the limit its parts are the clamp's (zero). Differences at 1e-4 of each gain: at
+// 1e-3 they reach samples that enter or leave the limit (kinks of the held
+// torque in the gains) and are 0.1–1.5 % off; at 1e-4, 3e-5, 1e-5 and 1e-6
+// they agree with the Jets to 1e-5.
+TEST(MetricsGradient, SaturatedHeldStepWithFrictionMatchesDifferences) {
+  ExpectGradientsMatchDifferences(R"({
+    "name": "gradient_saturated",
+    "simulation": {"duration": 0.8, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13, "max_steps": 100000},
+    "scenarios": [{"name": "step", "reference": {"type": "step", "target": [1, 0.5]}, "torque_limit": 20,
+                   "sample_time": 0.001,
+                   "plant": {"inertia_scale": 1.6, "viscous_friction": 0.05, "coulomb_friction": 0.05}}],
+    "controllers": [{"name": "b", "type": "backstepping", "k1": [30, 20], "k2": [60, 40]}]})",
+                                  [](auto& c, int i) -> auto& {
+                                    return i == 0 ? c.backstepping.k1(0)
+                                                  : i == 1 ? c.backstepping.k1(1) : c.backstepping.k2(1);
+                                  },
+                                  GradientCase{true, true, false, true, 1e-4});
+}
+
 // The paper's hybrid tracking the cosine (its gains) with the plant's
 // inertia 1.3 times the model's and a torque pulse on joint 1: the error
 // metrics off a step (roots and maxima located by sampling and refinement,
