@@ -18,17 +18,20 @@ template <typename J>
 struct JetMetrics {
   std::array<ErrorMetrics<J>, 2> joints;
   J control_energy = J(0.0);
+  std::array<J, 2> peak_torque{J(0.0), J(0.0)};
 };
 
 template <typename J>
 std::optional<J> JetMetricValue(const JetMetrics<J>& m, const std::string& name, int joint) {
   if (name == "control_energy") return m.control_energy;
+  if (name == "peak_torque") return m.peak_torque[joint];
   const ErrorMetrics<J>& e = m.joints[joint];
   if (name == "ise") return e.ise;
   if (name == "iae") return e.iae;
   if (name == "itae") return e.itae;
   if (name == "max_abs_error") return e.max_abs_error;
   if (name == "steady_state_error") return e.steady_state_error;
+  if (name == "rise_time") return e.rise_time;
   if (name == "settling_time") return e.settling_time;
   if (name == "overshoot") return e.overshoot;
   if (name == "iae_after") return e.iae_after;
@@ -49,10 +52,12 @@ RunMetrics ValuesOf(const JetMetrics<J>& m, const MetricSet& wanted, bool has_di
     const ErrorMetrics<J>& e = m.joints[j];
     JointMetrics& o = out.joints[j];
     o.steady_state_error = e.steady_state_error.a;  // ComputeMetrics always sets it
+    if (wanted.Has("peak_torque")) o.peak_torque = m.peak_torque[j].a;
     if (wanted.Has("ise")) o.ise = e.ise.a;
     if (wanted.Has("iae")) o.iae = e.iae.a;
     if (wanted.Has("itae")) o.itae = e.itae.a;
     if (wanted.Has("max_abs_error")) o.max_abs_error = e.max_abs_error.a;
+    if (wanted.Has("rise_time")) o.rise_time = value(e.rise_time);
     if (wanted.Has("settling_time")) o.settling_time = value(e.settling_time);
     if (wanted.Has("overshoot")) o.overshoot = value(e.overshoot);
     if (wanted.Has("iae_after") || wanted.Has("peak_deviation")) {
@@ -133,6 +138,7 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values) cons
   const MetricSet& wanted = evaluator_.needed_metrics();
   std::vector<RunRecord> records;
   std::map<std::pair<std::size_t, std::size_t>, JetMetrics<J>> jets;
+  bool at_limit = false;  // a peak torque at the torque limit: a kink
   for (const auto& [s, c] : runs_) {
     RunRecord record;
     record.scenario = s;
@@ -150,8 +156,13 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values) cons
       if (run.status == SolverStatus::kOk) {
         JetMetrics<J> m;
         m.joints = ComputeErrorMetrics(run, scenario, candidate.metrics, wanted);
-        if (wanted.Has("control_energy")) {
-          m.control_energy = ControlEnergy(ClosedLoop<J>(candidate.controller_model, params, scenario), run);
+        const ClosedLoop<J> loop(candidate.controller_model, params, scenario);
+        if (wanted.Has("control_energy")) m.control_energy = ControlEnergy(loop, run);
+        if (wanted.Has("peak_torque")) {
+          m.peak_torque = PeakTorque(loop, run);
+          for (int j = 0; j < 2 && scenario.actuator.torque_limit; ++j) {
+            if (m.peak_torque[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) at_limit = true;
+          }
         }
         record.metrics = ValuesOf(m, wanted, !scenario.disturbances.empty());
         jets.emplace(std::make_pair(s, c), std::move(m));
@@ -197,6 +208,7 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values) cons
     }
     g.constraint_values.push_back(PartsOf(*constraint, n, chain));
   }
+  if (at_limit) return WithoutGradient(std::move(result), "a peak torque is at the torque limit (a kink)");
   if (penalised) {
     return WithoutGradient(std::move(result), "a null metric takes its term's penalty (never settles or recovers)");
   }

@@ -326,25 +326,32 @@ class RunProbe {
   const SimulationResult<double>& result_;
 };
 
-// First time in [t_from, T] at which f ≥ 0, if any.
-std::optional<double> FirstCrossing(const std::vector<Seg>& segs, double t_from,
-                                    const std::function<double(const Seg&, double)>& f) {
-  for (const Seg& s : segs) {
+// First time in [t_from, T] at which f(step, t) ≥ 0, if any, and its step
+// (steps of double or of Jets; f reads values).
+template <typename S, typename F>
+std::optional<std::pair<double, const S*>> FirstCrossingOn(const std::vector<S>& segs, double t_from, const F& f) {
+  for (const S& s : segs) {
     if (s.t_end <= t_from) continue;
     const double a = std::max(s.t0, t_from);
     double t_prev = a, f_prev = f(s, a);
-    if (f_prev >= 0.0) return a;
+    if (f_prev >= 0.0) return std::make_pair(a, &s);
     for (int i = 1; i <= kSamples; ++i) {
       const double t = SampleTime(a, s.t_end, i);
       const double fv = f(s, t);
       if (fv >= 0.0) {
-        return internal::LocateRoot([&](double u) { return f(s, u); }, t_prev, f_prev, t, fv);
+        return std::make_pair(internal::LocateRoot([&](double u) { return f(s, u); }, t_prev, f_prev, t, fv), &s);
       }
       t_prev = t;
       f_prev = fv;
     }
   }
   return std::nullopt;
+}
+
+std::optional<double> FirstCrossing(const std::vector<Seg>& segs, double t_from,
+                                    const std::function<double(const Seg&, double)>& f) {
+  const auto crossing = FirstCrossingOn(segs, t_from, f);
+  return crossing ? std::optional<double>(crossing->first) : std::nullopt;
 }
 
 // Last time in [t_from, T] at which f > 0 (f ≤ 0 from then on); t_from if f
@@ -561,8 +568,12 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   m.has_disturbance = t_d.has_value();
 
   if (want(kControlEnergy)) m.control_energy = ControlEnergy(loop, result);
+  if (want(kPeakTorque)) {
+    const std::array<double, 2> peak = PeakTorque(loop, result);
+    for (int j = 0; j < 2; ++j) m.joints[j].peak_torque = peak[j];
+  }
   const bool want_iae = want(kIae), want_itae = want(kItae), want_ise = want(kIse);
-  const bool want_max_error = want(kMaxAbsError), want_peak_torque = want(kPeakTorque);
+  const bool want_max_error = want(kMaxAbsError);
   // iae_after and peak_deviation share one pass; they also stand in for a
   // disturbance at or after the horizon.
   const bool want_after = want(kIaeAfter) || want(kPeakDeviation);
@@ -572,10 +583,6 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
     JointMetrics& jm = m.joints[j];
     const auto err = [&](const Seg& s, double t) { return probe.Error(s, j, t); };
     for (const Seg& s : segs) {
-      if (want_peak_torque) {
-        jm.peak_torque = std::max(
-            jm.peak_torque, Maximum([&](double t) { return std::abs(probe.Torque(s, t)(j)); }, s.t0, s.t_end));
-      }
       if (!want_error_pass) continue;
       const bool after = want_after && t_d && s.t0 >= *t_d - 1e-15;
       double iae = 0.0, max_abs = 0.0;  // shared by the whole-horizon and the after-disturbance metrics
@@ -672,6 +679,22 @@ double StateValue(const Segment<T, 4>& s, int j, double t) {
          theta * (Value(s.coeff(j, 1)) + theta * (Value(s.coeff(j, 2)) + theta * Value(s.coeff(j, 3))));
 }
 
+// The time t of a crossing of a constant level by joint j on step s, as T:
+// dt/dp = −(∂q_j/∂p)/q̇_j there, the implicit-function rule (for double, t).
+template <typename T>
+T StateCrossing(const Segment<T, 4>& s, int j, double t) {
+  if constexpr (std::is_same_v<T, double>) {
+    return t;
+  } else {
+    const double theta = (t - s.t0) / s.h;
+    const double rate =
+        (Value(s.coeff(j, 1)) + theta * (2.0 * Value(s.coeff(j, 2)) + theta * 3.0 * Value(s.coeff(j, 3)))) / s.h;
+    T out(t);
+    if (rate != 0.0) out.v = (-1.0 / rate) * s.Evaluate(t)(j).v;
+    return out;
+  }
+}
+
 template <typename T>
 std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& result, const ScenarioOptions& scenario,
                                                    const MetricsOptions& options, const MetricSet& wanted) {
@@ -738,8 +761,20 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
         m.recovery_time = *exit - *t_d;
       }
     }
-    const double S = target - scenario.initial_state[j];
+    const double q0 = scenario.initial_state[j];
+    const double S = target - q0;
     if (S == 0.0) continue;
+    if (want(kRiseTime)) {  // ComputeMetrics' crossings of 10 % and 90 % of S, on the values
+      const auto first = [&](double level) {
+        return FirstCrossingOn(segs, 0.0, [&](const Segment<T, 4>& s, double t) {
+          return (StateValue(s, j, t) - q0) / S - level;
+        });
+      };
+      const auto t10 = first(0.1), t90 = first(0.9);
+      if (t10 && t90) {
+        m.rise_time = StateCrossing(*t90->second, j, t90->first) - StateCrossing(*t10->second, j, t10->first);
+      }
+    }
     if (want(kSettlingTime)) {
       m.settling_time = LastExitOfStep<T>(segs, j, target, 0.0, options.settling_band * std::abs(S));
     }
@@ -754,19 +789,49 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
   return out;
 }
 
+template <typename T>
+std::array<T, 2> PeakTorque(const ClosedLoop<T>& loop, const SimulationResult<T>& result) {
+  // The maximum is located on the values, by the double loop of the same gains.
+  const ClosedLoop<double> values(loop.controller_model(), ControllerValues(loop.controller()), loop.scenario());
+  std::array<T, 2> peak{T(0.0), T(0.0)};
+  for (const Segment<T, 4>& s : result.solution.segments) {
+    const DiscreteState<T>& mode = result.modes[s.mode];
+    DiscreteState<double> mode_value;
+    mode_value.t1 = Value(mode.t1);
+    mode_value.holding = mode.holding;
+    mode_value.held_tau << Value(mode.held_tau(0)), Value(mode.held_tau(1));
+    mode_value.disturbance = mode.disturbance;
+    const auto state = [&](double t) {
+      Eigen::Vector4d x;
+      for (int i = 0; i < 4; ++i) x(i) = StateValue(s, i, t);
+      return x;
+    };
+    for (int j = 0; j < 2; ++j) {
+      const auto [t_max, v] = ArgMaximum(
+          [&](double t) { return std::abs(values.AppliedTorque(t, state(t), mode_value)(j)); }, s.t0, s.t_end);
+      if (!(v > Value(peak[j]))) continue;
+      if constexpr (std::is_same_v<T, double>) {
+        peak[j] = v;
+      } else {
+        peak[j] = AbsOf(T(loop.AppliedTorque(t_max, s.Evaluate(t_max), mode)(j)));  // the envelope rule
+      }
+    }
+  }
+  return peak;
+}
+
 std::string WhyNoGradient(const std::string& metric, ReferenceType reference) {
   for (const char* name : {"ise", "iae", "itae", "max_abs_error", "steady_state_error", "iae_after", "peak_deviation",
-                           "control_energy"}) {
+                           "control_energy", "peak_torque"}) {
     if (metric == name) return "";
   }
-  if (metric == "settling_time" || metric == "overshoot" || metric == "recovery_time") {
+  if (metric == "rise_time" || metric == "settling_time" || metric == "overshoot" || metric == "recovery_time") {
     if (reference == ReferenceType::kStep) return "";
     return metric + " has a gradient only on a step reference";
   }
   if (metric == "saturation_fraction" || metric == "torque_reversals") {
     return metric + " is piecewise constant or counts events: it has no useful gradient";
   }
-  if (metric == "rise_time" || metric == "peak_torque") return "the gradient of " + metric + " is not implemented yet";
   return "\"" + metric + "\" has no gradient";
 }
 
@@ -774,12 +839,15 @@ template std::array<ErrorMetrics<double>, 2> ComputeErrorMetrics(const Simulatio
                                                                  const ScenarioOptions&, const MetricsOptions&,
                                                                  const MetricSet&);
 template double ControlEnergy(const ClosedLoop<double>&, const SimulationResult<double>&);
+template std::array<double, 2> PeakTorque(const ClosedLoop<double>&, const SimulationResult<double>&);
 #define SCARATUNE_ERROR_METRICS(N)                                                                         \
   template std::array<ErrorMetrics<ceres::Jet<double, N>>, 2> ComputeErrorMetrics(                         \
       const SimulationResult<ceres::Jet<double, N>>&, const ScenarioOptions&, const MetricsOptions&,      \
       const MetricSet&);                                                                                   \
   template ceres::Jet<double, N> ControlEnergy(const ClosedLoop<ceres::Jet<double, N>>&,                   \
-                                               const SimulationResult<ceres::Jet<double, N>>&);
+                                               const SimulationResult<ceres::Jet<double, N>>&);           \
+  template std::array<ceres::Jet<double, N>, 2> PeakTorque(const ClosedLoop<ceres::Jet<double, N>>&,       \
+                                                           const SimulationResult<ceres::Jet<double, N>>&);
 SCARATUNE_ERROR_METRICS(1)
 SCARATUNE_ERROR_METRICS(2)
 SCARATUNE_ERROR_METRICS(3)

@@ -39,8 +39,9 @@ const char* kTracking = R"({
     "constraints": [{"metric": "peak_deviation", "joint": 1, "max": 1e-3}]}})";
 
 // Backstepping on a step with the plant's inertia 1.6 times the model's (both
-// joints overshoot): settling time and overshoot of the worse joint, the
-// overshoot of joint 1 bounded below and above.
+// joints overshoot): settling time and overshoot of the worse joint, the rise
+// time of joint 2, the peak torque of joint 1, the overshoot of joint 1
+// bounded below and above.
 const char* kStep = R"({
   "name": "gradient_step",
   "simulation": {"duration": 0.6, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
@@ -50,7 +51,9 @@ const char* kStep = R"({
     "parameters": [{"path": "/controllers/0/k1/0", "lower": 5, "upper": 100},
                    {"path": "/controllers/0/k1/1", "lower": 5, "upper": 100, "scale": "log"},
                    {"path": "/controllers/0/k2/1", "lower": 10, "upper": 200}],
-    "objective": [{"metric": "settling_time", "joint": "max"}, {"metric": "overshoot", "joint": "max", "scale": 10}],
+    "objective": [{"metric": "settling_time", "joint": "max"}, {"metric": "overshoot", "joint": "max", "scale": 10},
+                  {"metric": "rise_time", "joint": 2, "weight": 0.5},
+                  {"metric": "peak_torque", "joint": 1, "weight": 1e-3}],
     "constraints": [{"metric": "overshoot", "joint": 1, "min": 0.5, "max": 5}]}})";
 
 // Every part of the gradient against 4th-order central differences (step h in u).
@@ -157,6 +160,25 @@ TEST(GradientEvaluator, NonDifferentiablePointsSaySo) {
   EXPECT_NE(slow.gradient->not_differentiable.find("null metric"), std::string::npos);
 }
 
+// A peak torque at the torque limit is a kink of the cost: no gradient there.
+TEST(GradientEvaluator, PeakTorqueAtTheLimitIsAKink) {
+  json doc = json::parse(kStep);
+  doc["scenarios"][0]["torque_limit"] = 20;
+  doc["tuning"]["objective"] = {{{"metric", "peak_torque"}, {"joint", "max"}}};  // 20: the limit is reached
+  doc["tuning"].erase("constraints");
+  const Study study = ParseStudy(doc, "gradient.json");
+  const Evaluator evaluator(study);
+  const CostResult r = GradientEvaluator(evaluator).Evaluate(evaluator.space().InitialValues());
+  ASSERT_FALSE(r.failed) << r.failure;
+  EXPECT_EQ(r.cost, 20.0);
+  EXPECT_EQ(r.gradient->not_differentiable, "a peak torque is at the torque limit (a kink)");
+  doc["scenarios"][0]["torque_limit"] = 1e6;  // never reached: the peak has its gradient
+  const Study free = ParseStudy(doc, "gradient.json");
+  const Evaluator free_evaluator(free);
+  const CostResult below = GradientEvaluator(free_evaluator).Evaluate(free_evaluator.space().InitialValues());
+  EXPECT_EQ(below.gradient->not_differentiable, "");
+}
+
 std::string WhyNot(const json& doc) {
   const Study study = ParseStudy(doc, "gradient.json");
   const auto why = WhyNotDifferentiable(study, *study.tuning);
@@ -199,7 +221,7 @@ TEST(WhyNotDifferentiable, NamesTheFieldWithoutAGradient) {
   }
   {
     json doc = json::parse(kStep);
-    doc["tuning"]["objective"][0]["metric"] = "rise_time";
+    doc["tuning"]["objective"][0]["metric"] = "saturation_fraction";
     EXPECT_NE(WhyNot(doc).find("/tuning/objective/0/metric"), std::string::npos) << WhyNot(doc);
     EXPECT_THROW(
         {

@@ -19,6 +19,7 @@
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 
 #include "scaratune/report.h"
@@ -836,6 +837,7 @@ struct GradientCase {
   bool disturbance = false;
   bool steady_state_error = true;  // false where e(T) is round-off
   double relative_step = 1e-3;     // of the differences
+  std::set<std::string> skip = {};  // metrics left out (see the case)
 };
 
 template <typename GainOf>
@@ -849,6 +851,7 @@ void ExpectGradientsMatchDifferences(const char* doc, const GainOf& gain_of, Gra
   ASSERT_EQ(jet.status, SolverStatus::kOk) << jet.message;
   const std::array<ErrorMetrics<Jet3>, 2> g = ComputeErrorMetrics(jet, scenario, study.metrics);
   const Jet3 energy = ControlEnergy(ClosedLoop<Jet3>(study.controller_model, c, scenario), jet);
+  const std::array<Jet3, 2> peak_torque = PeakTorque(ClosedLoop<Jet3>(study.controller_model, c, scenario), jet);
 
   const auto metrics_at = [&](const ControllerParams<double>& p) {
     const SimulationResult<double> r = Simulate<double>(study.controller_model, p, scenario, study.simulation);
@@ -875,6 +878,8 @@ void ExpectGradientsMatchDifferences(const char* doc, const GainOf& gain_of, Gra
   if (what.step) {
     metrics.push_back({"settling_time", [](const JointMetrics& m) { return m.settling_time.value(); },
                        [](const auto& m) { return m.settling_time.value(); }});
+    metrics.push_back({"rise_time", [](const JointMetrics& m) { return m.rise_time.value(); },
+                       [](const auto& m) { return m.rise_time.value(); }});
   }
   if (what.overshoot) {
     metrics.push_back({"overshoot", [](const JointMetrics& m) { return m.overshoot.value(); },
@@ -913,13 +918,19 @@ void ExpectGradientsMatchDifferences(const char* doc, const GainOf& gain_of, Gra
       EXPECT_NEAR(value.v[i], fd, 1e-5 * scale) << "gain " << i << ": jet " << value.v[i] << ", difference " << fd;
     }
   };
-  {
+  if (!what.skip.count("control_energy")) {
     SCOPED_TRACE("control_energy");
     EXPECT_NEAR(energy.a, at_base.control_energy, 1e-9 * std::abs(energy.a));
     expect_derivatives(energy, [](const RunMetrics& m) { return m.control_energy; });
   }
+  for (int j = 0; j < 2 && !what.skip.count("peak_torque"); ++j) {
+    SCOPED_TRACE("peak_torque, joint " + std::to_string(j + 1));
+    EXPECT_EQ(peak_torque[j].a, at_base.joints[j].peak_torque);  // the same maximum, located on the same values
+    expect_derivatives(peak_torque[j], [j](const RunMetrics& m) { return m.joints[j].peak_torque; });
+  }
   for (int j = 0; j < 2; ++j) {
     for (const Named& metric : metrics) {
+      if (what.skip.count(metric.name)) continue;
       SCOPED_TRACE(std::string(metric.name) + ", joint " + std::to_string(j + 1));
       const Jet3 value = metric.of_jet(g[j]);
       // The two forms of the same metric: the Jet run's value parts are the double run's.
@@ -1004,22 +1015,29 @@ TEST(MetricsGradient, SaturatedHeldStepWithFrictionMatchesDifferences) {
 // The paper's hybrid tracking the cosine (its gains) with the plant's
 // inertia 1.3 times the model's and a torque pulse on joint 1: the error
 // metrics off a step (roots and maxima located by sampling and refinement,
-// not in closed form) and the control energy; T_C, k2 of joint 1 and KD of
-// joint 2. The differences step by 1e-5 of each gain: ∫|e| of joint 1 has
-// near-tangent zero crossings, and at 1e-3 (1e-4) the 4th-order difference
-// of its IAE, ITAE and IAE after the pulse is 0.7 % (0.1 %) from the Jet's
-// derivative, closing in on it as the step shrinks.
-TEST(MetricsGradient, TrackingMetricsOfMismatchedHybridMatchDifferences) {
-  ExpectGradientsMatchDifferences(R"({
+// not in closed form), the control energy and the peak torques; T_C, k2 of
+// joint 1 and KD of joint 2. Two steps of the differences: ∫|e| of joint 1
+// has near-tangent zero crossings, and at 1e-3 (1e-4) of each gain the
+// 4th-order difference of its IAE, ITAE and IAE after the pulse is 0.7 %
+// (0.1 %) from the Jet's derivative, closing in on it as the step shrinks, so
+// those are checked at 1e-5; there the difference of joint 2's peak torque
+// (0.6 N·m, moved by about 1e-3 of itself per unit relative change of k2 of
+// joint 1) is round-off, 2.4e-5 of its scale, so it is checked at 1e-3.
+const char* kTrackingCase = R"({
     "name": "gradient_tracking",
     "simulation": {"duration": 1.0, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
     "scenarios": [{"name": "tracking", "reference": {"type": "cosine"}, "plant": {"inertia_scale": 1.3},
                    "disturbances": [{"joint": 1, "start": 0.5, "end": 0.55, "torque": 20}]}],
-    "controllers": [{"name": "h", "type": "hybrid", "T_C": 0.05}]})",
-                                  [](auto& c, int i) -> auto& {
-                                    return i == 0 ? c.T_C : i == 1 ? c.backstepping.k2(0) : c.pch.KD(1);
-                                  },
-                                  GradientCase{false, false, true, true, 1e-5});
+    "controllers": [{"name": "h", "type": "hybrid", "T_C": 0.05}]})";
+
+TEST(MetricsGradient, TrackingMetricsOfMismatchedHybridMatchDifferences) {
+  const auto gain_of = [](auto& c, int i) -> auto& {
+    return i == 0 ? c.T_C : i == 1 ? c.backstepping.k2(0) : c.pch.KD(1);
+  };
+  ExpectGradientsMatchDifferences(kTrackingCase, gain_of,
+                                  GradientCase{false, false, true, true, 1e-5, {"peak_torque"}});
+  ExpectGradientsMatchDifferences(kTrackingCase, gain_of,
+                                  GradientCase{false, false, true, true, 1e-3, {"iae", "itae", "iae_after"}});
 }
 
 }  // namespace metrics_test

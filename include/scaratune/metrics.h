@@ -137,17 +137,18 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
 //    integrand vanishes there, so their motion adds nothing);
 //  - max |e| and the overshoot at the located maximum (an end of a step or a
 //    critical point: the envelope rule);
-//  - the settling and recovery times by the implicit-function rule at the
-//    located crossing, dt*/dp = −(∂e/∂p)/ė (the disturbance's start does
-//    not move).
+//  - the rise, settling and recovery times by the implicit-function rule at
+//    the located crossings, dt*/dp = −(∂e/∂p)/ė (the disturbance's start
+//    does not move).
 // On a step reference, e is a cubic on each step and all of this is in
-// closed form; on another reference the settling time, overshoot and
-// recovery time are null (as in JointMetrics; WhyNoGradient says so). A tie
+// closed form; on another reference the rise, settling and recovery times
+// and the overshoot are null (as in JointMetrics; WhyNoGradient says so). A tie
 // between two maxima, or an overshoot of exactly 0, is a kink: the parts are
 // those of the side taken.
 template <typename T>
 struct ErrorMetrics {
   T ise = T(0.0), iae = T(0.0), itae = T(0.0), max_abs_error = T(0.0), steady_state_error = T(0.0);
+  std::optional<T> rise_time;      // null as in JointMetrics (90 % never reached, or S_j = 0)
   std::optional<T> settling_time;  // null as in JointMetrics (never settles, or S_j = 0)
   std::optional<T> overshoot;      // null if S_j = 0
   std::optional<T> iae_after, peak_deviation, recovery_time;  // with a disturbance, as in JointMetrics
@@ -163,7 +164,14 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
 template <typename T>
 T ControlEnergy(const ClosedLoop<T>& loop, const SimulationResult<T>& result);
 
-// "" if ComputeErrorMetrics or ControlEnergy give `metric`'s gradient on a
+// max_t |tau_j| of the applied torque per joint (ComputeMetrics'
+// peak_torque), with its gradient on Jets at the maximum located on the
+// values (the envelope rule). At the torque limit the clamp's parts are zero:
+// a kink (GradientEvaluator reports it).
+template <typename T>
+std::array<T, 2> PeakTorque(const ClosedLoop<T>& loop, const SimulationResult<T>& result);
+
+// "" if ComputeErrorMetrics, ControlEnergy or PeakTorque give `metric`'s gradient on a
 // reference of this type; otherwise why not, for messages.
 std::string WhyNoGradient(const std::string& metric, ReferenceType reference);
 

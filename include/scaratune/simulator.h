@@ -160,6 +160,7 @@ class ClosedLoop {
     return T(t) - (e - T(Value(e))) / e_rate;
   }
 
+  ModelType controller_model() const { return controller_model_; }
   const ControllerParams<T>& controller() const { return controller_; }
   const ScenarioOptions& scenario() const { return scenario_; }
 
