@@ -1,5 +1,6 @@
 #include "scaratune/gradient.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -111,13 +112,14 @@ CostResult GradientEvaluator::WithoutGradient(CostResult result, const std::stri
   return result;
 }
 
-CostResult GradientEvaluator::Evaluate(const std::vector<double>& values) const {
+CostResult GradientEvaluator::Evaluate(const std::vector<double>& values, const RunExecutor* executor) const {
+  const RunExecutor& on = executor ? *executor : evaluator_.executor();
   // Jet<double, 4> is the integrator's own Jacobian type; 12 covers the rest.
-  return values.size() <= 4 ? EvaluateOn<4>(values) : EvaluateOn<12>(values);
+  return values.size() <= 4 ? EvaluateOn<4>(values, on) : EvaluateOn<12>(values, on);
 }
 
 template <int N>
-CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values) const {
+CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, const RunExecutor& executor) const {
   using J = ceres::Jet<double, N>;
   const Study& study = evaluator_.study();
   const TuningOptions& tuning = *study.tuning;
@@ -136,11 +138,13 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values) cons
     chain[i] = p.scale == ParameterScale::kLog ? values[i] * std::log(p.upper / p.lower) : p.upper - p.lower;
   }
   const MetricSet& wanted = evaluator_.needed_metrics();
-  std::vector<RunRecord> records;
-  std::map<std::pair<std::size_t, std::size_t>, JetMetrics<J>> jets;
-  bool at_limit = false;  // a peak torque at the torque limit: a kink
-  for (const auto& [s, c] : runs_) {
-    RunRecord record;
+  // The runs side by side, each a job of the executor (threads; under MPI, rank 0's threads).
+  std::vector<RunRecord> records(runs_.size());
+  std::vector<std::optional<JetMetrics<J>>> jet_runs(runs_.size());
+  std::vector<char> at_limit_of(runs_.size(), 0);
+  const auto run_one = [&](int k, const RunExecutor&) {
+    const auto [s, c] = runs_[static_cast<std::size_t>(k)];
+    RunRecord& record = records[static_cast<std::size_t>(k)];
     record.scenario = s;
     record.controller = c;
     const ScenarioOptions& scenario = candidate.scenarios[s];
@@ -161,19 +165,28 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values) cons
         if (wanted.Has("peak_torque")) {
           m.peak_torque = PeakTorque(loop, run);
           for (int j = 0; j < 2 && scenario.actuator.torque_limit; ++j) {
-            if (m.peak_torque[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) at_limit = true;
+            if (m.peak_torque[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) at_limit_of[k] = 1;
           }
         }
         record.metrics = ValuesOf(m, wanted, !scenario.disturbances.empty());
-        jets.emplace(std::make_pair(s, c), std::move(m));
+        jet_runs[static_cast<std::size_t>(k)] = std::move(m);
       }
     } catch (const std::exception& e) {  // as SimulateRun: a status, never an exception
       record.result.status = SolverStatus::kInternalError;
       record.result.message = std::string("internal error: ") + e.what();
       record.metrics.reset();
     }
-    records.push_back(std::move(record));
+  };
+  if (runs_.size() > 1) {
+    executor.RunJobs(static_cast<int>(runs_.size()), run_one);
+  } else if (!runs_.empty()) {
+    run_one(0, executor);
   }
+  std::map<std::pair<std::size_t, std::size_t>, JetMetrics<J>> jets;
+  for (std::size_t k = 0; k < runs_.size(); ++k) {
+    if (jet_runs[k]) jets.emplace(runs_[k], std::move(*jet_runs[k]));
+  }
+  const bool at_limit = std::find(at_limit_of.begin(), at_limit_of.end(), 1) != at_limit_of.end();
   CostResult result = CostFromRuns(study, tuning, records);
   if (result.failed) {
     const std::string why = result.failure;
@@ -217,10 +230,10 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values) cons
 }
 
 CostResult JournaledEvaluateGradient(const GradientEvaluator& gradient, Journal* journal, const std::string& key,
-                                     const std::vector<double>& values) {
+                                     const std::vector<double>& values, const RunExecutor* executor) {
   std::optional<CostResult> stored = journal ? journal->Lookup(key, values) : std::nullopt;
   if (stored && stored->gradient) return *std::move(stored);
-  CostResult result = gradient.Evaluate(values);
+  CostResult result = gradient.Evaluate(values, executor);
   // A key is written once: one stored without its gradient stays as it is.
   if (journal && !stored) journal->Append(key, values, result);
   return result;

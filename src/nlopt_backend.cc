@@ -114,7 +114,7 @@ struct PhaseContext {
     EvaluationRecord rec;
     rec.values = evaluator->space().Values(last_unit);
     const std::string key = key_prefix + std::to_string(used);
-    rec.result = with_gradient ? JournaledEvaluateGradient(*gradient, control->journal, key, rec.values)
+    rec.result = with_gradient ? JournaledEvaluateGradient(*gradient, control->journal, key, rec.values, executor)
                                : JournaledEvaluate(*evaluator, control->journal, key, rec.values, executor);
     records->push_back(std::move(rec));
     ++used;

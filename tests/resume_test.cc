@@ -153,8 +153,8 @@ json CeresTuneStudy() {
 
 // SLSQP on the cost's exact gradient (gradient.h) under the overshoot
 // constraint: the journal's lines of gradient evaluations hold the gradient.
-json GradientTuneStudy() {
-  json d = BaseStudy("resume_gradient", 2);
+json GradientTuneStudy(int threads = 2) {
+  json d = BaseStudy("resume_gradient", threads);
   d["tuning"]["objective"] = json::array({{{"metric", "ise"}, {"joint", "sum"}, {"scenario", {"step2", "step12"}}},
                                           {{"metric", "control_energy"}, {"weight", 1e-6}, {"scenario", "step2"}}});
   d["tuning"]["optimizer"] = {{"algorithm", "LD_SLSQP"}, {"max_evaluations", 40}};
@@ -545,6 +545,27 @@ TEST_F(Resume, GradientStudyKilledResumesToTheUninterruptedResults) {
             std::string::npos)
       << err;
   ExpectSameFiles(ref, killed, {"result.json", "best_spec.json"}, {"history.csv", "journal.jsonl"});
+}
+
+// The two scenarios of each gradient evaluation run side by side on 2
+// threads: the same numbers as on 1 (only `threads` differs).
+TEST_F(Resume, GradientStudyGivesTheSameResultsOnOneAndTwoThreads) {
+  std::vector<std::string> outs;
+  for (int threads : {1, 2}) {
+    const std::string spec = Write("gradient" + std::to_string(threads) + ".json", GradientTuneStudy(threads));
+    outs.push_back(dir_ + "/g" + std::to_string(threads));
+    ASSERT_EQ(RunToEnd({"tune", spec, "--out", outs.back()}), 0);
+  }
+  EXPECT_EQ(ReadText(outs[0] + "/history.csv"), ReadText(outs[1] + "/history.csv"));
+  EXPECT_EQ(JournalEntries(outs[0] + "/journal.jsonl"), JournalEntries(outs[1] + "/journal.jsonl"));
+  json a = json::parse(ReadText(outs[0] + "/result.json")), b = json::parse(ReadText(outs[1] + "/result.json"));
+  for (json* r : {&a, &b}) {
+    r->erase("wall_time_s");
+    r->erase("provenance");
+    (*r)["optimizer"].erase("threads");
+    (*r)["optimizer"].erase("threads_used");
+  }
+  EXPECT_EQ(a, b);
 }
 
 }  // namespace resume_test

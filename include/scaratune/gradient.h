@@ -34,13 +34,15 @@ class GradientEvaluator {
   // Throws std::invalid_argument if the cost has no gradient (WhyNotDifferentiable).
   explicit GradientEvaluator(const Evaluator& evaluator);
 
-  // Evaluator::Evaluate(values) with result.gradient set.
-  CostResult Evaluate(const std::vector<double>& values) const;
+  // Evaluator::Evaluate(values) with result.gradient set. The candidate's
+  // runs are jobs of `executor` (RunExecutor::RunJobs; null: the evaluator's),
+  // so several run side by side on its threads (under MPI, on rank 0's).
+  CostResult Evaluate(const std::vector<double>& values, const RunExecutor* executor = nullptr) const;
   const Evaluator& evaluator() const { return evaluator_; }
 
  private:
   template <int N>
-  CostResult EvaluateOn(const std::vector<double>& values) const;
+  CostResult EvaluateOn(const std::vector<double>& values, const RunExecutor& executor) const;
   // The failed or rejected result, with zero parts saying why.
   CostResult WithoutGradient(CostResult result, const std::string& why) const;
 
@@ -53,6 +55,6 @@ class GradientEvaluator {
 // JournaledEvaluate for gradient evaluations: a stored result is used only if
 // it holds its gradient.
 CostResult JournaledEvaluateGradient(const GradientEvaluator& gradient, Journal* journal, const std::string& key,
-                                     const std::vector<double>& values);
+                                     const std::vector<double>& values, const RunExecutor* executor = nullptr);
 
 }  // namespace scaratune
