@@ -13,11 +13,8 @@ using Seg = Segment<double, 4>;
 
 constexpr int kSamples = 8;  // sub-intervals per step scanned for extrema and crossings
 
-// Gauss–Legendre, 5 nodes on [-1, 1] (exact for degree 9).
-constexpr double kGaussNode[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
-                                  0.9061798459386640};
-constexpr double kGaussWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
-                                    0.4786286704993665, 0.2369268850561891};
+using internal::kGaussNode;
+using internal::kGaussWeight;
 
 template <typename F>
 auto Gauss(const F& f, double a, double b) {

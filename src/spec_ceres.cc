@@ -7,8 +7,15 @@ using nlohmann::json;
 
 void ReadCeresOptimizer(const JsonReader& r, const json& j, const std::string& p, const Study& study,
                         OptimizerOptions* o) {
-  r.CheckObject(j, p, {"library", "max_iterations", "sample_step", "torque_weight", "scenario", "controller",
-                       "function_tolerance", "gradient_tolerance", "parameter_tolerance"});
+  r.CheckObject(j, p, {"library", "max_iterations", "residuals", "sample_step", "torque_weight", "scenario",
+                       "controller", "function_tolerance", "gradient_tolerance", "parameter_tolerance"});
+  if (JsonReader::Has(j, "residuals")) {
+    const std::string kind = r.String(j["residuals"], p + "/residuals");
+    if (kind != "samples" && kind != "quadrature") {
+      r.Expected(p + "/residuals", j["residuals"], "\"samples\" or \"quadrature\"");
+    }
+    o->quadrature_residuals = kind == "quadrature";
+  }
   if (JsonReader::Has(j, "max_iterations"))
     o->max_iterations = r.Integer(j["max_iterations"], p + "/max_iterations", 1, 100000L);
   if (JsonReader::Has(j, "sample_step")) o->sample_step = r.Positive(j["sample_step"], p + "/sample_step");

@@ -60,6 +60,7 @@ json ToJson(const OptimizerOptions& o, const TuningOptions& t) {
   if (o.library == OptimizerLibrary::kCeres) {
     j = {{"library", "ceres"},
          {"max_iterations", o.max_iterations},
+         {"residuals", o.quadrature_residuals ? "quadrature" : "samples"},
          {"sample_step", o.sample_step},
          {"torque_weight", o.torque_weight},
          {"function_tolerance", o.function_tolerance},

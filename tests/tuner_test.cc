@@ -424,8 +424,70 @@ TEST(TunerCeres, StopsByTheSpecsTolerances) {
   EXPECT_EQ(gradient.summary.termination_reason, "CONVERGENCE") << gradient.summary.message;
 }
 
+// Quadrature residuals: ½Σr² is the study's ISE + w·energy itself, so Ceres
+// reaches the closed-form optimum of that cost, not of a sampled stand-in.
+TEST(TunerCeres, QuadratureResidualsReachTheClosedFormOptimum) {
+  const json tuning = {{"parameters", K1Parameter(1)},
+                       {"objective", json::array({{{"metric", "ise"}, {"joint", 1}},
+                                                  {{"metric", "control_energy"}, {"weight", kTorqueWeight}}})},
+                       {"optimizer",
+                        {{"library", "ceres"}, {"residuals", "quadrature"}, {"max_iterations", 200},
+                         {"torque_weight", kTorqueWeight}, {"function_tolerance", 1e-14},
+                         {"parameter_tolerance", 1e-12}}}};
+  const Study study = Parse(ExactStudy(1, 40.0, tuning));
+  const auto cost = [](double k1) { return IseAndEnergy(k1, kTorqueWeight); };
+  const double k_star = GoldenMin(cost, kLower, kUpper);
+  const double J2 = SecondDerivative(cost, k_star);
+  const double delta = kCostRelAccuracy * cost(k_star);
+  const TuningResult r = Tune(study);
+  ASSERT_FALSE(r.history.empty());
+  EXPECT_EQ(r.summary.termination_reason, "CONVERGENCE") << r.summary.message;
+  const double k = r.history.back().values[0];
+  // As for NLopt (ExpectClosedFormOptimum): J(k) − J(k*) ≤ 2δ.
+  EXPECT_NEAR(k, k_star, std::sqrt(4.0 * delta / J2)) << r.summary.message;
+  // Ceres' own least-squares cost is half the study's cost at the same point.
+  EXPECT_NEAR(r.summary.details["final_least_squares_cost"].get<double>(), 0.5 * r.history.back().result.cost,
+              1e-12 * r.history.back().result.cost);
+  std::printf("  closed-form k1* = %.10g, Ceres (quadrature residuals) k1 = %.10g, %zu iterations\n", k_star, k,
+              r.history.size());
+}
+
 // ---------------------------------------------------------------------------
 // Jet derivatives of the residuals
+
+// ½Σr² of the quadrature residuals equals the Evaluator's cost ISE + w·energy
+// of the same candidate, on a tracking and a saturated, held step scenario.
+TEST(CeresResiduals, QuadratureHalfSumOfSquaresIsTheStudysCost) {
+  for (const char* scenario :
+       {R"({"name": "track", "reference": {"type": "cosine"}, "initial_state": [0.05, -0.05, 0, 0]})",
+        R"({"name": "step", "reference": {"type": "step", "target": [1, 0.5]}, "torque_limit": 20,
+            "sample_time": 0.001})"}) {
+    json doc = json::parse(R"({
+      "name": "quadrature_check",
+      "simulation": {"duration": 0.5, "output_step": 0.01, "rtol": 1e-8, "atol": 1e-11},
+      "controllers": [{"name": "h", "type": "hybrid", "T_C": 0.1,
+                       "backstepping": {"k1": [20, 20], "k2": [400, 400]},
+                       "pch": {"KP": [2000, 200], "KD": [100, 1]}}],
+      "tuning": {"parameters": [{"path": "/controllers/0/T_C", "lower": 0.01, "upper": 1, "scale": "log"}],
+                 "objective": [{"metric": "ise", "joint": "sum"}, {"metric": "control_energy", "weight": 1e-4}],
+                 "optimizer": {"library": "ceres", "residuals": "quadrature", "torque_weight": 1e-4}}})");
+    doc["scenarios"] = json::array({json::parse(scenario)});
+    const Study study = Parse(doc);
+    SCOPED_TRACE(study.scenarios[0].name);
+    const ParameterSpace space(study.tuning->parameters);
+    const TrackingResiduals f(study, space, study.tuning->optimizer);
+    std::vector<double> r(f.NumResiduals());
+    const std::vector<double> u = space.Units(space.InitialValues());
+    const double* p[1] = {u.data()};
+    ASSERT_TRUE(f(p, r.data()));
+    double sum = 0.0;
+    for (double v : r) sum += v * v;
+    // The functor maps u by ToValue, which gives T_C = 0.10000000000000002 here, not the spec's 0.1 (parameters.h);
+    // the saturated, held loop's cost moves by 5e-5 of itself between the two (its events shift).
+    const CostResult cost = Evaluator(study).Evaluate({space.ToValue(0, u[0])});
+    EXPECT_NEAR(sum, cost.cost, 1e-12 * cost.cost);
+  }
+}
 
 TEST(CeresResiduals, JetGradientMatchesCentralDifferences) {
   const json doc = json::parse(R"({

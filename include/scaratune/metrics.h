@@ -101,6 +101,13 @@ std::optional<double> MetricValue(const RunMetrics& metrics, const std::string& 
 
 namespace internal {
 
+// The metrics' quadrature on every step: Gauss–Legendre, 5 nodes on [-1, 1]
+// (exact for degree 9).
+constexpr double kGaussNode[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
+                                  0.9061798459386640};
+constexpr double kGaussWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                                    0.4786286704993665, 0.2369268850561891};
+
 // Time at the torque limit and sign changes of one torque signal, fed one
 // integration step at a time (the signal is smooth within a step).
 class TorqueActivity {

@@ -78,6 +78,9 @@ struct OptimizerOptions {
   std::optional<NloptLocalOptions> local;
   // Ceres
   long max_iterations = 50;
+  // "samples": residuals at a time grid (sample_step, plus 20 per decade);
+  // "quadrature": at the metrics' Gauss nodes on every step (residuals.h).
+  bool quadrature_residuals = false;
   double sample_step = 0.01;    // s, spacing of the sampled tracking-error residuals
   double torque_weight = 0.0;   // weight of the sampled torque residuals
   std::vector<std::size_t> residual_scenarios;
