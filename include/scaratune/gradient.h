@@ -12,11 +12,13 @@
 // (k1, k2, KP, KD, a, T_C), there are at most kMaxGradientParameters, no term
 // is over the uncertainty set, and every term's metric has one on its
 // scenarios' references (WhyNoGradient; spec.h's WhyNotDifferentiable
-// applies these rules). At a point where it is not
-// differentiable (a failed or rejected candidate, a null metric that takes its
-// penalty) the parts are zeros and gradient->not_differentiable says why;
-// a tie between two joints under "max" or two scenarios under "worst" takes
-// the parts of the first.
+// applies these rules). At a point where it is not differentiable (a failed
+// or rejected candidate, a null metric that takes its penalty, a peak torque
+// at the torque limit) the parts are zeros and gradient->not_differentiable
+// says why; a tie between two joints under "max" or two scenarios under
+// "worst" takes the parts of the first. An event that moves with the gains
+// (a β re-trigger, a hold sample meeting the limit) can make the cost jump:
+// no derivative sees that.
 #pragma once
 
 #include <optional>
