@@ -67,11 +67,6 @@ std::pair<double, double> ArgMaximum(const F& f, double a, double b) {
   return {best_t, best};
 }
 
-template <typename F>
-double Maximum(const F& f, double a, double b) {
-  return ArgMaximum(f, a, b).second;
-}
-
 template <typename T>
 T AbsOf(const T& x) {
   if constexpr (std::is_same_v<T, double>) {
@@ -326,7 +321,7 @@ class RunProbe {
 // First time in [t_from, T] at which f(step, t) ≥ 0, if any, and its step
 // (steps of double or of Jets; f reads values).
 template <typename S, typename F>
-std::optional<std::pair<double, const S*>> FirstCrossingOn(const std::vector<S>& segs, double t_from, const F& f) {
+std::optional<std::pair<double, const S*>> FirstCrossing(const std::vector<S>& segs, double t_from, const F& f) {
   for (const S& s : segs) {
     if (s.t_end <= t_from) continue;
     const double a = std::max(s.t0, t_from);
@@ -343,12 +338,6 @@ std::optional<std::pair<double, const S*>> FirstCrossingOn(const std::vector<S>&
     }
   }
   return std::nullopt;
-}
-
-std::optional<double> FirstCrossing(const std::vector<Seg>& segs, double t_from,
-                                    const std::function<double(const Seg&, double)>& f) {
-  const auto crossing = FirstCrossingOn(segs, t_from, f);
-  return crossing ? std::optional<double>(crossing->first) : std::nullopt;
 }
 
 // Last time in [t_from, T] at which f > 0 (f ≤ 0 from then on); t_from if f
@@ -569,41 +558,23 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
     const std::array<double, 2> peak = PeakTorque(loop, result);
     for (int j = 0; j < 2; ++j) m.joints[j].peak_torque = peak[j];
   }
-  const bool want_iae = want(kIae), want_itae = want(kItae), want_ise = want(kIse);
-  const bool want_max_error = want(kMaxAbsError);
-  // iae_after and peak_deviation share one pass; they also stand in for a
-  // disturbance at or after the horizon.
-  const bool want_after = want(kIaeAfter) || want(kPeakDeviation);
-  const bool want_error_pass = want_iae || want_itae || want_ise || want_max_error || (want_after && t_d);
-
+  // The error metrics: the same code as on Jets (ComputeErrorMetrics), so a
+  // gradient evaluation's values are these bit for bit.
+  const std::array<ErrorMetrics<double>, 2> errors = ComputeErrorMetrics(result, scenario, options, wanted);
   for (int j = 0; j < 2; ++j) {
     JointMetrics& jm = m.joints[j];
-    const auto err = [&](const Seg& s, double t) { return probe.Error(s, j, t); };
-    for (const Seg& s : segs) {
-      if (!want_error_pass) continue;
-      const bool after = want_after && t_d && s.t0 >= *t_d - 1e-15;
-      double iae = 0.0, max_abs = 0.0;  // shared by the whole-horizon and the after-disturbance metrics
-      if (is_step) {
-        const CubicError<double> p(s, j, scenario.reference.target[j]);
-        if (want_iae || after) iae = p.IntegralOfAbs(0);
-        if (want_max_error || after) max_abs = p.MaxAbs();
-        if (want_itae) jm.itae += p.IntegralOfAbs(1);
-        if (want_ise) jm.ise += p.IntegralOfSquare();
-      } else {
-        const auto e = [&](double t) { return err(s, t); };
-        if (want_iae || after) iae = IntegralOfAbs(e, e, [](double) { return 1.0; }, s.t0, s.t_end);
-        if (want_max_error || after) max_abs = Maximum([&](double t) { return std::abs(e(t)); }, s.t0, s.t_end);
-        if (want_itae) jm.itae += IntegralOfAbs(e, e, [](double t) { return t; }, s.t0, s.t_end);
-        if (want_ise) jm.ise += Gauss([&](double t) { return e(t) * e(t); }, s.t0, s.t_end);
-      }
-      if (want_iae) jm.iae += iae;
-      if (want_max_error) jm.max_abs_error = std::max(jm.max_abs_error, max_abs);
-      if (after) {
-        jm.iae_after = jm.iae_after.value_or(0.0) + iae;
-        jm.peak_deviation = std::max(jm.peak_deviation.value_or(0.0), max_abs);
-      }
-    }
-    jm.steady_state_error = std::abs(err(segs.back(), segs.back().t_end));
+    const ErrorMetrics<double>& e = errors[j];
+    jm.ise = e.ise;
+    jm.iae = e.iae;
+    jm.itae = e.itae;
+    jm.max_abs_error = e.max_abs_error;
+    jm.steady_state_error = e.steady_state_error;
+    jm.rise_time = e.rise_time;
+    jm.settling_time = e.settling_time;
+    jm.overshoot = e.overshoot;
+    jm.iae_after = e.iae_after;
+    jm.peak_deviation = e.peak_deviation;
+    jm.recovery_time = e.recovery_time;
     if (want(kSaturationFraction) || want(kTorqueReversals)) {
       const auto& limit = scenario.actuator.torque_limit;
       internal::TorqueActivity activity(limit ? std::optional<double>((*limit)[j]) : std::nullopt);
@@ -614,43 +585,11 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
         jm.torque_reversals = static_cast<double>(activity.sign_changes()) / horizon;
       }
     }
-
-    if (t_d) {
-      if (want_after && !jm.iae_after) {  // disturbance at or after the horizon
-        jm.iae_after = 0.0;
-        jm.peak_deviation = jm.steady_state_error;
-      }
-      if (want(kRecoveryTime)) {
-        const double band = options.disturbance_band;
-        const auto outside = [&](const Seg& s, double t) { return std::abs(err(s, t)) - band; };
-        const std::optional<double> exit = is_step ? LastExitOfStep(segs, j, scenario.reference.target[j], *t_d, band)
-                                                   : LastExit(segs, *t_d, outside);
-        if (exit) jm.recovery_time = *exit - *t_d;
-      }
-    }
-
-    const double q0 = scenario.initial_state[j];
-    const double target = scenario.reference.target[j];
-    const double S = target - q0;
-    if (is_step && S != 0.0) {
-      if (want(kRiseTime)) {
-        const auto progress = [&](const Seg& s, double t) { return (s.Evaluate(t)(j) - q0) / S; };
-        const std::optional<double> t10 =
-            FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.1; });
-        const std::optional<double> t90 =
-            FirstCrossing(segs, 0.0, [&](const Seg& s, double t) { return progress(s, t) - 0.9; });
-        if (t10 && t90) jm.rise_time = *t90 - *t10;
-      }
-      if (want(kSettlingTime)) {
-        const double threshold = options.settling_band * std::abs(S);
-        jm.settling_time = LastExitOfStep(segs, j, target, 0.0, threshold);
-      }
-      if (want(kOvershoot)) {
-        const double sign = S > 0.0 ? 1.0 : -1.0;
-        double peak = -std::numeric_limits<double>::infinity();
-        for (const Seg& s : segs) peak = std::max(peak, CubicError<double>(s, j, target).Maximum(sign));
-        jm.overshoot = 100.0 * std::max(0.0, peak) / std::abs(S);
-      }
+    // Off a step the recovery time has no closed form on the cubics: crossings located by sampling.
+    if (t_d && !is_step && want(kRecoveryTime)) {
+      const double band = options.disturbance_band;
+      const auto outside = [&](const Seg& s, double t) { return std::abs(probe.Error(s, j, t)) - band; };
+      if (const std::optional<double> exit = LastExit(segs, *t_d, outside)) jm.recovery_time = *exit - *t_d;
     }
   }
   return m;
@@ -736,8 +675,8 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
         if (want_itae) m.itae += IntegralOfAbs(e, e_value, [](double t) { return t; }, s.t0, s.t_end);
         if (want_ise) m.ise += Gauss([&](double t) { const T v = e(t); return T(v * v); }, s.t0, s.t_end);
       }
-      m.iae += iae;
-      m.max_abs_error = by_value(m.max_abs_error, max_abs);
+      if (want_iae) m.iae += iae;
+      if (want_max) m.max_abs_error = by_value(m.max_abs_error, max_abs);
       if (after) {
         m.iae_after = m.iae_after.value_or(T(0.0)) + iae;
         m.peak_deviation = by_value(m.peak_deviation.value_or(T(0.0)), max_abs);
@@ -763,7 +702,7 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
     if (S == 0.0) continue;
     if (want(kRiseTime)) {  // ComputeMetrics' crossings of 10 % and 90 % of S, on the values
       const auto first = [&](double level) {
-        return FirstCrossingOn(segs, 0.0, [&](const Segment<T, 4>& s, double t) {
+        return FirstCrossing(segs, 0.0, [&](const Segment<T, 4>& s, double t) {
           return (StateValue(s, j, t) - q0) / S - level;
         });
       };
@@ -780,7 +719,7 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
       T peak = T(-std::numeric_limits<double>::infinity());
       for (const Segment<T, 4>& s : segs) peak = by_value(peak, CubicError<T>(s, j, target).Maximum(sign));
       // max(0, peak): at 0 the overshoot is not differentiable, and its parts are those of the side taken.
-      m.overshoot = T(100.0 / std::abs(S)) * (Value(peak) > 0.0 ? peak : T(0.0));
+      m.overshoot = T(100.0 * (Value(peak) > 0.0 ? peak : T(0.0)) / std::abs(S));
     }
   }
   return out;
