@@ -36,20 +36,15 @@ CandidateTask::CandidateTask(json resolved, std::vector<ParameterOptions> parame
   // "/controllers/<i>/<rest>" for every parameter: only those controllers change.
   std::vector<TunedController> tuned;
   for (std::size_t k = 0; k < parameters_.size(); ++k) {
-    const std::string& path = parameters_[k].path;
-    const std::string prefix = "/controllers/";
-    const std::size_t slash = path.find('/', prefix.size());
-    if (path.rfind(prefix, 0) != 0 || slash == std::string::npos) return;
-    const std::string digits = path.substr(prefix.size(), slash - prefix.size());
-    if (digits.empty() || digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) return;
-    const std::size_t index = std::stoul(digits);
-    if (index >= base_.controllers.size()) return;
+    const auto controller = ControllerPointer(parameters_[k].path, base_.controllers.size());
+    if (!controller) return;
+    const std::size_t index = controller->first;
     auto it = std::find_if(tuned.begin(), tuned.end(), [&](const TunedController& t) { return t.index == index; });
     if (it == tuned.end()) {
       tuned.push_back({index, resolved_.at("controllers").at(index), {}});
       it = tuned.end() - 1;
     }
-    it->parameters.emplace_back(k, json::json_pointer(path.substr(slash)));
+    it->parameters.emplace_back(k, json::json_pointer(controller->second));
   }
   tuned_controllers_ = std::move(tuned);
   scratch_->free.resize(tuned_controllers_->size());

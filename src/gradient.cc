@@ -95,9 +95,9 @@ GradientEvaluator::GradientEvaluator(const Evaluator& evaluator) : evaluator_(ev
   }
   runs_.assign(runs.begin(), runs.end());
   for (const ParameterOptions& p : tuning.parameters) {
-    const std::size_t slash = p.path.find('/', std::string("/controllers/").size());
-    controller_.push_back(std::stoul(p.path.substr(std::string("/controllers/").size())));
-    relative_.push_back(p.path.substr(slash));
+    const auto [controller, relative] = *ControllerPointer(p.path, study.controllers.size());
+    controller_.push_back(controller);
+    relative_.push_back(relative);
   }
 }
 

@@ -17,19 +17,10 @@ std::optional<std::pair<std::string, std::string>> WhyNotDifferentiable(const St
   for (std::size_t i = 0; i < tuning.parameters.size(); ++i) {
     const std::string& path = tuning.parameters[i].path;
     const std::string at = "/tuning/parameters/" + std::to_string(i) + "/path";
-    const std::string prefix = "/controllers/";
-    const std::size_t slash = path.find('/', prefix.size());
-    bool gain = path.rfind(prefix, 0) == 0 && slash != std::string::npos;
-    if (gain) {
-      const std::string digits = path.substr(prefix.size(), slash - prefix.size());
-      gain = !digits.empty() && digits.size() <= 6 && digits.find_first_not_of("0123456789") == std::string::npos &&
-             std::stoul(digits) < study.controllers.size();
-      if (gain) {
-        ControllerParams<double> probe = study.controllers[std::stoul(digits)].params;
-        gain = SetControllerGain(path.substr(slash), 1.0, &probe);
-      }
-    }
-    if (!gain) {
+    const auto controller = ControllerPointer(path, study.controllers.size());
+    ControllerParams<double> probe;
+    if (controller) probe = study.controllers[controller->first].params;
+    if (!controller || !SetControllerGain(controller->second, 1.0, &probe)) {
       return std::make_pair(at, "a gradient is taken through controller gains only (k1, k2, KP, KD, a, T_C), not \"" +
                                     path + "\"");
     }

@@ -121,6 +121,23 @@ bool SetControllerGain(const std::string& relative, const T& value, ControllerPa
   return false;
 }
 
+// A pointer "/controllers/<i><relative>" split into i and the pointer below
+// the controller (e.g. "/pch/KP/0"); nullopt if it names no controller of
+// `controllers` (a malformed index, or one out of range).
+inline std::optional<std::pair<std::size_t, std::string>> ControllerPointer(const std::string& path,
+                                                                       std::size_t controllers) {
+  const std::string prefix = "/controllers/";
+  const std::size_t slash = path.find('/', prefix.size());
+  if (path.rfind(prefix, 0) != 0 || slash == std::string::npos) return std::nullopt;
+  const std::string digits = path.substr(prefix.size(), slash - prefix.size());
+  if (digits.empty() || digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) {
+    return std::nullopt;
+  }
+  const std::size_t index = std::stoul(digits);
+  if (index >= controllers) return std::nullopt;
+  return std::make_pair(index, path.substr(slash));
+}
+
 // At most this many parameters in a study whose cost has a gradient (gradient.h).
 constexpr std::size_t kMaxGradientParameters = 12;
 
