@@ -599,9 +599,10 @@ template <typename T>
 T ControlEnergy(const ClosedLoop<T>& loop, const SimulationResult<T>& result) {
   T energy = T(0.0);
   for (const Segment<T, 4>& s : result.solution.segments) {
-    energy += Gauss(
-        [&](double t) { return T(loop.AppliedTorque(t, s.Evaluate(t), result.modes[s.mode]).squaredNorm()); }, s.t0,
-        s.t_end);
+    const auto u_squared = [&](double t) {
+      return T(loop.AppliedTorqueByChainRule(t, s.Evaluate(t), result.modes[s.mode]).squaredNorm());
+    };
+    energy += Gauss(u_squared, s.t0, s.t_end);
   }
   return energy;
 }

@@ -574,6 +574,81 @@ TEST(IntegratorTest, JetStateDerivativeFollowsInitialCondition) {
   }
 }
 
+// q'' = −p0 sin q − p1 q' + cos t: nonlinear, non-autonomous and forced. Jet
+// parts 0, 1 seed the initial state, 2, 3 the parameters p0, p1. Declared with
+// and without its second-order structure (integrator.h, PositionStates), the
+// two are one system: the position-eliminated sensitivity solve and the full
+// 3N one must give the same derivative parts.
+struct ForcedPendulum {
+  using J = ceres::Jet<double, 4>;
+  J p0 = J(4.0, 2), p1 = J(0.3, 3);
+  void ValueDerivative(double t, const Eigen::Vector2d& x, Eigen::Vector2d* dx) const {
+    (*dx)(0) = x(1);
+    (*dx)(1) = -p0.a * std::sin(x(0)) - p1.a * x(1) + std::cos(t);
+  }
+  void ValueJacobian(double, const Eigen::Vector2d& x, Eigen::Matrix2d* jac) const {
+    *jac << 0.0, 1.0, -p0.a * std::cos(x(0)), -p1.a;
+  }
+  void ParameterDerivative(double t, const Eigen::Vector2d& x, Eigen::Matrix<J, 2, 1>* dx) const {
+    (*dx)(0) = J(x(1));
+    (*dx)(1) = -p0 * std::sin(x(0)) - p1 * x(1) + J(std::cos(t));
+  }
+};
+struct ForcedPendulumDeclared : ForcedPendulum {
+  static constexpr int kPositionStates = 1;
+};
+
+TEST(IntegratorTest, PositionEliminatedSensitivitiesEqualTheFullStageSolve) {
+  using J = ForcedPendulum::J;
+  static_assert(internal::PositionStates<ForcedPendulumDeclared>::value == 1);
+  static_assert(internal::PositionStates<ForcedPendulum>::value == 0);
+  IntegratorOptions options;
+  options.rtol = 1e-10;
+  options.atol = 1e-12;
+  const auto run = [&options](const auto& system, DenseSolution<J, 2>* sol) {
+    Radau5Integrator<J, 2> integ(options);
+    SolverStats stats;
+    Eigen::Matrix<J, 2, 1> x(J(1.0, 0), J(0.0, 1));
+    EXPECT_EQ(integ.Advance(system, 0.0, 5.0, 0, &x, sol, &stats).status, SolverStatus::kOk);
+    return x;
+  };
+  DenseSolution<J, 2> full, eliminated;
+  const Eigen::Matrix<J, 2, 1> x_full = run(ForcedPendulum(), &full);
+  const Eigen::Matrix<J, 2, 1> x_elim = run(ForcedPendulumDeclared(), &eliminated);
+  ASSERT_EQ(full.segments.size(), eliminated.segments.size());
+  ASSERT_GT(full.segments.size(), 20u);
+  double largest = 0.0, worst = 0.0;
+  for (std::size_t s = 0; s < full.segments.size(); ++s) {
+    for (int k = 0; k < 4; ++k) {
+      for (int i = 0; i < 2; ++i) {
+        const J& a = full.segments[s].coeff(i, k);
+        const J& b = eliminated.segments[s].coeff(i, k);
+        ASSERT_EQ(a.a, b.a);  // the values come from the same double Newton iteration
+        largest = std::max(largest, a.v.cwiseAbs().maxCoeff());
+        worst = std::max(worst, (a.v - b.v).cwiseAbs().maxCoeff());
+      }
+    }
+  }
+  // Two exact solves of one linear system per step differ by rounding only.
+  EXPECT_GT(largest, 0.1);
+  EXPECT_LT(worst, 1e-12 * largest) << "largest derivative part " << largest;
+  // And both are the sensitivities of the solution: a central difference in p0.
+  const auto q_end = [&options](double p0) {
+    ForcedPendulumDeclared system;
+    system.p0 = J(p0, 2);
+    Radau5Integrator<J, 2> integ(options);
+    DenseSolution<J, 2> sol;
+    SolverStats stats;
+    Eigen::Matrix<J, 2, 1> x(J(1.0, 0), J(0.0, 1));
+    integ.Advance(system, 0.0, 5.0, 0, &x, &sol, &stats);
+    return x(0).a;
+  };
+  const double dp = 1e-4;
+  const double fd = (q_end(4.0 + dp) - q_end(4.0 - dp)) / (2 * dp);
+  EXPECT_NEAR(x_elim(0).v(2), fd, 1e-6 * std::abs(fd) + 1e-8);
+  EXPECT_NEAR(x_full(0).v(2), fd, 1e-6 * std::abs(fd) + 1e-8);
+}
+
 // ---------------------------------------------------------------------------
 // FixedLU
 
@@ -625,6 +700,16 @@ void CheckRandomSolves(std::mt19937* rng) {
     EXPECT_LT((xa - x).norm(), tol * x.norm());
     EXPECT_LT((x1 - ref1).norm(), tol * ref1.norm());
     EXPECT_LT((x2 - ref2).norm(), tol * ref2.norm());
+
+    // Three right-hand sides as the rows of one matrix.
+    Eigen::Matrix<double, 3, N> rows;
+    rows.row(0) = b.transpose();
+    rows.row(1) = b1.transpose();
+    rows.row(2) = b2.transpose();
+    lu.template SolveRowsInPlace<3>(rows);
+    EXPECT_LT((rows.row(0).transpose() - ref).norm(), tol * ref.norm());
+    EXPECT_LT((rows.row(1).transpose() - ref1).norm(), tol * ref1.norm());
+    EXPECT_LT((rows.row(2).transpose() - ref2).norm(), tol * ref2.norm());
   }
 }
 

@@ -285,6 +285,11 @@ TEST(TunerNloptGradient, LbfgsAndMmaReachTheClosedFormOptimum) {
 // ISE of joint 1 falls with k1, the control energy E(k1) = M² ∫u² rises with
 // it: under E ≤ E(30) the optimum is k1 = 30, on the constraint. SLSQP, MMA
 // and CCSAQ take the constraint and its gradient; LBFGS goes through AUGLAG.
+// Each run must end on the boundary: its last point within 1e-8 of k1 = 30 and
+// within the simulated energy's accuracy (1e-10 relative) of the bound. MMA
+// and CCSAQ keep their iterates feasible, so their best point is that one too;
+// SLSQP and AUGLAG converge onto the boundary from either side, and a last
+// point 1e-15 past it is infeasible (the spec has no constraint tolerance).
 TEST(TunerNloptGradient, ActiveConstraintEndsOnTheBoundary) {
   const double k_bound = 30.0;
   const double energy_bound = IseAndEnergy(k_bound, 1.0) - IseAndEnergy(k_bound, 0.0);
@@ -298,13 +303,22 @@ TEST(TunerNloptGradient, ActiveConstraintEndsOnTheBoundary) {
         {"optimizer", {{"algorithm", algorithm}, {"max_evaluations", 300}, {"xtol_rel", 1e-12}}}};
     const TuningResult r = Tune(Parse(ExactStudy(1, 10.0, tuning)));
     ASSERT_TRUE(r.best.result.feasible) << r.summary.message;
+    ASSERT_FALSE(r.history.empty());
+    const EvaluationRecord& last = r.history.back();
+    // k1 ≤ 30 up to the simulated energy's accuracy (1e-10 relative: E ∝ k1²
+    // near 30, so 5e-11 of k1); on the boundary to the x tolerance.
+    const double k_last = last.values[0];
+    EXPECT_LE(k_last, k_bound * (1 + 1e-10));
+    EXPECT_GT(k_last, k_bound * (1 - 1e-8)) << r.summary.message;
+    ASSERT_EQ(last.result.constraint_values.size(), 1u);
+    EXPECT_LT(last.result.constraint_values[0], 1e-10) << "violation of the energy bound, relative to it";
     const double k = r.best.values[0];
-    // Feasible: k1 ≤ 30 up to the simulated energy's accuracy (1e-10 relative:
-    // E ∝ k1² near 30, so 5e-11 of k1); on the boundary to the x tolerance.
-    EXPECT_LE(k, k_bound * (1 + 1e-10));
-    EXPECT_GT(k, k_bound * (1 - 1e-8)) << r.summary.message;
-    std::printf("  %s: k1 = %.17g, %ld evaluations, %s\n", algorithm.c_str(), k, r.summary.evaluations,
-                r.summary.message.c_str());
+    if (algorithm == "LD_MMA" || algorithm == "LD_CCSAQ") {
+      EXPECT_LE(k, k_bound * (1 + 1e-10));
+      EXPECT_GT(k, k_bound * (1 - 1e-8)) << r.summary.message;
+    }
+    std::printf("  %s: last k1 = %.17g, best feasible k1 = %.17g, %ld evaluations, %s\n", algorithm.c_str(), k_last,
+                k, r.summary.evaluations, r.summary.message.c_str());
   }
 }
 

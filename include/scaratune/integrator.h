@@ -24,7 +24,9 @@
 // forward sensitivities of that discrete solution: after each accepted step
 // the linear stage equations for them (with ∂f/∂x exact at every stage) are
 // solved directly, so the Jet run's derivatives are those of the double run's
-// collocation solution for its step sequence.
+// collocation solution for its step sequence. For a second-order system
+// (PositionStates) the position stages are eliminated first, so that system
+// has 3N/2 unknowns instead of 3N.
 #pragma once
 
 #include <algorithm>
@@ -245,6 +247,17 @@ struct HasParameterDerivative<System, N, T,
                                   0.0, std::declval<const Eigen::Matrix<double, N, 1>&>(),
                                   std::declval<Eigen::Matrix<T, N, 1>*>()))>> : std::true_type {};
 
+// A system may declare `static constexpr int kPositionStates = m` (N = 2m)
+// when x = (q, v) with q' = v exactly, in every mode and for every parameter
+// (RADAU5's IWORK(9) = M1 = m, IWORK(10) = M2 = m structure): the Jet run then
+// eliminates the position stages from its sensitivity system (3m unknowns
+// instead of 3N). 0 = no such structure.
+template <typename System, typename = void>
+struct PositionStates : std::integral_constant<int, 0> {};
+template <typename System>
+struct PositionStates<System, std::void_t<decltype(System::kPositionStates)>>
+    : std::integral_constant<int, System::kPositionStates> {};
+
 template <typename System, int N>
 constexpr bool kHasValues = HasValueDerivative<System, N>::value || DerivativeTakesDouble<System, N>::value;
 
@@ -256,6 +269,22 @@ void EvaluateValues(const System& system, double t, const Eigen::Matrix<double, 
   } else {
     system.Derivative(t, x, dx);
   }
+}
+
+// At a stage point xj (values): f with its derivative parts ∂f/∂p
+// (ParameterDerivative, else Derivative at xj lifted to T), and ∂f/∂x on values.
+template <typename T, int N, typename System, typename Jacobian>
+void StageTerms(const System& system, const Jacobian& value_jacobian, double tj, const Eigen::Matrix<double, N, 1>& xj,
+                const Eigen::Matrix<double, N, 1>& scale, Eigen::Matrix<T, N, 1>* fj,
+                Eigen::Matrix<double, N, N>* jac) {
+  if constexpr (HasParameterDerivative<System, N, T>::value) {
+    system.ParameterDerivative(tj, xj, fj);
+  } else {
+    system.Derivative(tj, xj.template cast<T>().eval(), fj);
+  }
+  Eigen::Matrix<double, N, 1> fv;
+  for (int i = 0; i < N; ++i) fv(i) = Value((*fj)(i));
+  value_jacobian(tj, xj, fv, scale, jac);
 }
 }  // namespace internal
 
@@ -326,6 +355,14 @@ class Radau5Integrator {
   template <typename S, typename Eval>
   bool SolveStages(const Eval& eval, double t, const Eigen::Matrix<S, N, 1>& x, double h, const VecD& scale,
                    Eigen::Matrix<S, N, 3>* Z, Newton* newton, SolverStats* stats) const;
+
+  // For a Jet T and a system with kPositionStates = m = N/2 (PositionStates):
+  // the derivative parts of the accepted step's stages Z from their values Zs
+  // at (t, x0) with step h. Returns false if the sensitivity matrix is singular.
+  template <typename System, typename Jacobian>
+  bool PositionEliminatedSensitivities(const System& system, double t, double h, const Vec& x0,
+                                       const Eigen::Matrix<double, N, 3>& Zs, const VecD& scale,
+                                       const Jacobian& value_jacobian, Eigen::Matrix<T, N, 3>* Z) const;
 
   IntegratorOptions options_;
   FixedLU<N> e1_;
@@ -665,7 +702,15 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
     // J_j = ∂f/∂x and f_p,j = ∂f/∂p at stage j, solved directly (3N×3N LU, all
     // derivative components at once): the exact derivative of this step's
     // discrete solution, not an iteration towards it.
-    if constexpr (kValues && !kIsDouble) {
+    if constexpr (kValues && !kIsDouble && internal::PositionStates<System>::value > 0) {
+      stats->rhs_evaluations += 3;
+      if (!PositionEliminatedSensitivities(system, t, h_step, *x, Zs, scale, value_jacobian, &Z)) {
+        result.status = SolverStatus::kSingularSensitivity;
+        result.t = t;
+        result.message = "singular sensitivity matrix";
+        return result;
+      }
+    } else if constexpr (kValues && !kIsDouble) {
       constexpr int kN3 = 3 * N;
       Eigen::Matrix<double, kN3, kN3> k_mat;
       Eigen::Matrix<T, kN3, 1> rhs;
@@ -675,14 +720,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
         const double tj = t + radau5::kC[j] * h_step;
         const VecD xj = xs + Zs.col(j);
         Vec fj;
-        if constexpr (internal::HasParameterDerivative<System, N, T>::value) {
-          system.ParameterDerivative(tj, xj, &fj);
-        } else {
-          system.Derivative(tj, xj.template cast<T>().eval(), &fj);
-        }
-        VecD fv;
-        for (int i = 0; i < N; ++i) fv(i) = Value(fj(i));
-        value_jacobian(tj, xj, fv, scale, &stage_jac[j]);
+        internal::StageTerms<T, N>(system, value_jacobian, tj, xj, scale, &fj, &stage_jac[j]);
         g[j] = stage_jac[j] * (*x) + fj;  // derivative parts J_j x0' + f_p,j (values unused)
       }
       stats->rhs_evaluations += 3;
@@ -777,6 +815,78 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
   }
   result.t = t_b;
   return result;
+}
+
+// The position-eliminated sensitivity system. With x = (q, v), q' = v, the
+// stage Jacobians J_j = [[0, I], [Aq_j, Av_j]] and ∂f/∂p = (0, fp_j), the
+// position rows of the generic system (see Advance) give
+//   Zq_i' = h Σ_j a_ij (v0' + Zv_j'),
+// and substituting them into the velocity rows leaves 3m unknowns:
+//   Zv_i' − Σ_k (h a_ik Av_k + h² Σ_j a_ij a_jk Aq_j) Zv_k'
+//       = h Σ_j a_ij (Aq_j (q0' + h c_j v0') + Av_j v0' + fp_j),
+// using Σ_k a_jk = c_j. The derivative parts are held as P×m matrices (one
+// column per component), so the algebra is on contiguous columns.
+template <typename T, int N>
+template <typename System, typename Jacobian>
+bool Radau5Integrator<T, N>::PositionEliminatedSensitivities(const System& system, double t, double h,
+                                                             const Vec& x0, const Eigen::Matrix<double, N, 3>& Zs,
+                                                             const VecD& scale, const Jacobian& value_jacobian,
+                                                             Eigen::Matrix<T, N, 3>* Z) const {
+  constexpr int m = internal::PositionStates<System>::value;
+  static_assert(2 * m == N, "kPositionStates must be half the state size");
+  constexpr int P = T::DIMENSION;
+  constexpr int K = 3 * m;
+  using Dm = Eigen::Matrix<double, P, m>;
+  using Mm = Eigen::Matrix<double, m, m>;
+  Dm dq0, dv0;
+  VecD x0v;
+  for (int i = 0; i < m; ++i) {
+    dq0.col(i) = x0(i).v;
+    dv0.col(i) = x0(m + i).v;
+  }
+  for (int i = 0; i < N; ++i) x0v(i) = Value(x0(i));
+  Mm Aq[3], Av[3];
+  Dm w[3];  // Aq_j (q0' + h c_j v0') + Av_j v0' + fp_j
+  for (int j = 0; j < 3; ++j) {
+    const double tj = t + radau5::kC[j] * h;
+    const VecD xj = x0v + Zs.col(j);
+    Vec fj;
+    MatD jac;
+    internal::StageTerms<T, N>(system, value_jacobian, tj, xj, scale, &fj, &jac);
+    Aq[j] = jac.template bottomLeftCorner<m, m>();
+    Av[j] = jac.template bottomRightCorner<m, m>();
+    for (int i = 0; i < m; ++i) w[j].col(i) = fj(m + i).v;
+    w[j].noalias() += (dq0 + (h * radau5::kC[j]) * dv0) * Aq[j].transpose();
+    w[j].noalias() += dv0 * Av[j].transpose();
+  }
+  Eigen::Matrix<double, K, K> k_mat;
+  Eigen::Matrix<double, P, K> zv;  // right-hand side, then Zv_1'..Zv_3'
+  for (int i = 0; i < 3; ++i) {
+    Dm r = (h * radau5::kA[i][0]) * w[0];
+    r += (h * radau5::kA[i][1]) * w[1];
+    r += (h * radau5::kA[i][2]) * w[2];
+    zv.template middleCols<m>(i * m) = r;
+    for (int k = 0; k < 3; ++k) {
+      Mm b = (-h * radau5::kA[i][k]) * Av[k];
+      for (int j = 0; j < 3; ++j) b -= (h * h * radau5::kA[i][j] * radau5::kA[j][k]) * Aq[j];
+      if (i == k) b.diagonal().array() += 1.0;
+      k_mat.template block<m, m>(i * m, k * m) = b;
+    }
+  }
+  FixedLU<K> lu;
+  if (!lu.Factor(k_mat)) return false;
+  lu.template SolveRowsInPlace<P>(zv);
+  for (int i = 0; i < 3; ++i) {
+    Dm zq = (h * (radau5::kA[i][0] + radau5::kA[i][1] + radau5::kA[i][2])) * dv0;
+    for (int j = 0; j < 3; ++j) zq += (h * radau5::kA[i][j]) * zv.template middleCols<m>(j * m);
+    for (int r = 0; r < m; ++r) {
+      (*Z)(r, i).a = Zs(r, i);
+      (*Z)(r, i).v = zq.col(r);
+      (*Z)(m + r, i).a = Zs(m + r, i);
+      (*Z)(m + r, i).v = zv.col(i * m + r);
+    }
+  }
+  return true;
 }
 
 template <typename T, int N>

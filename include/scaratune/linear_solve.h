@@ -61,6 +61,23 @@ class FixedLU {
     }
   }
 
+  // Solves A x = b for P right-hand sides at once, held as the rows of `b`:
+  // column k holds component k of every right-hand side (the derivative parts
+  // of a Jet vector side by side), so each update is one contiguous column.
+  template <int P>
+  void SolveRowsInPlace(Eigen::Matrix<double, P, N>& b) const {
+    for (int k = 0; k < N; ++k) {
+      if (perm_[k] != k) b.col(k).swap(b.col(perm_[k]));
+    }
+    for (int i = 1; i < N; ++i) {
+      for (int j = 0; j < i; ++j) b.col(i) -= lu_(i, j) * b.col(j);
+    }
+    for (int i = N - 1; i >= 0; --i) {
+      for (int j = i + 1; j < N; ++j) b.col(i) -= lu_(i, j) * b.col(j);
+      b.col(i) *= inv_diag_[i];
+    }
+  }
+
  private:
   Eigen::Matrix<double, N, N> lu_;
   std::array<double, N> inv_diag_{};

@@ -87,6 +87,8 @@ template <typename T>
 class ClosedLoop {
  public:
   using Jet4 = ceres::Jet<double, 4>;
+  // x = (q, dq) and Rhs sets d(q)/dt = dq in every mode (integrator.h, PositionStates).
+  static constexpr int kPositionStates = 2;
 
   ClosedLoop(ModelType controller_model, const ControllerParams<T>& controller, const ScenarioOptions& scenario)
       : controller_model_(controller_model),
@@ -110,6 +112,40 @@ class ClosedLoop {
   Vec2<T> AppliedTorque(double t, const Vec4<T>& x, const DiscreteState<T>& mode) const {
     if (mode.holding) return mode.held_tau;
     return SaturatedControl(t, x, mode.t1);
+  }
+
+  // AppliedTorque with the derivative parts by the chain rule, for a Jet T:
+  // τ_p with the gains' Jets at the state's values, plus τ_x·x' with τ_x by
+  // Jet4 at those values (cheaper than carrying x's Jets through the model);
+  // the same value bits as AppliedTorque. For T = double, AppliedTorque.
+  Vec2<T> AppliedTorqueByChainRule(double t, const Vec4<T>& x, const DiscreteState<T>& mode) const {
+    if constexpr (std::is_same_v<T, double>) {
+      return AppliedTorque(t, x, mode);
+    } else {
+      if (mode.holding) return mode.held_tau;
+      Vec4<double> xv;
+      Vec4<Jet4> xj;
+      for (int i = 0; i < 4; ++i) {
+        xv(i) = Value(x(i));
+        xj(i) = Jet4(xv(i), i);
+      }
+      const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+      // sin q2 and cos q2 once; their Jet4 parts as sin and cos of a Jet would give them.
+      const double s2 = std::sin(xv(1)), c2 = std::cos(xv(1));
+      Jet4 s2_x(s2), c2_x(c2);
+      s2_x.v(1) = c2;
+      c2_x.v(1) = -s2;
+      ControllerInput<double> in{xv.template head<2>(), xv.template tail<2>(), ref};
+      Vec2<T> tau = ControllerTorque<double, T, T>(EvaluateModelAt<double>(controller_model_, s2, c2, in.dq),
+                                                   controller_, t, mode.t1, in);
+      ControllerInput<Jet4> in_x{xj.template head<2>(), xj.template tail<2>(), ref};
+      const Vec2<Jet4> tau_x = ControllerTorque<Jet4, double, double>(
+          EvaluateModelAt<Jet4>(controller_model_, s2_x, c2_x, in_x.dq), values_, t, Value(mode.t1), in_x);
+      for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 4; ++i) tau(j).v += tau_x(j).v(i) * x(i).v;
+      }
+      return Saturate(scenario_.actuator, tau);
+    }
   }
 
   // dx/dt in the mode set by SetMode.
