@@ -78,10 +78,14 @@ void RecordFrom(const json& j, RunRecord* r) {
   r->cancelled = j.at("cancelled").get<bool>();
 }
 
-void SendText(const std::string& text, int dest, int tag, long* bytes) {
-  MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, dest, tag, MPI_COMM_WORLD);
-  if (bytes) *bytes += static_cast<long>(text.size());
+// Messages travel as CBOR (nlohmann's binary JSON): a double in 9 bytes
+// instead of up to 24 characters, and no number parsing on rank 0.
+std::string Encode(const json& message) {
+  const std::vector<std::uint8_t> bytes = json::to_cbor(message);
+  return std::string(bytes.begin(), bytes.end());
 }
+
+json Decode(const std::string& text) { return json::from_cbor(text); }
 
 std::string ReceiveText(const MPI_Status& probed, long* bytes) {
   int count = 0;
@@ -103,7 +107,53 @@ bool ProcessGone(int pid) {
 
 }  // namespace
 
+namespace cluster_mpi {
+
+// Sends in flight: MPI_Isend'ed texts kept until MPI reports them done, so
+// that neither side blocks in a send while the other is busy simulating (a
+// text above the eager limit waits for its receive).
+class PendingSends {
+ public:
+  void Send(std::string text, int dest, int tag, long* bytes) {
+    Reap();
+    sends_.push_back({std::move(text), MPI_REQUEST_NULL});
+    Entry& e = sends_.back();
+    MPI_Isend(e.text.data(), static_cast<int>(e.text.size()), MPI_CHAR, dest, tag, MPI_COMM_WORLD, &e.request);
+    if (bytes) *bytes += static_cast<long>(e.text.size());
+  }
+  // Forgets the sends that are done, oldest first.
+  void Reap() {
+    while (!sends_.empty()) {
+      int done = 0;
+      MPI_Test(&sends_.front().request, &done, MPI_STATUS_IGNORE);
+      if (!done) break;
+      sends_.pop_front();
+    }
+  }
+  void WaitAll() {
+    for (Entry& e : sends_) MPI_Wait(&e.request, MPI_STATUS_IGNORE);
+    sends_.clear();
+  }
+  // At a stop the receivers may never take them: let MPI drop the requests
+  // (the texts stay alive until MPI_Finalize, as this object does).
+  void Abandon() {
+    for (Entry& e : sends_) {
+      if (e.request != MPI_REQUEST_NULL) MPI_Request_free(&e.request);
+    }
+  }
+
+ private:
+  struct Entry {
+    std::string text;
+    MPI_Request request;
+  };
+  std::deque<Entry> sends_;  // a deque: an entry's text never moves while MPI reads it
+};
+
+}  // namespace cluster_mpi
+
 struct Cluster::Impl {
+  cluster_mpi::PendingSends sends;  // the coordinator's tasks and chunks, a worker's replies
   std::vector<int> pids;
   std::vector<std::string> hosts;
   ClusterStats stats;
@@ -123,7 +173,7 @@ struct Batch {
   std::uint64_t id = 0;
   std::size_t next = 0;   // first request not handed out
   std::size_t left = 0;   // requests not back
-  std::size_t chunk = 1;  // requests per message
+  std::size_t chunk = 1;  // most requests per message
   std::vector<bool> done;
   bool finished = false;  // every record is in (guarded by JobQueue::mutex once queued)
 };
@@ -242,7 +292,8 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
     b->left = n;
     b->done.assign(n, false);
     // Chunks small enough to balance 100x cost differences, large enough that a
-    // message (~50 us) stays small beside a chunk's simulations (~1 ms each).
+    // message (~50 us) stays small beside a chunk's simulations (~1 ms each);
+    // send() shrinks them as the batch drains.
     b->chunk = std::clamp<std::size_t>(n / (4 * static_cast<std::size_t>(ranks)), 1, 8);
     ++stats.batches;
     stats.requests += static_cast<long>(n);
@@ -273,17 +324,24 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
     --b->left;
   };
   for (Batch* b : batches) take(b);
-  std::vector<Batch*> at_worker(static_cast<std::size_t>(ranks), nullptr);
+  // Each worker holds up to two chunks, the one it runs and the next, so that
+  // it never waits for rank 0 to finish a run of its own before it has work.
+  constexpr std::size_t kChunksInFlight = 2;
+  std::vector<std::deque<Batch*>> at_worker(static_cast<std::size_t>(ranks));  // in the order sent
   int busy = 0;
   const auto send = [&](int w, Batch* b) {
     const std::vector<RunRequest>& requests = *b->requests;
     if (impl_->worker_task[w] != b->task->id()) {
-      const std::string text = json{{"id", b->task->id()}, {"task", b->task->Describe()}}.dump();
+      std::string text = Encode(json{{"id", b->task->id()}, {"task", b->task->Describe()}});
       MpiTimer timer(&stats.mpi_time_s);
-      SendText(text, w, kTask, &stats.bytes_sent);
+      impl_->sends.Send(std::move(text), w, kTask, &stats.bytes_sent);
       impl_->worker_task[w] = b->task->id();
     }
-    const std::size_t end = std::min(requests.size(), b->next + b->chunk);
+    // Guided: a share of what is left, so that the last chunks are single runs
+    // and no rank is left with a long one while the others are idle.
+    const std::size_t share = static_cast<std::size_t>(2 * ranks);
+    const std::size_t guided = (requests.size() - b->next + share - 1) / share;
+    const std::size_t end = std::min(requests.size(), b->next + std::clamp<std::size_t>(guided, 1, b->chunk));
     // Each candidate once per chunk: its scenarios and samples name it by index.
     json work = {{"batch", b->id}, {"first", b->next}, {"candidates", json::array()}, {"requests", json::array()}};
     std::vector<std::pair<std::size_t, std::size_t>> sent;  // (candidate in the batch, index in the chunk)
@@ -297,14 +355,13 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
       work["requests"].push_back(
           {{"candidate", it->second}, {"scenario", r.scenario}, {"controller", r.controller}, {"sample", r.sample}});
     }
-    const std::string text = work.dump();
     {
       MpiTimer timer(&stats.mpi_time_s);
-      SendText(text, w, kWork, &stats.bytes_sent);
+      impl_->sends.Send(Encode(work), w, kWork, &stats.bytes_sent);
     }
     ++stats.chunks_sent;
     b->next = end;
-    at_worker[w] = b;
+    at_worker[w].push_back(b);
     ++busy;
   };
   const auto next_open = [&]() -> Batch* {  // the oldest batch with requests not handed out
@@ -314,6 +371,7 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
     return nullptr;
   };
   bool stopped = false;
+  double idle_since = -1.0;  // MPI_Wtime since which nothing came back or ran; < 0: something did
   while (true) {
     if (queue) {
       std::lock_guard<std::mutex> lock(queue->mutex);
@@ -341,16 +399,22 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
       }
       continue;
     }
-    for (int w = 1; w < ranks; ++w) {
-      if (at_worker[w]) continue;
-      Batch* b = next_open();
-      if (!b) break;
-      send(w, b);
+    for (std::size_t held = 0; held < kChunksInFlight; ++held) {  // every worker's first chunk, then second ones
+      for (int w = 1; w < ranks; ++w) {
+        if (at_worker[w].size() > held) continue;
+        Batch* b = next_open();
+        if (!b) break;
+        // A second chunk only while 4 runs per rank are left: at a batch's end a
+        // queued chunk would leave rank 0 idle instead.
+        if (held > 0 && b->requests->size() - b->next < 4 * static_cast<std::size_t>(ranks)) break;
+        send(w, b);
+      }
     }
     int flag = 0;
     MPI_Status status;
     if (busy > 0) {
       MpiTimer timer(&stats.mpi_time_s);
+      impl_->sends.Reap();
       MPI_Iprobe(MPI_ANY_SOURCE, kDone, MPI_COMM_WORLD, &flag, &status);
     }
     if (flag) {
@@ -359,9 +423,10 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
         MpiTimer timer(&stats.mpi_time_s);
         text = ReceiveText(status, &stats.bytes_received);
       }
-      const json reply = json::parse(text);
-      Batch* b = at_worker[status.MPI_SOURCE];  // a worker holds one chunk at a time
-      if (!b) continue;  // a chunk of a batch cut short by a stop
+      const json reply = Decode(text);
+      std::deque<Batch*>& held = at_worker[status.MPI_SOURCE];
+      if (held.empty()) continue;  // a chunk of a batch cut short by a stop
+      Batch* b = held.front();  // a worker answers its chunks in the order sent
       const std::size_t first = reply.at("first").get<std::size_t>();
       const json& recs = reply.at("records");
       for (std::size_t k = 0; k < recs.size(); ++k) {
@@ -370,8 +435,9 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
         RecordFrom(recs[k], &r);
         record(b, first + k, std::move(r));
       }
-      at_worker[status.MPI_SOURCE] = nullptr;
+      held.pop_front();
       --busy;
+      idle_since = -1.0;
       finish_done();
       continue;
     }
@@ -381,6 +447,7 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
       std::vector<RunRecord> out;
       local_.Execute(*b->task, *b->candidates, mine, &out);
       ++stats.coordinator_runs;
+      idle_since = -1.0;
       record(b, i, std::move(out.front()));
       finish_done();
       continue;
@@ -391,7 +458,16 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
                               [&] { return !queue->waiting.empty() || queue->running == 0; });
       continue;
     }
-    std::this_thread::sleep_for(std::chrono::microseconds(100));
+    // Nothing to hand out or run here: a worker's reply is due. Poll at once
+    // for a while (the last replies of a batch), then between short sleeps.
+    const double now = MPI_Wtime();
+    if (idle_since < 0.0) idle_since = now;
+    if (now - idle_since < 1e-3) {
+      std::this_thread::yield();
+    } else {
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+    stats.coordinator_idle_s += MPI_Wtime() - now;
   }
   stats.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -411,6 +487,11 @@ std::unique_ptr<Cluster> Cluster::Join(int* argc, char*** argv) {
 bool HaveMpi() { return true; }
 
 Cluster::~Cluster() {
+  if (impl_->stopped) {
+    impl_->sends.Abandon();
+  } else {
+    impl_->sends.WaitAll();
+  }
   if (coordinator() && impl_->serving && !impl_->stopped) {
     for (int w = 1; w < size_; ++w) MPI_Send(nullptr, 0, MPI_CHAR, w, kStop, MPI_COMM_WORLD);
   }
@@ -466,8 +547,11 @@ std::optional<int> Cluster::Serve(int threads) {
     MPI_Status status;
     MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &status);
     const std::string text = ReceiveText(status, nullptr);
-    if (status.MPI_TAG == kStop) return 0;
-    const json message = json::parse(text);
+    if (status.MPI_TAG == kStop) {
+      impl_->sends.WaitAll();  // rank 0 has every reply: it stops only then
+      return 0;
+    }
+    const json message = Decode(text);
     if (status.MPI_TAG == kTask) {
       task = RebuildRunTask(message.at("task"));
       continue;
@@ -483,7 +567,7 @@ std::optional<int> Cluster::Serve(int threads) {
     executor.Execute(*task, candidates, requests, &records);
     json reply = {{"batch", message.at("batch")}, {"first", message.at("first")}, {"records", json::array()}};
     for (const RunRecord& r : records) reply["records"].push_back(RecordJson(r));
-    SendText(reply.dump(), 0, kDone, nullptr);
+    impl_->sends.Send(Encode(reply), 0, kDone, nullptr);  // and on to the next chunk, which rank 0 has sent
   }
 }
 

@@ -61,6 +61,7 @@ struct ClusterStats {
   long bytes_received = 0;  // records from workers
   double mpi_time_s = 0.0;  // coordinator time inside MPI calls
   double wall_time_s = 0.0;  // coordinator time spreading batches
+  double coordinator_idle_s = 0.0;  // of that, waiting for replies with nothing to run
   long coordinator_runs = 0;  // runs the coordinator simulated itself
   long most_batches_at_once = 0;  // batches spread side by side (jobs, RunExecutor::RunJobs)
   nlohmann::json ToJson() const;
