@@ -23,6 +23,7 @@ json ClusterStats::ToJson() const {
   return {{"batches", batches},           {"requests", requests},
           {"chunks_sent", chunks_sent},   {"bytes_sent", bytes_sent},
           {"bytes_received", bytes_received}, {"mpi_time_s", mpi_time_s},
+          {"message_time_s", message_time_s},
           {"wall_time_s", wall_time_s}, {"coordinator_idle_s", coordinator_idle_s},
           {"coordinator_runs", coordinator_runs},
           {"most_batches_at_once", most_batches_at_once}};

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <deque>
@@ -14,14 +15,15 @@
 #include <fstream>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <type_traits>
 
 #include <mpi.h>
 
 #include "scaratune/candidate.h"
-#include "scaratune/journal.h"
 #include "scaratune/spec.h"
 
 namespace scaratune {
@@ -40,7 +42,7 @@ std::string HostName() {
   return buf;
 }
 
-// Seconds spent in MPI calls, for ClusterStats.
+// Seconds spent in MPI calls (or on messages), for ClusterStats.
 class MpiTimer {
  public:
   explicit MpiTimer(double* total) : total_(total), start_(MPI_Wtime()) {}
@@ -51,31 +53,147 @@ class MpiTimer {
   double start_;
 };
 
-json RecordJson(const RunRecord& r) {
-  return {{"status", static_cast<int>(r.result.status)},
-          {"t_stop", JournalNumber(r.result.t_stop)},
-          {"message", r.result.message},
-          {"stats", ToJson(r.result.stats)},
-          {"metrics", r.metrics ? JournalJson(*r.metrics) : json()},
-          {"rejection", r.rejection},
-          {"sample_rejected", r.sample_rejected},
-          {"cancelled", r.cancelled}};
+// A worker's records travel as flat bytes: as JSON objects (some 40 keys a
+// record) they cost rank 0 about 20 us each to decode. The same fields as the
+// journal's, each double as its 8 bytes.
+class ByteWriter {
+ public:
+  explicit ByteWriter(std::string* out) : out_(out) {}
+  template <typename T>
+  void Put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    out_->append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void Put(const std::string& text) {
+    Put<std::uint64_t>(text.size());
+    out_->append(text);
+  }
+  void Put(const std::optional<double>& v) {
+    Put<std::uint8_t>(v ? 1 : 0);
+    if (v) Put(*v);
+  }
+
+ private:
+  std::string* out_;
+};
+
+class ByteReader {
+ public:
+  explicit ByteReader(const std::string& in) : in_(in) {}
+  template <typename T>
+  T Get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    T v;
+    std::memcpy(&v, Take(sizeof(T)), sizeof(T));
+    return v;
+  }
+  std::string GetString() {
+    const std::size_t n = static_cast<std::size_t>(Get<std::uint64_t>());
+    return std::string(Take(n), n);
+  }
+  std::optional<double> GetOptional() {
+    if (Get<std::uint8_t>() == 0) return std::nullopt;
+    return Get<double>();
+  }
+
+ private:
+  const char* Take(std::size_t n) {
+    if (n > in_.size() - pos_) throw std::runtime_error("a worker's reply is truncated");
+    const char* p = in_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+  const std::string& in_;
+  std::size_t pos_ = 0;
+};
+
+// The metric names in MetricSet's index order (JointMetricNames(), then control_energy).
+std::string MetricIndexName(std::size_t i) {
+  const auto& names = JointMetricNames();
+  return i < names.size() ? names[i] : "control_energy";
+}
+constexpr std::size_t kMetricIndices = 15;  // JointMetricNames() and control_energy
+
+void PutJoint(const JointMetrics& m, ByteWriter* w) {
+  w->Put(m.rise_time);
+  w->Put(m.settling_time);
+  w->Put(m.overshoot);
+  for (double v : {m.steady_state_error, m.max_abs_error, m.iae, m.ise, m.itae, m.peak_torque,
+                   m.saturation_fraction, m.torque_reversals}) {
+    w->Put(v);
+  }
+  w->Put(m.peak_deviation);
+  w->Put(m.recovery_time);
+  w->Put(m.iae_after);
 }
 
-void RecordFrom(const json& j, RunRecord* r) {
-  r->result.status = static_cast<SolverStatus>(j.at("status").get<int>());
-  r->result.t_stop = JournalNumberFrom(j.at("t_stop"));
-  r->result.message = j.at("message").get<std::string>();
-  const json& s = j.at("stats");
-  r->result.stats.accepted_steps = s.at("accepted_steps").get<long>();
-  r->result.stats.rejected_steps = s.at("rejected_steps").get<long>();
-  r->result.stats.rhs_evaluations = s.at("rhs_evaluations").get<long>();
-  r->result.stats.jacobian_evaluations = s.at("jacobian_evaluations").get<long>();
-  r->result.stats.lu_decompositions = s.at("lu_decompositions").get<long>();
-  if (!j.at("metrics").is_null()) r->metrics = RunMetricsFromJournal(j.at("metrics"));
-  r->rejection = j.at("rejection").get<std::string>();
-  r->sample_rejected = j.at("sample_rejected").get<bool>();
-  r->cancelled = j.at("cancelled").get<bool>();
+JointMetrics GetJoint(ByteReader* r) {
+  JointMetrics m;
+  m.rise_time = r->GetOptional();
+  m.settling_time = r->GetOptional();
+  m.overshoot = r->GetOptional();
+  for (double* v : {&m.steady_state_error, &m.max_abs_error, &m.iae, &m.ise, &m.itae, &m.peak_torque,
+                    &m.saturation_fraction, &m.torque_reversals}) {
+    *v = r->Get<double>();
+  }
+  m.peak_deviation = r->GetOptional();
+  m.recovery_time = r->GetOptional();
+  m.iae_after = r->GetOptional();
+  return m;
+}
+
+void PutRecord(const RunRecord& r, ByteWriter* w) {
+  w->Put(static_cast<std::int32_t>(r.result.status));
+  w->Put(r.result.t_stop);
+  w->Put(r.result.message);
+  const SolverStats& s = r.result.stats;
+  for (long v : {s.accepted_steps, s.rejected_steps, s.rhs_evaluations, s.jacobian_evaluations, s.lu_decompositions}) {
+    w->Put<std::int64_t>(v);
+  }
+  w->Put<std::uint8_t>(r.metrics ? 1 : 0);
+  if (r.metrics) {
+    PutJoint(r.metrics->joints[0], w);
+    PutJoint(r.metrics->joints[1], w);
+    w->Put(r.metrics->control_energy);
+    w->Put<std::uint8_t>(r.metrics->has_disturbance ? 1 : 0);
+    std::uint32_t computed = 0;
+    for (std::size_t i = 0; i < kMetricIndices; ++i) {
+      if (r.metrics->computed.HasIndex(i)) computed |= 1u << i;
+    }
+    w->Put(computed);
+  }
+  w->Put(r.rejection);
+  w->Put<std::uint8_t>(r.sample_rejected ? 1 : 0);
+  w->Put<std::uint8_t>(r.cancelled ? 1 : 0);
+}
+
+void GetRecord(ByteReader* in, RunRecord* r) {
+  r->result.status = static_cast<SolverStatus>(in->Get<std::int32_t>());
+  r->result.t_stop = in->Get<double>();
+  r->result.message = in->GetString();
+  SolverStats& s = r->result.stats;
+  for (long* v : {&s.accepted_steps, &s.rejected_steps, &s.rhs_evaluations, &s.jacobian_evaluations,
+                  &s.lu_decompositions}) {
+    *v = static_cast<long>(in->Get<std::int64_t>());
+  }
+  if (in->Get<std::uint8_t>()) {
+    RunMetrics m;
+    m.joints[0] = GetJoint(in);
+    m.joints[1] = GetJoint(in);
+    m.control_energy = in->Get<double>();
+    m.has_disturbance = in->Get<std::uint8_t>() != 0;
+    const std::uint32_t computed = in->Get<std::uint32_t>();
+    if (computed != (1u << kMetricIndices) - 1) {
+      m.computed = MetricSet();
+      for (std::size_t i = 0; i < kMetricIndices; ++i) {
+        if (computed & (1u << i)) m.computed.Add(MetricIndexName(i));
+      }
+    }
+    r->metrics = m;
+  }
+  r->rejection = in->GetString();
+  r->sample_rejected = in->Get<std::uint8_t>() != 0;
+  r->cancelled = in->Get<std::uint8_t>() != 0;
 }
 
 // Messages travel as CBOR (nlohmann's binary JSON): a double in 9 bytes
@@ -343,6 +461,7 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
     const std::size_t guided = (requests.size() - b->next + share - 1) / share;
     const std::size_t end = std::min(requests.size(), b->next + std::clamp<std::size_t>(guided, 1, b->chunk));
     // Each candidate once per chunk: its scenarios and samples name it by index.
+    MpiTimer message_timer(&stats.message_time_s);  // encoding the chunk (and its send, also in mpi_time_s)
     json work = {{"batch", b->id}, {"first", b->next}, {"candidates", json::array()}, {"requests", json::array()}};
     std::vector<std::pair<std::size_t, std::size_t>> sent;  // (candidate in the batch, index in the chunk)
     for (std::size_t i = b->next; i < end; ++i) {
@@ -423,16 +542,17 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
         MpiTimer timer(&stats.mpi_time_s);
         text = ReceiveText(status, &stats.bytes_received);
       }
-      const json reply = Decode(text);
+      MpiTimer message_timer(&stats.message_time_s);  // decoding the records, to the end of this branch
       std::deque<Batch*>& held = at_worker[status.MPI_SOURCE];
       if (held.empty()) continue;  // a chunk of a batch cut short by a stop
       Batch* b = held.front();  // a worker answers its chunks in the order sent
-      const std::size_t first = reply.at("first").get<std::size_t>();
-      const json& recs = reply.at("records");
-      for (std::size_t k = 0; k < recs.size(); ++k) {
+      ByteReader reply(text);
+      const std::size_t first = static_cast<std::size_t>(reply.Get<std::uint64_t>());
+      const std::size_t count = static_cast<std::size_t>(reply.Get<std::uint64_t>());
+      for (std::size_t k = 0; k < count; ++k) {
         RunRecord r;
         StampRequest((*b->requests)[first + k], &r);
-        RecordFrom(recs[k], &r);
+        GetRecord(&reply, &r);
         record(b, first + k, std::move(r));
       }
       held.pop_front();
@@ -565,9 +685,12 @@ std::optional<int> Cluster::Serve(int threads) {
     }
     std::vector<RunRecord> records;
     executor.Execute(*task, candidates, requests, &records);
-    json reply = {{"batch", message.at("batch")}, {"first", message.at("first")}, {"records", json::array()}};
-    for (const RunRecord& r : records) reply["records"].push_back(RecordJson(r));
-    impl_->sends.Send(Encode(reply), 0, kDone, nullptr);  // and on to the next chunk, which rank 0 has sent
+    std::string reply;
+    ByteWriter out(&reply);
+    out.Put<std::uint64_t>(message.at("first").get<std::uint64_t>());
+    out.Put<std::uint64_t>(records.size());
+    for (const RunRecord& r : records) PutRecord(r, &out);
+    impl_->sends.Send(std::move(reply), 0, kDone, nullptr);  // and on to the next chunk, which rank 0 has sent
   }
 }
 

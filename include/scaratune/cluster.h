@@ -60,6 +60,7 @@ struct ClusterStats {
   long bytes_sent = 0;      // requests to workers
   long bytes_received = 0;  // records from workers
   double mpi_time_s = 0.0;  // coordinator time inside MPI calls
+  double message_time_s = 0.0;  // coordinator time encoding chunks and decoding records (sends included)
   double wall_time_s = 0.0;  // coordinator time spreading batches
   double coordinator_idle_s = 0.0;  // of that, waiting for replies with nothing to run
   long coordinator_runs = 0;  // runs the coordinator simulated itself

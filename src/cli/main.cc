@@ -216,8 +216,8 @@ void ReportCluster(bool stopped) {
   const scaratune::ClusterStats& s = g_cluster->stats();
   std::cerr << "mpi: " << g_cluster->size() << " ranks, " << s.batches << " batches, " << s.requests << " runs in "
             << s.chunks_sent << " chunks sent; " << s.bytes_sent << " bytes sent, " << s.bytes_received
-            << " received; " << s.mpi_time_s << " s of " << s.wall_time_s << " s in MPI calls, "
-            << s.coordinator_idle_s << " s waiting; rank 0 ran "
+            << " received; " << s.mpi_time_s << " s of " << s.wall_time_s << " s in MPI calls, " << s.message_time_s
+            << " s on messages, " << s.coordinator_idle_s << " s waiting; rank 0 ran "
             << s.coordinator_runs << " runs; at most " << s.most_batches_at_once << " batches at once\n";
 }
 
