@@ -306,9 +306,6 @@ class RunProbe {
  public:
   RunProbe(const ClosedLoop<double>& loop, const SimulationResult<double>& result) : loop_(loop), result_(result) {}
 
-  double Error(const Seg& s, int j, double t) const {
-    return s.Evaluate(t)(j) - EvaluateReference(loop_.scenario().reference, t).qd(j);
-  }
   Eigen::Vector2d Torque(const Seg& s, double t) const {
     return loop_.AppliedTorque(t, s.Evaluate(t), result_.modes[s.mode]);
   }
@@ -340,26 +337,30 @@ std::optional<std::pair<double, const S*>> FirstCrossing(const std::vector<S>& s
   return std::nullopt;
 }
 
-// Last time in [t_from, T] at which f > 0 (f ≤ 0 from then on); t_from if f
-// is never positive; nullopt if f > 0 at the end.
-std::optional<double> LastExit(const std::vector<Seg>& segs, double t_from,
-                               const std::function<double(const Seg&, double)>& f) {
+// Last time in [t_from, T] at which f > 0 (f ≤ 0 from then on), with the step
+// it lies on; t_from (and no step) if f is never positive; nullopt if f > 0 at
+// the end. f is evaluated on values.
+template <typename T>
+std::optional<std::pair<double, const Segment<T, 4>*>> LastExit(
+    const std::vector<Segment<T, 4>>& segs, double t_from,
+    const std::function<double(const Segment<T, 4>&, double)>& f) {
+  using Exit = std::pair<double, const Segment<T, 4>*>;
   if (segs.empty()) return std::nullopt;
   if (f(segs.back(), segs.back().t_end) > 0.0) return std::nullopt;
   for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
-    const Seg& s = *it;
+    const Segment<T, 4>& s = *it;
     if (s.t_end <= t_from) break;
     const double a = std::max(s.t0, t_from);
     double next_t = s.t_end, next_f = f(s, s.t_end);
     for (int i = kSamples - 1; i >= 0; --i) {
       const double t = SampleTime(a, s.t_end, i);
       const double fv = f(s, t);
-      if (fv > 0.0) return internal::LocateRoot([&](double u) { return f(s, u); }, t, fv, next_t, next_f);
+      if (fv > 0.0) return Exit{internal::LocateRoot([&](double u) { return f(s, u); }, t, fv, next_t, next_f), &s};
       next_t = t;
       next_f = fv;
     }
   }
-  return t_from;
+  return Exit{t_from, nullptr};
 }
 
 // LastExit for joint j of a step response: the last time in [t_from, T] at
@@ -585,12 +586,6 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
         jm.torque_reversals = static_cast<double>(activity.sign_changes()) / horizon;
       }
     }
-    // Off a step the recovery time has no closed form on the cubics: crossings located by sampling.
-    if (t_d && !is_step && want(kRecoveryTime)) {
-      const double band = options.disturbance_band;
-      const auto outside = [&](const Seg& s, double t) { return std::abs(probe.Error(s, j, t)) - band; };
-      if (const std::optional<double> exit = LastExit(segs, *t_d, outside)) jm.recovery_time = *exit - *t_d;
-    }
   }
   return m;
 }
@@ -616,16 +611,18 @@ double StateValue(const Segment<T, 4>& s, int j, double t) {
          theta * (Value(s.coeff(j, 1)) + theta * (Value(s.coeff(j, 2)) + theta * Value(s.coeff(j, 3))));
 }
 
-// The time t of a crossing of a constant level by joint j on step s, as T:
-// dt/dp = −(∂q_j/∂p)/q̇_j there, the implicit-function rule (for double, t).
+// The time t of a crossing by joint j on step s of a level moving at
+// `level_rate`, as T: dt/dp = −(∂q_j/∂p)/(q̇_j − level_rate) there, the
+// implicit-function rule (for double, t).
 template <typename T>
-T StateCrossing(const Segment<T, 4>& s, int j, double t) {
+T StateCrossing(const Segment<T, 4>& s, int j, double t, double level_rate = 0.0) {
   if constexpr (std::is_same_v<T, double>) {
     return t;
   } else {
     const double theta = (t - s.t0) / s.h;
     const double rate =
-        (Value(s.coeff(j, 1)) + theta * (2.0 * Value(s.coeff(j, 2)) + theta * 3.0 * Value(s.coeff(j, 3)))) / s.h;
+        (Value(s.coeff(j, 1)) + theta * (2.0 * Value(s.coeff(j, 2)) + theta * 3.0 * Value(s.coeff(j, 3)))) / s.h -
+        level_rate;
     T out(t);
     if (rate != 0.0) out.v = (-1.0 / rate) * s.Evaluate(t)(j).v;
     return out;
@@ -692,7 +689,24 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
       m.iae_after = T(0.0);
       m.peak_deviation = m.steady_state_error;
     }
-    if (!is_step) continue;
+    if (!is_step) {
+      // Off a step the recovery time has no closed form on the cubics: the
+      // last exit from the band is located by sampling, on values, and as T
+      // by the implicit-function rule with ė = q̇_j − q̇d_j there.
+      if (t_d && want(kRecoveryTime)) {
+        const double band = options.disturbance_band;
+        const auto outside = [&](const Segment<T, 4>& s, double t) {
+          return std::abs(StateValue(s, j, t) - EvaluateReference(scenario.reference, t).qd(j)) - band;
+        };
+        if (const auto exit = LastExit<T>(segs, *t_d, outside)) {
+          const auto [t_exit, step] = *exit;
+          const T at = step ? StateCrossing(*step, j, t_exit, EvaluateReference(scenario.reference, t_exit).dqd(j))
+                            : T(t_exit);
+          m.recovery_time = at - *t_d;
+        }
+      }
+      continue;
+    }
     if (t_d && want(kRecoveryTime)) {
       if (const std::optional<T> exit = LastExitOfStep<T>(segs, j, target, *t_d, options.disturbance_band)) {
         m.recovery_time = *exit - *t_d;
@@ -762,7 +776,8 @@ std::string WhyNoGradient(const std::string& metric, ReferenceType reference) {
                            "control_energy", "peak_torque"}) {
     if (metric == name) return "";
   }
-  if (metric == "rise_time" || metric == "settling_time" || metric == "overshoot" || metric == "recovery_time") {
+  if (metric == "recovery_time") return "";
+  if (metric == "rise_time" || metric == "settling_time" || metric == "overshoot") {
     if (reference == ReferenceType::kStep) return "";
     return metric + " has a gradient only on a step reference";
   }

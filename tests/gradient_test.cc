@@ -195,9 +195,8 @@ TEST(WhyNotDifferentiable, NamesTheFieldWithoutAGradient) {
   }
   {
     json doc = json::parse(kTracking);
-    doc["tuning"]["constraints"][0] = {{"metric", "recovery_time"}, {"max", 0.5}};
-    EXPECT_EQ(WhyNot(doc).rfind("/tuning/constraints/0/metric: recovery_time has a gradient only on a step", 0), 0u)
-        << WhyNot(doc);
+    doc["tuning"]["constraints"][0] = {{"metric", "recovery_time"}, {"max", 0.5}};  // differentiable off a step too
+    EXPECT_EQ(WhyNot(doc), "");
   }
   {
     json doc = json::parse(kStep);

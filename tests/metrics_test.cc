@@ -890,10 +890,8 @@ void ExpectGradientsMatchDifferences(const char* doc, const GainOf& gain_of, Gra
                        [](const auto& m) { return m.iae_after.value(); }});
     metrics.push_back({"peak_deviation", [](const JointMetrics& m) { return m.peak_deviation.value(); },
                        [](const auto& m) { return m.peak_deviation.value(); }});
-    if (what.step) {
-      metrics.push_back({"recovery_time", [](const JointMetrics& m) { return m.recovery_time.value(); },
-                         [](const auto& m) { return m.recovery_time.value(); }});
-    }
+    metrics.push_back({"recovery_time", [](const JointMetrics& m) { return m.recovery_time.value(); },
+                       [](const auto& m) { return m.recovery_time.value(); }});
   }
   std::array<std::array<RunMetrics, 4>, 3> moved;  // per gain: +2h, +h, −h, −2h
   std::array<double, 3> h{}, gain{};
@@ -1038,6 +1036,31 @@ TEST(MetricsGradient, TrackingMetricsOfMismatchedHybridMatchDifferences) {
                                   GradientCase{false, false, true, true, 1e-5, {"peak_torque"}});
   ExpectGradientsMatchDifferences(kTrackingCase, gain_of,
                                   GradientCase{false, false, true, true, 1e-3, {"iae", "itae", "iae_after"}});
+}
+
+// The error metrics here are 1e-6 rad, within 1e-4 of the solution's own
+// accuracy (rtol 1e-10 of 1 rad): only the recovery time is checked.
+const std::set<std::string> kAllButRecovery = {"ise", "iae", "itae", "max_abs_error", "iae_after", "peak_deviation",
+                                               "control_energy", "peak_torque"};
+
+// Backstepping tracking the cosine with the plant's inertia 1.3 times the
+// model's and a 20 N·m pulse on joint 2 over [0.3, 0.35] s; with a band of
+// 1e-6 rad both joints leave it (peaks 3.1e-6 and 6.7e-6 rad) and come back
+// (|e(T)| near 1e-8), so the recovery time off a step is a located crossing
+// (ė = q̇ − q̇d there); k1 of both joints and k2 of joint 2.
+TEST(MetricsGradient, RecoveryTimeOffAStepMatchesDifferences) {
+  ExpectGradientsMatchDifferences(R"({
+    "name": "gradient_tracking_recovery",
+    "simulation": {"duration": 1.0, "output_step": 0.01, "rtol": 1e-10, "atol": 1e-13},
+    "metrics": {"disturbance_band": 1e-6},
+    "scenarios": [{"name": "tracking", "reference": {"type": "cosine"}, "plant": {"inertia_scale": 1.3},
+                   "disturbances": [{"joint": 2, "start": 0.3, "end": 0.35, "torque": 20}]}],
+    "controllers": [{"name": "b", "type": "backstepping"}]})",
+                                  [](auto& c, int i) -> auto& {
+                                    return i == 0 ? c.backstepping.k1(0)
+                                                  : i == 1 ? c.backstepping.k1(1) : c.backstepping.k2(1);
+                                  },
+                                  GradientCase{false, false, true, false, 1e-4, kAllButRecovery});
 }
 
 }  // namespace metrics_test
