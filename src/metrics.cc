@@ -546,13 +546,7 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   if (segs.empty()) return m;
   const RunProbe probe(loop, result);
   const ScenarioOptions& scenario = loop.scenario();
-  const bool is_step = scenario.reference.type == ReferenceType::kStep;
-
-  std::optional<double> t_d;
-  for (const Disturbance& d : scenario.disturbances) {
-    if (!t_d || d.start < *t_d) t_d = d.start;
-  }
-  m.has_disturbance = t_d.has_value();
+  m.has_disturbance = !scenario.disturbances.empty();
 
   if (want(kControlEnergy)) m.control_energy = ControlEnergy(loop, result);
   if (want(kPeakTorque)) {
