@@ -148,8 +148,9 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
 //    the located crossings, dt*/dp = −(∂e/∂p)/ė (the disturbance's start
 //    does not move).
 // On a step reference, e is a cubic on each step and all of this is in
-// closed form; on another reference the rise, settling and recovery times
-// and the overshoot are null (as in JointMetrics; WhyNoGradient says so). A tie
+// closed form; on another reference roots, maxima and the recovery time's
+// crossing are located by sampling on the values (ė = q̇ − q̇d there), and the
+// rise and settling times and the overshoot are null (as in JointMetrics). A tie
 // between two maxima, or an overshoot of exactly 0, is a kink: the parts are
 // those of the side taken.
 template <typename T>
