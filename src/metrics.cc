@@ -340,15 +340,13 @@ std::optional<std::pair<double, const S*>> FirstCrossing(const std::vector<S>& s
 // Last time in [t_from, T] at which f > 0 (f ≤ 0 from then on), with the step
 // it lies on; t_from (and no step) if f is never positive; nullopt if f > 0 at
 // the end. f is evaluated on values.
-template <typename T>
-std::optional<std::pair<double, const Segment<T, 4>*>> LastExit(
-    const std::vector<Segment<T, 4>>& segs, double t_from,
-    const std::function<double(const Segment<T, 4>&, double)>& f) {
-  using Exit = std::pair<double, const Segment<T, 4>*>;
+template <typename S, typename F>
+std::optional<std::pair<double, const S*>> LastExit(const std::vector<S>& segs, double t_from, const F& f) {
+  using Exit = std::pair<double, const S*>;
   if (segs.empty()) return std::nullopt;
   if (f(segs.back(), segs.back().t_end) > 0.0) return std::nullopt;
   for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
-    const Segment<T, 4>& s = *it;
+    const S& s = *it;
     if (s.t_end <= t_from) break;
     const double a = std::max(s.t0, t_from);
     double next_t = s.t_end, next_f = f(s, s.t_end);
@@ -692,7 +690,7 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
         const auto outside = [&](const Segment<T, 4>& s, double t) {
           return std::abs(StateValue(s, j, t) - EvaluateReference(scenario.reference, t).qd(j)) - band;
         };
-        if (const auto exit = LastExit<T>(segs, *t_d, outside)) {
+        if (const auto exit = LastExit(segs, *t_d, outside)) {
           const auto [t_exit, step] = *exit;
           const T at = step ? StateCrossing(*step, j, t_exit, EvaluateReference(scenario.reference, t_exit).dqd(j))
                             : T(t_exit);
@@ -736,8 +734,15 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
 
 template <typename T>
 std::array<T, 2> PeakTorque(const ClosedLoop<T>& loop, const SimulationResult<T>& result) {
-  // The maximum is located on the values, by the double loop of the same gains.
-  const ClosedLoop<double> values(loop.controller_model(), ControllerValues(loop.controller()), loop.scenario());
+  // The maximum is located on the values: by the double loop of the same
+  // gains, which for T = double is `loop` itself.
+  const ClosedLoop<double>* values = nullptr;
+  std::optional<ClosedLoop<double>> copy;
+  if constexpr (std::is_same_v<T, double>) {
+    values = &loop;
+  } else {
+    values = &copy.emplace(loop.controller_model(), ControllerValues(loop.controller()), loop.scenario());
+  }
   std::array<T, 2> peak{T(0.0), T(0.0)};
   for (const Segment<T, 4>& s : result.solution.segments) {
     const DiscreteState<T>& mode = result.modes[s.mode];
@@ -753,7 +758,7 @@ std::array<T, 2> PeakTorque(const ClosedLoop<T>& loop, const SimulationResult<T>
     };
     for (int j = 0; j < 2; ++j) {
       const auto [t_max, v] = ArgMaximum(
-          [&](double t) { return std::abs(values.AppliedTorque(t, state(t), mode_value)(j)); }, s.t0, s.t_end);
+          [&](double t) { return std::abs(values->AppliedTorque(t, state(t), mode_value)(j)); }, s.t0, s.t_end);
       if (!(v > Value(peak[j]))) continue;
       if constexpr (std::is_same_v<T, double>) {
         peak[j] = v;
