@@ -77,54 +77,72 @@ add_custom_target(scaratune_revision
   VERBATIM)
 
 add_library(scaratune
-  src/model.cc
-  src/integrator.cc
-  src/simulator.cc
-  src/metrics.cc
-  src/json_reader.cc
-  src/spec.cc
-  src/spec_sensor.cc
-  src/spec_ceres.cc
-  src/spec_gradient.cc
-  src/spec_uncertainty.cc
-  src/spec_term.cc
-  src/sensor.cc
-  src/distributions.cc
-  src/uncertainty.cc
-  src/statistics.cc
-  src/robustness.cc
-  src/robustness_report.cc
-  src/spec_optimizer.cc
-  src/runs.cc
-  src/report.cc
-  src/parameters.cc
-  src/executor.cc
-  src/candidate.cc
-  src/cluster.cc
-  src/output_lock.cc
-  src/cost.cc
-  src/gradient.cc
-  src/tuner.cc
-  src/nlopt_backend.cc
-  src/ceres_backend.cc
-  src/pagmo_backend.cc
-  src/pareto.cc
-  src/pareto_report.cc
-  src/regress.cc
-  src/tuning_report.cc
-  src/journal.cc
-  src/version.cc)
+  # core/
+  src/core/files.cc
+  src/core/host.cc
+  src/core/json_reader.cc
+  src/core/spec_error.cc
+  src/core/version.cc
+  # model/
+  src/model/model.cc
+  src/model/sensor.cc
+  # simulation/
+  src/simulation/integrator.cc
+  src/simulation/simulator.cc
+  # metrics/
+  src/metrics/metrics.cc
+  # study/
+  src/study/distributions.cc
+  src/study/pagmo_options.cc
+  src/study/parameters.cc
+  src/study/spec.cc
+  src/study/spec_ceres.cc
+  src/study/spec_optimizer.cc
+  src/study/spec_sensor.cc
+  src/study/spec_term.cc
+  src/study/spec_uncertainty.cc
+  src/study/tuning_options.cc
+  src/study/uncertainty_options.cc
+  # uncertainty/
+  src/uncertainty/statistics.cc
+  src/uncertainty/uncertainty.cc
+  # evaluation/
+  src/evaluation/candidate.cc
+  src/evaluation/cluster.cc
+  src/evaluation/cost.cc
+  src/evaluation/executor.cc
+  src/evaluation/journal.cc
+  src/evaluation/robustness.cc
+  src/evaluation/runs.cc
+  # search/
+  src/search/ceres_backend.cc
+  src/search/gradient.cc
+  src/search/nlopt_backend.cc
+  src/search/pagmo_backend.cc
+  src/search/pareto.cc
+  src/search/gradient_policy.cc
+  src/search/study_check.cc
+  src/search/tuner.cc
+  # outputs/
+  src/outputs/output_lock.cc
+  src/outputs/pareto_report.cc
+  src/outputs/regress.cc
+  src/outputs/report.cc
+  src/outputs/robustness_report.cc
+  src/outputs/tuning_report.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
 # 34 sources in 4 batches, so that 2 or 4 cores stay busy.
 set_target_properties(scaratune PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 9)
 target_include_directories(scaratune PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The modules' private headers (src/<module>/*.h), included as "<module>/name.h".
+target_include_directories(scaratune PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(scaratune PUBLIC cxx_std_17)
 target_compile_definitions(scaratune PUBLIC JSON_DIAGNOSTICS=1)
-# Only src/version.cc sees the version and revision, so a new commit recompiles
+# Only src/core/version.cc sees the version and revision, so a new commit recompiles
 # one small file, not the library (and ccache keeps the rest); a file with its own
 # definitions is left out of the unity batches, so that file is the small one.
-set_source_files_properties(src/version.cc PROPERTIES COMPILE_DEFINITIONS "SCARATUNE_VERSION=\"${PROJECT_VERSION}\""
+set_source_files_properties(src/core/version.cc PROPERTIES COMPILE_DEFINITIONS "SCARATUNE_VERSION=\"${PROJECT_VERSION}\""
                             INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_dependencies(scaratune scaratune_revision)
 # -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
@@ -135,7 +153,7 @@ target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>
 # simulation about 2x faster and a double one about 15 % (results unchanged bit for
 # bit). PUBLIC, so that every translation unit that sees Eigen agrees on it.
 # Not in the sanitized build, which is for memory errors, not speed: there the
-# forced inlining made src/simulator.cc take 1.6x as long to compile and
+# forced inlining made src/simulation/simulator.cc take 1.6x as long to compile and
 # tests/controllers_test.cc 3.2x at -O0.
 if(NOT SCARATUNE_SANITIZE)
   target_compile_definitions(scaratune PUBLIC
@@ -151,12 +169,12 @@ if(SCARATUNE_WITH_MPI)
   find_package(MPI COMPONENTS CXX)
 endif()
 if(MPI_CXX_FOUND)
-  target_sources(scaratune PRIVATE src/cluster_mpi.cc)
+  target_sources(scaratune PRIVATE src/evaluation/cluster_mpi.cc)
   target_link_libraries(scaratune PRIVATE MPI::MPI_CXX)
   # PRIVATE to the sources, yet a static library's consumers link it too.
   string(APPEND SCARATUNE_CONFIG_DEPENDENCIES "find_dependency(MPI COMPONENTS CXX)\n")
 else()
-  target_sources(scaratune PRIVATE src/cluster_none.cc)
+  target_sources(scaratune PRIVATE src/evaluation/cluster_none.cc)
 endif()
 
 # Position-independent, so that shared objects (the Python module, a user's
@@ -289,6 +307,11 @@ if(SCARATUNE_BUILD_TESTS)
                      SCARATUNE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/study_script/${study_id} SCARATUNE_MAX_EVALUATIONS=5
                      bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/study ${study_file})
   endforeach()
+  # The module floors (docs/development/layout.md): no upward include, and the check
+  # itself fails on planted faults.
+  add_test(NAME layout.check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layout)
+  add_test(NAME layout.check_rejects_planted_faults
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_layout_test.py)
   # The README's result tables are the values of those files (scripts/readme_tables).
   add_test(NAME readme_tables COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_tables --check)
 endif()

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "scaratune/metrics.h"
-#include "scaratune/simulator.h"
+#include "scaratune/metrics/metrics.h"
+#include "scaratune/simulation/simulator.h"
 
 namespace scaratune::bench {
 

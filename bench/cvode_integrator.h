@@ -18,7 +18,7 @@
 
 #include <Eigen/Dense>
 
-#include "scaratune/integrator.h"
+#include "scaratune/simulation/integrator.h"
 
 namespace scaratune::bench {
 

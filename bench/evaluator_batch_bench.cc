@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "scaratune/cost.h"
-#include "scaratune/executor.h"
-#include "scaratune/spec.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/executor.h"
+#include "scaratune/study/spec.h"
 
 namespace {
 

@@ -20,9 +20,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/cost.h"
-#include "scaratune/executor.h"
-#include "scaratune/runs.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/executor.h"
+#include "scaratune/evaluation/runs.h"
 
 #include "bench_cases.h"
 

@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/gradient.h"
+#include "scaratune/search/gradient.h"
 
 #include "bench_cases.h"
 

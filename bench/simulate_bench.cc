@@ -23,9 +23,9 @@
 #include <ceres/jet.h>
 
 #include "bench_cases.h"
-#include "scaratune/cost.h"
-#include "scaratune/executor.h"
-#include "scaratune/spec.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/executor.h"
+#include "scaratune/study/spec.h"
 #ifdef SCARATUNE_HAVE_CVODE
 #include "cvode_integrator.h"
 #endif

@@ -1,6 +1,6 @@
 # cmake -DSOURCE_DIR=... -DOUT=... -P revision.cmake: writes OUT with the
 # checkout's short git revision at build time, and only when it changed, so a
-# new commit recompiles src/version.cc alone and an unchanged one nothing.
+# new commit recompiles src/core/version.cc alone and an unchanged one nothing.
 execute_process(COMMAND git rev-parse --short HEAD
                 WORKING_DIRECTORY ${SOURCE_DIR}
                 OUTPUT_VARIABLE revision

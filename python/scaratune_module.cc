@@ -14,16 +14,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/cost.h"
-#include "scaratune/executor.h"
-#include "scaratune/pareto.h"
-#include "scaratune/pareto_report.h"
-#include "scaratune/report.h"
-#include "scaratune/runs.h"
-#include "scaratune/spec.h"
-#include "scaratune/tuner.h"
-#include "scaratune/tuning_report.h"
-#include "scaratune/version.h"
+#include "scaratune/core/version.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/executor.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/outputs/pareto_report.h"
+#include "scaratune/outputs/report.h"
+#include "scaratune/outputs/tuning_report.h"
+#include "scaratune/search/pareto.h"
+#include "scaratune/search/study_check.h"
+#include "scaratune/search/tuner.h"
+#include "scaratune/study/spec.h"
 
 namespace py = pybind11;
 using nlohmann::json;
@@ -330,12 +331,12 @@ class PyStudy {
 PyStudy LoadStudy(py::object source) {
   if (py::isinstance<py::dict>(source)) {
     const std::string file = "<dict>";
-    return PyStudy(scaratune::ParseStudy(FromPython(source, file, ""), file));
+    return PyStudy(scaratune::ParseSearchableStudy(FromPython(source, file, ""), file));
   }
   const py::object os = py::module_::import("os");
   const std::string path = os.attr("fspath")(source).cast<std::string>();  // str or os.PathLike
   py::gil_scoped_release release;
-  return PyStudy(scaratune::LoadStudy(path));
+  return PyStudy(scaratune::LoadSearchableStudy(path));
 }
 
 }  // namespace

@@ -11,7 +11,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "scaratune/simulator.h"
+#include "scaratune/simulation/simulator.h"
 
 namespace {
 std::atomic<long> g_allocations{0};

@@ -1,7 +1,7 @@
 // CandidateTask (candidate.h): a run's study, read the fast way (only the
 // tuned controllers read again, from documents reused across runs), against
 // the whole candidate document read by ParseStudy, the definition.
-#include "scaratune/candidate.h"
+#include "scaratune/evaluation/candidate.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/spec.h"
+#include "scaratune/study/spec.h"
 
 namespace scaratune {
 namespace candidate_test {

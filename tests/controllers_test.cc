@@ -13,8 +13,8 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "scaratune/controllers.h"
-#include "scaratune/simulator.h"
+#include "scaratune/model/controllers.h"
+#include "scaratune/simulation/simulator.h"
 
 namespace scaratune {
 namespace controllers_test {

@@ -10,9 +10,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/cost.h"
-#include "scaratune/runs.h"
-#include "scaratune/spec.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/search/study_check.h"
+#include "scaratune/study/spec.h"
 
 namespace cost_test {
 
@@ -521,7 +522,7 @@ TEST(TuningSpec, EveryInputErrorNamesItsPointer) {
     SCOPED_TRACE(c.name);
     const json doc = json::parse(kSpecBase).patch(c.patch);
     try {
-      ParseStudy(doc, "spec_errors.json");
+      ParseSearchableStudy(doc, "spec_errors.json");
       ADD_FAILURE() << "accepted: " << doc["tuning"].dump();
     } catch (const SpecError& e) {
       EXPECT_EQ(e.pointer(), c.pointer) << e.what();

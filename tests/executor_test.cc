@@ -14,10 +14,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/cost.h"
-#include "scaratune/executor.h"
-#include "scaratune/runs.h"
-#include "scaratune/spec.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/executor.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/study/spec.h"
 
 namespace executor_test {
 

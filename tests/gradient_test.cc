@@ -2,7 +2,7 @@
 // its parts match 4th-order central differences of the Evaluator's cost in
 // the unit cube (the chain rule of log-scale parameters included) at rtol
 // 1e-10; the rule of which costs have a gradient.
-#include "scaratune/gradient.h"
+#include "scaratune/search/gradient.h"
 
 #include <gtest/gtest.h>
 

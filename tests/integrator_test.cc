@@ -13,8 +13,8 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "scaratune/integrator.h"
-#include "scaratune/linear_solve.h"
+#include "scaratune/core/linear_solve.h"
+#include "scaratune/simulation/integrator.h"
 
 namespace scaratune {
 namespace integrator_test {

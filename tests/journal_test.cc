@@ -1,7 +1,7 @@
 // The journal of tune and pareto studies (journal.h): exact round trip of
 // cost results, replay on resume, the torn last line and the corrupt middle
 // line, the header check, and concurrent appends.
-#include "scaratune/journal.h"
+#include "scaratune/evaluation/journal.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

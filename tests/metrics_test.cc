@@ -9,7 +9,7 @@
 // From rest, e2(0) = k1 e1(0), so e1(t) = e1(0) g(t) with
 //   g(t) = (k2 exp(−k1 t) − k1 exp(−k2 t)) / (k2 − k1),  g(0) = 1, g decreasing to 0.
 // Every expected value below is computed from these formulas only.
-#include "scaratune/metrics.h"
+#include "scaratune/metrics/metrics.h"
 
 #include <gtest/gtest.h>
 
@@ -22,9 +22,9 @@
 #include <set>
 #include <string>
 
-#include "scaratune/report.h"
-#include "scaratune/simulator.h"
-#include "scaratune/spec.h"
+#include "scaratune/outputs/report.h"
+#include "scaratune/simulation/simulator.h"
+#include "scaratune/study/spec.h"
 
 namespace scaratune {
 namespace metrics_test {

@@ -9,7 +9,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "scaratune/model.h"
+#include "scaratune/model/model.h"
 
 namespace scaratune {
 namespace model_test {

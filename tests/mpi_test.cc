@@ -21,7 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/cluster.h"
+#include "scaratune/evaluation/cluster.h"
 #include "test_util.h"
 
 namespace mpi_test {

@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/output_lock.h"
+#include "scaratune/outputs/output_lock.h"
 #include "test_util.h"
 
 namespace output_lock_test {

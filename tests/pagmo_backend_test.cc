@@ -14,10 +14,10 @@
 #include <functional>
 #include <vector>
 
-#include "scaratune/pagmo_backend.h"
-#include "scaratune/pareto.h"
-#include "scaratune/spec.h"
-#include "scaratune/tuner.h"
+#include "scaratune/search/pagmo_backend.h"
+#include "scaratune/search/pareto.h"
+#include "scaratune/search/tuner.h"
+#include "scaratune/study/spec.h"
 #include "test_util.h"
 
 namespace scaratune {

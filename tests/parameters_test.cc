@@ -12,8 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/parameters.h"
-#include "scaratune/spec.h"
+#include "scaratune/study/parameters.h"
+#include "scaratune/study/spec.h"
 
 namespace parameters_test {
 

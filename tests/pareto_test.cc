@@ -17,8 +17,8 @@
 #include <sstream>
 #include <thread>
 
-#include "scaratune/journal.h"
-#include "scaratune/pareto.h"
+#include "scaratune/evaluation/journal.h"
+#include "scaratune/search/pareto.h"
 #include "test_util.h"
 
 namespace scaratune {

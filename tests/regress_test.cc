@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-#include "scaratune/regress.h"
+#include "scaratune/outputs/regress.h"
 
 namespace scaratune {
 namespace regress_test {

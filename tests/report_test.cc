@@ -1,5 +1,5 @@
 // Console tables, warnings and figure scripts of `simulate` (report.h).
-#include "scaratune/report.h"
+#include "scaratune/outputs/report.h"
 
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/runs.h"
-#include "scaratune/spec.h"
-#include "scaratune/version.h"
+#include "scaratune/core/version.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/study/spec.h"
 
 namespace scaratune {
 namespace report_test {

@@ -13,13 +13,13 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
-#include "scaratune/cost.h"
-#include "scaratune/pareto.h"
-#include "scaratune/robustness.h"
-#include "scaratune/robustness_report.h"
-#include "scaratune/runs.h"
-#include "scaratune/spec.h"
-#include "scaratune/statistics.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/robustness.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/outputs/robustness_report.h"
+#include "scaratune/search/pareto.h"
+#include "scaratune/study/spec.h"
+#include "scaratune/uncertainty/statistics.h"
 #include "settled_error.h"
 
 namespace robust_cost_test {

@@ -2,7 +2,7 @@
 // metric that is a known monotone function of an uncertain load has that
 // function's quantiles; results do not depend on the number of threads; the
 // CLI writes the documented files and rejects a study without the block.
-#include "scaratune/robustness.h"
+#include "scaratune/evaluation/robustness.h"
 
 #include <gtest/gtest.h>
 
@@ -13,8 +13,8 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
-#include "scaratune/robustness_report.h"
-#include "scaratune/statistics.h"
+#include "scaratune/outputs/robustness_report.h"
+#include "scaratune/uncertainty/statistics.h"
 #include "settled_error.h"
 #include "test_util.h"
 

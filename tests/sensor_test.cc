@@ -2,15 +2,15 @@
 // against the standard normal's moments, the sensor's readings against their
 // definitions, a zero sensor bit for bit the run without one, quantisation's
 // bound on a settled error, and the sensor block's located errors.
-#include "scaratune/sensor.h"
+#include "scaratune/model/sensor.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "scaratune/simulator.h"
-#include "scaratune/spec.h"
+#include "scaratune/simulation/simulator.h"
+#include "scaratune/study/spec.h"
 
 namespace scaratune {
 namespace sensor_test {

@@ -9,7 +9,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "scaratune/simulator.h"
+#include "scaratune/simulation/simulator.h"
 
 namespace scaratune {
 namespace simulator_test {

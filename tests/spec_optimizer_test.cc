@@ -1,11 +1,12 @@
-// The reader of the pagmo optimizer block (src/spec_optimizer.cc): every bad
+// The reader of the pagmo optimizer block (src/study/spec_optimizer.cc): every bad
 // field is a SpecError at its own pointer (exit 2 from the CLI), good ones
 // land in PagmoOptions.
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "scaratune/spec.h"
+#include "scaratune/search/study_check.h"
+#include "scaratune/study/spec.h"
 #include "test_util.h"
 
 namespace spec_optimizer_test {
@@ -34,7 +35,7 @@ json WithPareto(json doc, const std::string& method) {
 // The SpecError's pointer and a part of its message, or "" if it parsed.
 std::pair<std::string, std::string> Error(const json& doc) {
   try {
-    ParseStudy(doc, kFile);
+    ParseSearchableStudy(doc, kFile);  // the reader's rules and the backends' (study_check.h)
   } catch (const SpecError& e) {
     return {e.pointer(), e.what()};
   }

@@ -1,6 +1,6 @@
 // Study files (spec.h): defaults, strict validation with located errors, round trips.
 // Expected defaults are the paper's values as recorded in ../shared/paper/READING.md.
-#include "scaratune/spec.h"
+#include "scaratune/study/spec.h"
 
 #include <gtest/gtest.h>
 
@@ -14,8 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "scaratune/cost.h"
-#include "scaratune/runs.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/search/study_check.h"
 #include "test_util.h"
 
 namespace scaratune {
@@ -37,7 +38,7 @@ json Minimal() {
 // file, the pointer and `shown` (the offending value or key as written).
 ::testing::AssertionResult FailsAt(const json& doc, const std::string& pointer, const std::string& shown) {
   try {
-    ParseStudy(doc, kFile);
+    ParseSearchableStudy(doc, kFile);  // the reader's rules and the backends' (study_check.h)
   } catch (const SpecError& e) {
     const std::string what = e.what();
     if (e.pointer() != pointer) {

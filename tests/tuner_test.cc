@@ -40,12 +40,12 @@
 #include <utility>
 #include <vector>
 
-#include "scaratune/cost.h"
-#include "scaratune/nlopt_backend.h"
-#include "scaratune/residuals.h"
-#include "scaratune/runs.h"
-#include "scaratune/spec.h"
-#include "scaratune/tuner.h"
+#include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/residuals.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/search/nlopt_backend.h"
+#include "scaratune/search/tuner.h"
+#include "scaratune/study/spec.h"
 #include "test_util.h"
 
 namespace tuner_test {

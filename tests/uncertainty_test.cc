@@ -2,7 +2,7 @@
 // block's reader: the normal quantile against tabulated values, Sobol' points
 // against SciPy's, the stratification LHS and Sobol' guarantee, truncation,
 // samples written at their pointers, and the block's located errors.
-#include "scaratune/uncertainty.h"
+#include "scaratune/uncertainty/uncertainty.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "scaratune/distributions.h"
+#include "scaratune/study/distributions.h"
 
 namespace scaratune {
 namespace uncertainty_test {

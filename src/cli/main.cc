@@ -16,17 +16,18 @@
 #include <string>
 #include <vector>
 
-#include "scaratune/cluster.h"
-#include "scaratune/journal.h"
-#include "scaratune/output_lock.h"
-#include "scaratune/report.h"
-#include "scaratune/pagmo_backend.h"
-#include "scaratune/pareto_report.h"
-#include "scaratune/regress.h"
-#include "scaratune/robustness_report.h"
-#include "scaratune/spec.h"
-#include "scaratune/tuner.h"
-#include "scaratune/tuning_report.h"
+#include "scaratune/evaluation/cluster.h"
+#include "scaratune/evaluation/journal.h"
+#include "scaratune/outputs/output_lock.h"
+#include "scaratune/outputs/pareto_report.h"
+#include "scaratune/outputs/regress.h"
+#include "scaratune/outputs/report.h"
+#include "scaratune/outputs/robustness_report.h"
+#include "scaratune/outputs/tuning_report.h"
+#include "scaratune/search/pagmo_backend.h"
+#include "scaratune/search/study_check.h"
+#include "scaratune/search/tuner.h"
+#include "scaratune/study/spec.h"
 
 namespace {
 
@@ -99,7 +100,7 @@ bool TakeThreads(std::vector<std::string>* args, int* threads, std::string* erro
 
 int Validate(const std::vector<std::string>& args) {
   if (args.size() != 1) return Usage("validate takes exactly one SPEC.json");
-  const scaratune::Study study = scaratune::LoadStudy(args[0]);
+  const scaratune::Study study = scaratune::LoadSearchableStudy(args[0]);
   std::cout << args[0] << ": ok (" << study.scenarios.size() << " scenarios x " << study.controllers.size()
             << " controllers)\n" << scaratune::StudySummary(study);
   return kExitOk;
@@ -107,7 +108,7 @@ int Validate(const std::vector<std::string>& args) {
 
 int Resolve(const std::vector<std::string>& args) {
   if (args.size() != 1) return Usage("resolve takes exactly one SPEC.json");
-  const scaratune::Study study = scaratune::LoadStudy(args[0]);
+  const scaratune::Study study = scaratune::LoadSearchableStudy(args[0]);
   std::cout << scaratune::ResolvedDocument(study).dump(2) << "\n";
   return kExitOk;
 }
@@ -130,7 +131,7 @@ int Simulate(std::vector<std::string> args) {
   }
   if (spec.empty()) return Usage("simulate needs a SPEC.json");
   if (out.empty()) return Usage("simulate needs --out DIR");
-  const scaratune::Study study = scaratune::LoadStudy(spec);
+  const scaratune::Study study = scaratune::LoadSearchableStudy(spec);
   const std::vector<scaratune::RunRecord> runs = scaratune::SimulateStudy(study, std::max(threads, 0));
   std::string warnings;
   scaratune::WriteSimulationOutputs(study, runs, out, &warnings);
@@ -182,12 +183,12 @@ bool IsWorker() { return g_cluster && !g_cluster->coordinator(); }
 // LoadStudy, and under MPI the same study on every rank: each rank's
 // fingerprint (or load error) is compared on rank 0 before anything runs.
 scaratune::Study LoadAgreed(const std::string& command, const std::string& path) {
-  if (!g_cluster) return scaratune::LoadStudy(path);
+  if (!g_cluster) return scaratune::LoadSearchableStudy(path);
   scaratune::Study study;
   std::exception_ptr failure;
   std::string fingerprint;
   try {
-    study = scaratune::LoadStudy(path);
+    study = scaratune::LoadSearchableStudy(path);
     fingerprint = scaratune::StudyFingerprint(command, study);
   } catch (const std::exception& e) {
     failure = std::current_exception();
@@ -487,7 +488,7 @@ int Regress(const std::vector<std::string>& args) {
   if (positional.size() != 1) return Usage(record ? "regress --record takes one SPEC.json" : "regress takes one FILE.json");
   if (record) {
     if (out.empty()) return Usage("regress --record needs --out FILE.json");
-    const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+    const scaratune::Study study = scaratune::LoadSearchableStudy(positional[0]);
     const std::vector<scaratune::RunRecord> runs = scaratune::SimulateStudy(study);
     // The spec path as seen from the regression file's folder (created like every --out).
     std::string spec = positional[0];
@@ -618,8 +619,8 @@ int Compare(const std::vector<std::string>& given) {
     return Usage("compare takes two study files or two robustness.json results, not one of each");
   }
   if (robust) return CompareRobustness(robust_a, robust_b, out);
-  const scaratune::Study a = scaratune::LoadStudy(positional[0]);
-  const scaratune::Study b = scaratune::LoadStudy(positional[1]);
+  const scaratune::Study a = scaratune::LoadSearchableStudy(positional[0]);
+  const scaratune::Study b = scaratune::LoadSearchableStudy(positional[1]);
   scaratune::DefaultCompareLabels(positional[0], positional[1], &label_a, &label_b);
   if (label_a == label_b) return Usage("the two --label texts must differ, both are \"" + label_a + "\"");
   std::vector<scaratune::RunRecord> runs_a, runs_b;

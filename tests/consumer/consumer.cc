@@ -8,8 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scaratune/runs.h"
-#include "scaratune/spec.h"
+#include "scaratune/evaluation/runs.h"
+#include "scaratune/study/spec.h"
 
 int main() {
   const double k1 = 1000.0, k2 = 200000.0;

@@ -20,7 +20,7 @@ function(run)
 endfunction()
 
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
-foreach(file include/scaratune/spec.h bin/scaratune lib/cmake/scaratune/scaratuneConfig.cmake
+foreach(file include/scaratune/study/spec.h bin/scaratune lib/cmake/scaratune/scaratuneConfig.cmake
              lib/cmake/scaratune/scaratuneConfigVersion.cmake)
   if(NOT EXISTS ${prefix}/${file})
     message(FATAL_ERROR "not installed: ${prefix}/${file}")

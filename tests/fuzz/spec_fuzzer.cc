@@ -20,8 +20,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "../../src/json_reader.h"
-#include "scaratune/spec.h"
+#include "../../src/core/json_reader.h"
+#include "scaratune/study/spec.h"
 
 namespace {
 

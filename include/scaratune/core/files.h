@@ -1,0 +1,28 @@
+// Files that a crash never leaves half-written: every output file is written to
+// a temporary name in its folder, flushed and renamed into place, and the folder
+// is flushed after it, so a reader sees the old file or the new one.
+#pragma once
+
+#include <string>
+
+namespace scaratune {
+
+// Writes `content` to `path` atomically (temporary file, fsync, rename, fsync
+// of the folder). Throws std::runtime_error on failure.
+void WriteFileAtomic(const std::string& path, const std::string& content);
+
+// Fsyncs the folder holding `path`, so that a file created or renamed in it
+// survives a crash. Errors are ignored (best effort).
+void FsyncFolderOf(const std::string& path);
+
+// Creates the folder (and parents) if missing. Throws on failure.
+void EnsureDirectory(const std::string& path);
+
+// Fsyncs the folder `dir` itself (best effort, as FsyncFolderOf).
+void FsyncFolder(const std::string& dir);
+
+// The folder part of a path ("." for a bare name) and the name part.
+std::string Dirname(const std::string& path);
+std::string Basename(const std::string& path);
+
+}  // namespace scaratune

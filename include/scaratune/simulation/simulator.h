@@ -1,0 +1,355 @@
+// Closed loop = plant + controller + actuator + scenario, integrated from
+// breakpoint to breakpoint (blend start t1, disturbance edges, sample
+// instants, the horizon) so that no step straddles a known discontinuity.
+// The optional β re-trigger of the hybrid law (READING.md, Eq. (25)) is a
+// state event located on the dense output.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <optional>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "scaratune/model/actuator.h"
+#include "scaratune/model/controllers.h"
+#include "scaratune/model/model.h"
+#include "scaratune/model/reference.h"
+#include "scaratune/model/sensor.h"
+#include "scaratune/simulation/integrator.h"
+
+namespace scaratune {
+
+// A step torque on one joint from `start` to `end` (or to the end of the run).
+struct Disturbance {
+  int joint = 0;  // 0-based
+  double start = 0.0;
+  std::optional<double> end;
+  double torque = 0.0;  // N·m
+};
+
+struct ScenarioOptions {
+  std::string name = "step";
+  ReferenceOptions reference;
+  std::array<double, 4> initial_state{0, 0, 0, 0};  // q1, q2, dq1, dq2
+  std::vector<Disturbance> disturbances;
+  ActuatorOptions actuator;
+  std::optional<SensorOptions> sensor;  // needs actuator.sample_time
+  PlantOptions plant;  // with the scenario's overrides applied
+};
+
+struct SimulationOptions {
+  double duration = 2.0;      // s
+  double output_step = 1e-4;  // s, CSV grid only; metrics use the dense solution
+  IntegratorOptions integrator;
+};
+
+// State of the hybrid system that is constant between events.
+template <typename T>
+struct DiscreteState {
+  T t1 = T(0.0);               // blend start in force; a Jet's parts are dt1/dp (β re-trigger)
+  bool holding = false;        // zero-order hold active
+  Vec2<T> held_tau = Vec2<T>::Zero();
+  Eigen::Vector2d disturbance = Eigen::Vector2d::Zero();  // N·m
+};
+
+template <typename T>
+struct SimulationResult {
+  SolverStatus status = SolverStatus::kOk;
+  double t_stop = 0.0;  // where the run ended (the horizon if ok)
+  std::string message;
+  SolverStats stats;
+  DenseSolution<T, 4> solution;
+  std::vector<DiscreteState<T>> modes;  // indexed by Segment::mode
+  std::vector<double> blend_starts;     // t1 and every β re-trigger
+  double wall_time_s = 0.0;
+};
+
+template <typename T>
+ControllerParams<double> ControllerValues(const ControllerParams<T>& c) {
+  ControllerParams<double> v;
+  v.type = c.type;
+  for (int j = 0; j < 2; ++j) {
+    v.backstepping.k1(j) = Value(c.backstepping.k1(j));
+    v.backstepping.k2(j) = Value(c.backstepping.k2(j));
+    v.pch.KP(j) = Value(c.pch.KP(j));
+    v.pch.KD(j) = Value(c.pch.KD(j));
+  }
+  for (int i = 0; i < 3; ++i) v.pch.a(i) = Value(c.pch.a(i));
+  v.T_C = Value(c.T_C);
+  v.t1 = c.t1;
+  v.beta = c.beta;
+  return v;
+}
+
+template <typename T>
+class ClosedLoop {
+ public:
+  using Jet4 = ceres::Jet<double, 4>;
+  // x = (q, dq) and Rhs sets d(q)/dt = dq in every mode (integrator.h, PositionStates).
+  static constexpr int kPositionStates = 2;
+
+  ClosedLoop(ModelType controller_model, const ControllerParams<T>& controller, const ScenarioOptions& scenario)
+      : controller_model_(controller_model),
+        controller_(controller),
+        values_(ControllerValues(controller)),
+        jet_gains_(CastGains<Jet4>(values_)),
+        scenario_(scenario) {}
+
+  void SetMode(const DiscreteState<T>* mode) { mode_ = mode; }
+
+  // Controller output after saturation (before the hold).
+  Vec2<T> SaturatedControl(double t, const Vec4<T>& x, const T& t1) const {
+    ControllerInput<T> in;
+    in.q = x.template head<2>();
+    in.dq = x.template tail<2>();
+    in.ref = EvaluateReference(scenario_.reference, t);
+    return Saturate(scenario_.actuator, ControllerTorque(controller_model_, controller_, t, t1, in));
+  }
+
+  // The torque the actuator applies (after saturation and hold, without disturbances).
+  Vec2<T> AppliedTorque(double t, const Vec4<T>& x, const DiscreteState<T>& mode) const {
+    if (mode.holding) return mode.held_tau;
+    return SaturatedControl(t, x, mode.t1);
+  }
+
+  // AppliedTorque with the derivative parts by the chain rule, for a Jet T:
+  // τ_p with the gains' Jets at the state's values, plus τ_x·x' with τ_x by
+  // Jet4 at those values (cheaper than carrying x's Jets through the model);
+  // the same value bits as AppliedTorque. For T = double, AppliedTorque.
+  Vec2<T> AppliedTorqueByChainRule(double t, const Vec4<T>& x, const DiscreteState<T>& mode) const {
+    if constexpr (std::is_same_v<T, double>) {
+      return AppliedTorque(t, x, mode);
+    } else {
+      if (mode.holding) return mode.held_tau;
+      Vec4<double> xv;
+      Vec4<Jet4> xj;
+      for (int i = 0; i < 4; ++i) {
+        xv(i) = Value(x(i));
+        xj(i) = Jet4(xv(i), i);
+      }
+      const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+      // sin q2 and cos q2 once; their Jet4 parts as sin and cos of a Jet would give them.
+      const double s2 = std::sin(xv(1)), c2 = std::cos(xv(1));
+      Jet4 s2_x(s2), c2_x(c2);
+      s2_x.v(1) = c2;
+      c2_x.v(1) = -s2;
+      ControllerInput<double> in{xv.template head<2>(), xv.template tail<2>(), ref};
+      Vec2<T> tau = ControllerTorque<double, T, T>(EvaluateModelAt<double>(controller_model_, s2, c2, in.dq),
+                                                   controller_, t, mode.t1, in);
+      ControllerInput<Jet4> in_x{xj.template head<2>(), xj.template tail<2>(), ref};
+      const Vec2<Jet4> tau_x = ControllerTorque<Jet4, double, double>(
+          EvaluateModelAt<Jet4>(controller_model_, s2_x, c2_x, in_x.dq), values_, t, Value(mode.t1), in_x);
+      for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 4; ++i) tau(j).v += tau_x(j).v(i) * x(i).v;
+      }
+      return Saturate(scenario_.actuator, tau);
+    }
+  }
+
+  // dx/dt in the mode set by SetMode.
+  void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const {
+    Rhs<T>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
+  }
+
+  // dx/dt with the state held at values x: its derivative parts are ∂f/∂p, the
+  // derivatives through the gains, the held torque and the blend start only (for
+  // a Jet T; the integrator's forward sensitivities). The state's own terms
+  // (sin q2, the model, friction) are evaluated in double.
+  void ParameterDerivative(double t, const Vec4<double>& x, Vec4<T>* dx) const {
+    Rhs<double>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
+  }
+
+  // The same on values only (gains and held torque without derivative parts):
+  // for T = double exactly Derivative; the integrator solves its stage
+  // equations with it and carries derivative parts separately.
+  void ValueDerivative(double t, const Vec4<double>& x, Vec4<double>* dx) const {
+    Rhs<double>(values_, HeldValues<double>(), Value(mode_->t1), t, x, dx);
+  }
+
+  // ∂(dx/dt)/∂x on values, by forward-mode differentiation (ceres::Jet<double, 4>).
+  void ValueJacobian(double t, const Vec4<double>& x, Eigen::Matrix4d* jac) const {
+    Vec4<Jet4> xj, dj;
+    for (int i = 0; i < 4; ++i) xj(i) = Jet4(x(i), i);
+    Rhs<Jet4>(jet_gains_, HeldValues<Jet4>(), Jet4(Value(mode_->t1)), t, xj, &dj);
+    for (int i = 0; i < 4; ++i) jac->row(i) = dj(i).v.transpose();
+  }
+
+  // max_j |q_j − qd_j| − β: rises through zero when the β re-trigger fires.
+  double BetaEvent(double t, const Vec4<T>& x) const {
+    const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+    const double e = std::max(std::abs(Value(x(0)) - ref.qd(0)), std::abs(Value(x(1)) - ref.qd(1)));
+    return e - *controller_.beta;
+  }
+
+  // The time of a β re-trigger found at t on the dense output, as the blend
+  // start that follows it: the value t, and for a Jet the derivative parts
+  // dt_e/dp = −(∂g/∂x · ∂x/∂p)/ġ of the implicit-function rule on BetaEvent's
+  // g = |q_j − qd_j| − β (j the joint at the maximum), ġ = sign(e_j)(dq_j − dqd_j).
+  T BetaEventTime(double t, const Vec4<T>& x) const {
+    if constexpr (std::is_same_v<T, double>) return t;
+    const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+    const int j = std::abs(Value(x(0)) - ref.qd(0)) >= std::abs(Value(x(1)) - ref.qd(1)) ? 0 : 1;
+    const T e = x(j) - T(ref.qd(j));
+    const double e_rate = Value(x(2 + j)) - ref.dqd(j);
+    return T(t) - (e - T(Value(e))) / e_rate;
+  }
+
+  ModelType controller_model() const { return controller_model_; }
+  const ControllerParams<T>& controller() const { return controller_; }
+  const ScenarioOptions& scenario() const { return scenario_; }
+
+ private:
+  template <typename S>
+  Vec2<S> HeldValues() const {
+    Vec2<S> held;
+    for (int j = 0; j < 2; ++j) held(j) = S(Value(mode_->held_tau(j)));
+    return held;
+  }
+
+  // The right-hand side for a state of scalar X and gains (and held torque and
+  // blend start) of scalar G; dx has the promoted scalar (G when X is double).
+  template <typename X, typename G>
+  void Rhs(const ControllerParams<G>& gains, const Vec2<G>& held, const G& t1, double t, const Vec4<X>& x,
+           Vec4<Promoted<X, G>>* dx) const {
+    using std::cos;
+    using std::sin;
+    using R = Promoted<X, G>;
+    const Vec2<X> q = x.template head<2>();
+    const Vec2<X> dq = x.template tail<2>();
+    // sin q2 and cos q2 once for the controller's model and the plant's.
+    const X s2 = sin(q(1)), c2 = cos(q(1));
+    const ModelTerms<X> plant_terms = EvaluateModelAt<X>(scenario_.plant.model, s2, c2, dq);
+    Vec2<R> tau;
+    if (mode_->holding) {
+      tau = held.template cast<R>();
+    } else {
+      ControllerInput<X> in;
+      in.q = q;
+      in.dq = dq;
+      in.ref = EvaluateReference(scenario_.reference, t);
+      const ModelTerms<X> terms = controller_model_ == scenario_.plant.model
+                                      ? plant_terms
+                                      : EvaluateModelAt<X>(controller_model_, s2, c2, dq);
+      tau = Saturate(scenario_.actuator, ControllerTorque<X>(terms, gains, t, t1, in));
+    }
+    tau += mode_->disturbance.template cast<R>();
+    dx->template head<2>() = dq.template cast<R>();
+    dx->template tail<2>() = PlantAcceleration<X>(scenario_.plant, plant_terms, dq, tau);
+  }
+
+  ModelType controller_model_;
+  ControllerParams<T> controller_;
+  ControllerParams<double> values_;   // value parts of controller_
+  ControllerParams<Jet4> jet_gains_;  // values_ as constants of the Jacobian's Jets
+  ScenarioOptions scenario_;
+  const DiscreteState<T>* mode_ = nullptr;
+};
+
+// Segments reserved for a run's dense solution before its first step, so that
+// a run of up to this many steps appends without reallocating.
+inline constexpr std::size_t kReservedSegments = 1024;
+
+// Every time at which the right-hand side may jump, sorted, within [0, duration].
+std::vector<double> Breakpoints(const ScenarioOptions& scenario, const ControllerParams<double>& controller_values,
+                                double duration);
+
+template <typename T, typename Integrator>
+void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integrator& integrator,
+                   SimulationResult<T>* result) {
+  const ScenarioOptions& scenario = loop.scenario();
+  const ControllerParams<T>& controller = loop.controller();
+  const std::vector<double> breaks = Breakpoints(scenario, ControllerValues(controller), options.duration);
+  const bool use_beta = controller.type == ControllerType::kHybrid && controller.beta.has_value();
+  const double sample_time = scenario.actuator.sample_time.value_or(0.0);
+  std::optional<Sensor<T>> sensor;
+  if (scenario.sensor && sample_time > 0.0) sensor.emplace(*scenario.sensor, sample_time);
+
+  Vec4<T> x;
+  for (int i = 0; i < 4; ++i) x(i) = T(scenario.initial_state[i]);
+  DiscreteState<T> mode;
+  mode.t1 = T(controller.t1);
+  result->blend_starts.push_back(controller.t1);
+  result->modes.reserve(breaks.size() + 8);
+  result->solution.segments.reserve(kReservedSegments);
+
+  for (std::size_t b = 0; b + 1 < breaks.size(); ++b) {
+    double t = breaks[b];
+    const double t_b = breaks[b + 1];
+    const double mid = 0.5 * (t + t_b);
+    mode.disturbance.setZero();
+    for (const Disturbance& d : scenario.disturbances) {
+      if (mid >= d.start && (!d.end || mid < *d.end)) mode.disturbance(d.joint) += d.torque;
+    }
+    if (sample_time > 0.0) {
+      const double k = std::round(t / sample_time);
+      if (std::abs(t - k * sample_time) <= 1e-9 * std::max(1.0, t) || !mode.holding) {
+        mode.held_tau = loop.SaturatedControl(t, sensor ? sensor->Measure(std::lround(k), x) : x, mode.t1);
+        mode.holding = true;
+      }
+    }
+    while (true) {
+      result->modes.push_back(mode);
+      loop.SetMode(&result->modes.back());
+      const int mode_index = static_cast<int>(result->modes.size()) - 1;
+      AdvanceResult adv;
+      if (use_beta) {
+        adv = integrator.Advance(loop, t, t_b, mode_index, &x, &result->solution, &result->stats,
+                                 [&loop](double tt, const Vec4<T>& xx) { return loop.BetaEvent(tt, xx); });
+      } else {
+        adv = integrator.Advance(loop, t, t_b, mode_index, &x, &result->solution, &result->stats);
+      }
+      if (adv.status != SolverStatus::kOk) {
+        result->status = adv.status;
+        result->t_stop = adv.t;
+        result->message = adv.message;
+        return;
+      }
+      if (!adv.event) break;
+      t = adv.t;
+      // β re-trigger: the blend clock restarts at t_e, which moves with the gains.
+      // The state is continuous there, its sensitivities jump by (f₋ − f₊)·dt_e/dp
+      // (the jump condition of a state event: Hiskens & Pai, "Trajectory sensitivity
+      // analysis of hybrid systems", IEEE TCAS-I 47(2), 2000).
+      const T t_e = loop.BetaEventTime(t, x);
+      if constexpr (!std::is_same_v<T, double>) {
+        Vec4<T> f_before, f_after;
+        loop.Derivative(t, x, &f_before);
+        DiscreteState<T> after = mode;
+        after.t1 = t_e;
+        loop.SetMode(&after);
+        loop.Derivative(t, x, &f_after);
+        const T dt_e = t_e - T(t);  // value 0, derivative parts dt_e/dp
+        for (int i = 0; i < 4; ++i) x(i) += (Value(f_before(i)) - Value(f_after(i))) * dt_e;
+      }
+      mode.t1 = t_e;
+      result->blend_starts.push_back(t);
+    }
+  }
+  result->t_stop = options.duration;
+}
+
+// Throws std::invalid_argument if the integrator, plant or actuator options
+// fail their IsValid (the spec reader rejects such input first, at its pointer).
+void CheckSimulationOptions(const ScenarioOptions& scenario, const SimulationOptions& options);
+
+template <typename T>
+SimulationResult<T> Simulate(ModelType controller_model, const ControllerParams<T>& controller,
+                             const ScenarioOptions& scenario, const SimulationOptions& options) {
+  CheckSimulationOptions(scenario, options);
+  const auto start = std::chrono::steady_clock::now();
+  SimulationResult<T> result;
+  ClosedLoop<T> loop(controller_model, controller, scenario);
+  if (options.integrator.type == IntegratorType::kRk4) {
+    Rk4Integrator<T, 4> integrator(options.integrator);
+    RunClosedLoop(loop, options, integrator, &result);
+  } else {
+    Radau5Integrator<T, 4> integrator(options.integrator);
+    RunClosedLoop(loop, options, integrator, &result);
+  }
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace scaratune

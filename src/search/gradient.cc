@@ -1,0 +1,242 @@
+#include "scaratune/search/gradient.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include <ceres/jet.h>
+
+#include "evaluation/term_reduction.h"
+
+namespace scaratune {
+
+namespace gradient_detail {
+
+// A run's Jet metrics: the error metrics of both joints and the control energy.
+template <typename J>
+struct JetMetrics {
+  std::array<ErrorMetrics<J>, 2> joints;
+  J control_energy = J(0.0);
+  std::array<J, 2> peak_torque{J(0.0), J(0.0)};
+};
+
+template <typename J>
+std::optional<J> JetMetricValue(const JetMetrics<J>& m, const std::string& name, int joint) {
+  if (name == "control_energy") return m.control_energy;
+  if (name == "peak_torque") return m.peak_torque[joint];
+  const ErrorMetrics<J>& e = m.joints[joint];
+  if (name == "ise") return e.ise;
+  if (name == "iae") return e.iae;
+  if (name == "itae") return e.itae;
+  if (name == "max_abs_error") return e.max_abs_error;
+  if (name == "steady_state_error") return e.steady_state_error;
+  if (name == "rise_time") return e.rise_time;
+  if (name == "settling_time") return e.settling_time;
+  if (name == "overshoot") return e.overshoot;
+  if (name == "iae_after") return e.iae_after;
+  if (name == "peak_deviation") return e.peak_deviation;
+  if (name == "recovery_time") return e.recovery_time;
+  throw std::logic_error("no Jet form of metric " + name);  // WhyNotDifferentiable rejects these first
+}
+
+// The double metrics ComputeMetrics gives for `wanted`, from the Jets' values.
+template <typename J>
+RunMetrics ValuesOf(const JetMetrics<J>& m, const MetricSet& wanted, bool has_disturbance) {
+  RunMetrics out;
+  out.computed = wanted;
+  out.has_disturbance = has_disturbance;
+  const auto value = [](const std::optional<J>& v) { return v ? std::optional<double>(v->a) : std::nullopt; };
+  if (wanted.Has("control_energy")) out.control_energy = m.control_energy.a;
+  for (int j = 0; j < 2; ++j) {
+    const ErrorMetrics<J>& e = m.joints[j];
+    JointMetrics& o = out.joints[j];
+    o.steady_state_error = e.steady_state_error.a;  // ComputeMetrics always sets it
+    if (wanted.Has("peak_torque")) o.peak_torque = m.peak_torque[j].a;
+    if (wanted.Has("ise")) o.ise = e.ise.a;
+    if (wanted.Has("iae")) o.iae = e.iae.a;
+    if (wanted.Has("itae")) o.itae = e.itae.a;
+    if (wanted.Has("max_abs_error")) o.max_abs_error = e.max_abs_error.a;
+    if (wanted.Has("rise_time")) o.rise_time = value(e.rise_time);
+    if (wanted.Has("settling_time")) o.settling_time = value(e.settling_time);
+    if (wanted.Has("overshoot")) o.overshoot = value(e.overshoot);
+    if (wanted.Has("iae_after") || wanted.Has("peak_deviation")) {
+      o.iae_after = value(e.iae_after);
+      o.peak_deviation = value(e.peak_deviation);
+    }
+    if (wanted.Has("recovery_time")) o.recovery_time = value(e.recovery_time);
+  }
+  return out;
+}
+
+template <typename J>
+std::vector<double> PartsOf(const J& x, std::size_t n, const std::vector<double>& chain) {
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) out[i] = x.v[static_cast<int>(i)] * chain[i];
+  return out;
+}
+
+}  // namespace gradient_detail
+
+using namespace gradient_detail;
+
+GradientEvaluator::GradientEvaluator(const Evaluator& evaluator) : evaluator_(evaluator) {
+  const Study& study = evaluator.study();
+  if (const auto why = WhyNotDifferentiable(study, *study.tuning)) {
+    throw std::invalid_argument(study.file + ": " + why->first + ": " + why->second);
+  }
+  const TuningOptions& tuning = *study.tuning;
+  std::set<std::pair<std::size_t, std::size_t>> runs;
+  for (const auto* terms : {&tuning.objective, &tuning.constraints}) {
+    for (const MetricTerm& term : *terms) {
+      for (std::size_t s : term.scenarios) runs.insert({s, term.controller});
+    }
+  }
+  runs_.assign(runs.begin(), runs.end());
+  for (const ParameterOptions& p : tuning.parameters) {
+    const auto [controller, relative] = *ControllerPointer(p.path, study.controllers.size());
+    controller_.push_back(controller);
+    relative_.push_back(relative);
+  }
+}
+
+CostResult GradientEvaluator::WithoutGradient(CostResult result, const std::string& why) const {
+  const std::size_t n = evaluator_.space().size();
+  CostGradient g;
+  g.cost.assign(n, 0.0);
+  g.objective_terms.assign(result.objective_terms.size(), std::vector<double>(n, 0.0));
+  g.constraint_values.assign(result.constraint_values.size(), std::vector<double>(n, 0.0));
+  g.not_differentiable = why;
+  result.gradient = std::move(g);
+  return result;
+}
+
+CostResult GradientEvaluator::Evaluate(const std::vector<double>& values, const RunExecutor* executor) const {
+  const RunExecutor& on = executor ? *executor : evaluator_.executor();
+  // Jet<double, 4> is the integrator's own Jacobian type; 12 covers the rest.
+  return values.size() <= 4 ? EvaluateOn<4>(values, on) : EvaluateOn<12>(values, on);
+}
+
+template <int N>
+CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, const RunExecutor& executor) const {
+  using J = ceres::Jet<double, N>;
+  const Study& study = evaluator_.study();
+  const TuningOptions& tuning = *study.tuning;
+  const ParameterSpace& space = evaluator_.space();
+  const std::size_t n = space.size();
+  Study candidate;
+  try {
+    candidate = evaluator_.task().RunStudy(values);
+  } catch (const SpecError&) {
+    return WithoutGradient(evaluator_.Evaluate(values, false), "rejected candidate");
+  }
+  // dvalue/du of each parameter (parameters.h's maps).
+  std::vector<double> chain(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const ParameterOptions& p = space[i];
+    chain[i] = p.scale == ParameterScale::kLog ? values[i] * std::log(p.upper / p.lower) : p.upper - p.lower;
+  }
+  const MetricSet& wanted = evaluator_.needed_metrics();
+  // The runs side by side, each a job of the executor (threads; under MPI, rank 0's threads).
+  std::vector<RunRecord> records(runs_.size());
+  std::vector<std::optional<JetMetrics<J>>> jet_runs(runs_.size());
+  std::vector<char> at_limit_of(runs_.size(), 0);
+  const auto run_one = [&](int k, const RunExecutor&) {
+    const auto [s, c] = runs_[static_cast<std::size_t>(k)];
+    RunRecord& record = records[static_cast<std::size_t>(k)];
+    record.scenario = s;
+    record.controller = c;
+    const ScenarioOptions& scenario = candidate.scenarios[s];
+    ControllerParams<J> params = CastGains<J>(candidate.controllers[c].params);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (controller_[i] == c) SetControllerGain(relative_[i], J(values[i], static_cast<int>(i)), &params);
+    }
+    try {
+      const SimulationResult<J> run = Simulate<J>(candidate.controller_model, params, scenario, candidate.simulation);
+      record.result.status = run.status;
+      record.result.message = run.message;
+      record.result.t_stop = run.t_stop;
+      if (run.status == SolverStatus::kOk) {
+        JetMetrics<J> m;
+        m.joints = ComputeErrorMetrics(run, scenario, candidate.metrics, wanted);
+        const ClosedLoop<J> loop(candidate.controller_model, params, scenario);
+        if (wanted.Has("control_energy")) m.control_energy = ControlEnergy(loop, run);
+        if (wanted.Has("peak_torque")) {
+          m.peak_torque = PeakTorque(loop, run);
+          for (int j = 0; j < 2 && scenario.actuator.torque_limit; ++j) {
+            if (m.peak_torque[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) at_limit_of[k] = 1;
+          }
+        }
+        record.metrics = ValuesOf(m, wanted, !scenario.disturbances.empty());
+        jet_runs[static_cast<std::size_t>(k)] = std::move(m);
+      }
+    } catch (const std::exception& e) {  // as SimulateRun: a status, never an exception
+      record.result.status = SolverStatus::kInternalError;
+      record.result.message = std::string("internal error: ") + e.what();
+      record.metrics.reset();
+    }
+  };
+  if (runs_.size() > 1) {
+    executor.RunJobs(static_cast<int>(runs_.size()), run_one);
+  } else if (!runs_.empty()) {
+    run_one(0, executor);
+  }
+  std::map<std::pair<std::size_t, std::size_t>, JetMetrics<J>> jets;
+  for (std::size_t k = 0; k < runs_.size(); ++k) {
+    if (jet_runs[k]) jets.emplace(runs_[k], std::move(*jet_runs[k]));
+  }
+  const bool at_limit = std::find(at_limit_of.begin(), at_limit_of.end(), 1) != at_limit_of.end();
+  CostResult result = CostFromRuns(study, tuning, records);
+  if (result.failed) {
+    const std::string why = result.failure;
+    return WithoutGradient(std::move(result), why);
+  }
+
+  bool penalised = false;
+  const auto term_jet = [&](const MetricTerm& term) {
+    return *internal::ReduceTerm<J>(
+        term,
+        [&](std::size_t s, std::size_t c, int j) -> std::optional<std::optional<J>> {
+          return JetMetricValue(jets.at({s, c}), term.metric, j);
+        },
+        &penalised);
+  };
+  CostGradient g;
+  J cost = J(0.0);
+  for (const MetricTerm& term : tuning.objective) {
+    const J v = J(term.weight * term_jet(term) / term.scale);
+    g.objective_terms.push_back(PartsOf(v, n, chain));
+    cost += v;
+  }
+  g.cost = PartsOf(cost, n, chain);
+  for (const MetricTerm& term : tuning.constraints) {
+    const J v = term_jet(term);
+    // CostFromRuns' g_i: the larger of the two bounds' violations.
+    std::optional<J> constraint;
+    if (term.max) constraint = J((v - *term.max) / term.scale);
+    if (term.min) {
+      const J below = J((*term.min - v) / term.scale);
+      if (!constraint || below.a > constraint->a) constraint = below;
+    }
+    g.constraint_values.push_back(PartsOf(*constraint, n, chain));
+  }
+  if (at_limit) return WithoutGradient(std::move(result), "a peak torque is at the torque limit (a kink)");
+  if (penalised) {
+    return WithoutGradient(std::move(result), "a null metric takes its term's penalty (never settles or recovers)");
+  }
+  result.gradient = std::move(g);
+  return result;
+}
+
+CostResult JournaledEvaluateGradient(const GradientEvaluator& gradient, Journal* journal, const std::string& key,
+                                     const std::vector<double>& values, const RunExecutor* executor) {
+  std::optional<CostResult> stored = journal ? journal->Lookup(key, values) : std::nullopt;
+  if (stored && stored->gradient) return *std::move(stored);
+  CostResult result = gradient.Evaluate(values, executor);
+  // A key is written once: one stored without its gradient stays as it is.
+  if (journal && !stored) journal->Append(key, values, result);
+  return result;
+}
+
+}  // namespace scaratune
