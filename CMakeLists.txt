@@ -109,9 +109,11 @@ add_library(scaratune
   # evaluation/
   src/evaluation/candidate.cc
   src/evaluation/cluster.cc
+  src/evaluation/compare.cc
   src/evaluation/cost.cc
   src/evaluation/executor.cc
   src/evaluation/journal.cc
+  src/evaluation/regress.cc
   src/evaluation/robustness.cc
   src/evaluation/runs.cc
   # search/
@@ -126,7 +128,6 @@ add_library(scaratune
   # outputs/
   src/outputs/output_lock.cc
   src/outputs/pareto_report.cc
-  src/outputs/regress.cc
   src/outputs/report.cc
   src/outputs/robustness_report.cc
   src/outputs/tuning_report.cc)

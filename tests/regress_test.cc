@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-#include "scaratune/outputs/regress.h"
+#include "scaratune/evaluation/regress.h"
 
 namespace scaratune {
 namespace regress_test {

@@ -20,7 +20,7 @@
 #include "scaratune/evaluation/journal.h"
 #include "scaratune/outputs/output_lock.h"
 #include "scaratune/outputs/pareto_report.h"
-#include "scaratune/outputs/regress.h"
+#include "scaratune/evaluation/regress.h"
 #include "scaratune/outputs/report.h"
 #include "scaratune/outputs/robustness_report.h"
 #include "scaratune/outputs/tuning_report.h"
@@ -623,12 +623,12 @@ int Compare(const std::vector<std::string>& given) {
   const scaratune::Study b = scaratune::LoadSearchableStudy(positional[1]);
   scaratune::DefaultCompareLabels(positional[0], positional[1], &label_a, &label_b);
   if (label_a == label_b) return Usage("the two --label texts must differ, both are \"" + label_a + "\"");
-  std::vector<scaratune::RunRecord> runs_a, runs_b;
-  const nlohmann::json comparison = scaratune::CompareStudies(a, b, &runs_a, &runs_b, label_a, label_b);
+  const scaratune::ComparedRuns runs = scaratune::CompareRuns(a, b);
+  const nlohmann::json comparison = scaratune::CompareStudies(a, b, runs, label_a, label_b);
   std::cout << scaratune::CompareTable(comparison);
   if (!out.empty()) {
     std::string warnings;
-    scaratune::WriteComparison(a, b, runs_a, runs_b, comparison, out, &warnings);
+    scaratune::WriteComparison(a, b, runs, comparison, out, &warnings);
     std::cerr << warnings;
     std::cout << "comparison: " << out << "/compare.json\n";
   }

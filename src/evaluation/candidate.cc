@@ -54,6 +54,13 @@ CandidateTask::CandidateTask(const CandidateTask& other, MetricSet metrics) : Ca
   metrics_ = metrics;
 }
 
+namespace {
+// RebuildRunTask's factory for {"kind": "candidate"} (executor.h).
+const RunTaskKind kCandidateTaskKind("candidate", [](const nlohmann::json& d) -> std::unique_ptr<RunTask> {
+  return CandidateTask::FromDescription(d);
+});
+}  // namespace
+
 std::unique_ptr<CandidateTask> CandidateTask::FromDescription(const json& d) {
   std::vector<ParameterOptions> parameters;
   for (const json& path : d.at("parameters")) {

@@ -5,9 +5,6 @@
 #include <cstdlib>
 #include <stdexcept>
 
-#include "scaratune/evaluation/candidate.h"
-#include "scaratune/evaluation/robustness.h"
-
 namespace scaratune {
 
 using nlohmann::json;
@@ -27,13 +24,6 @@ json ClusterStats::ToJson() const {
           {"wall_time_s", wall_time_s}, {"coordinator_idle_s", coordinator_idle_s},
           {"coordinator_runs", coordinator_runs},
           {"most_batches_at_once", most_batches_at_once}};
-}
-
-std::unique_ptr<RunTask> RebuildRunTask(const json& description) {
-  const std::string kind = description.at("kind").get<std::string>();
-  if (kind == "candidate") return CandidateTask::FromDescription(description);
-  if (kind == "sample") return SampleTask::FromDescription(description);
-  throw std::invalid_argument("unknown run task kind \"" + kind + "\"");
 }
 
 }  // namespace scaratune

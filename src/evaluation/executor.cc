@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <map>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 
 #include <omp.h>
 
@@ -15,6 +18,26 @@ std::atomic<std::uint64_t> next_task_id{1};
 
 RunTask::RunTask() : id_(next_task_id++) {}
 RunTask::RunTask(const RunTask&) : id_(next_task_id++) {}
+
+namespace {
+
+// Built on first use, so that registrations from any file's static
+// initialisation find it constructed.
+std::map<std::string, RunTaskFactory>& RunTaskKinds() {
+  static std::map<std::string, RunTaskFactory> kinds;
+  return kinds;
+}
+
+}  // namespace
+
+RunTaskKind::RunTaskKind(const char* kind, RunTaskFactory factory) { RunTaskKinds()[kind] = factory; }
+
+std::unique_ptr<RunTask> RebuildRunTask(const nlohmann::json& description) {
+  const std::string kind = description.at("kind").get<std::string>();
+  const auto found = RunTaskKinds().find(kind);
+  if (found == RunTaskKinds().end()) throw std::invalid_argument("unknown run task kind \"" + kind + "\"");
+  return found->second(description);
+}
 
 void StampRequest(const RunRequest& request, RunRecord* out) {
   out->scenario = request.scenario;

@@ -12,6 +12,13 @@ namespace scaratune {
 SampleTask::SampleTask(const Study& study, const SampleSet& samples)
     : study_(study), samples_(samples), base_(ResolvedJson(study)) {}
 
+namespace {
+// RebuildRunTask's factory for {"kind": "sample"} (executor.h).
+const RunTaskKind kSampleTaskKind("sample", [](const nlohmann::json& d) -> std::unique_ptr<RunTask> {
+  return SampleTask::FromDescription(d);
+});
+}  // namespace
+
 std::unique_ptr<SampleTask> SampleTask::FromDescription(const nlohmann::json& d) {
   Study study = ParseStudy(d.at("source"), d.at("file").get<std::string>());
   if (!study.uncertainty) throw std::invalid_argument("sample task: the study has no uncertainty block");

@@ -359,33 +359,6 @@ std::string FailureLine(const std::map<std::string, long>& failures, double fail
   return line + "), each costed failure_cost = " + FormatNumber(failure_cost) + "\n";
 }
 
-namespace {
-
-struct RunPair {
-  const RunRecord* a;
-  const RunRecord* b;
-};
-
-std::vector<RunPair> MatchRuns(const Study& a, const Study& b, const std::vector<RunRecord>& ra,
-                            const std::vector<RunRecord>& rb) {
-  std::vector<RunPair> pairs;
-  for (const RunRecord& x : ra) {
-    const std::string& sname = a.scenarios[x.scenario].name;
-    const std::string& cname = a.controllers[x.controller].name;
-    const RunRecord* by_name = nullptr;
-    const RunRecord* by_index = nullptr;
-    for (const RunRecord& y : rb) {
-      if (b.scenarios[y.scenario].name != sname) continue;
-      if (b.controllers[y.controller].name == cname) by_name = &y;
-      if (y.controller == x.controller) by_index = &y;
-    }
-    if (by_name || by_index) pairs.push_back({&x, by_name ? by_name : by_index});
-  }
-  return pairs;
-}
-
-}  // namespace
-
 void DefaultCompareLabels(const std::string& file_a, const std::string& file_b, std::string* label_a,
                           std::string* label_b) {
   // The file names; where they are the same, the shortest distinct path ends.
@@ -408,40 +381,24 @@ void DefaultCompareLabels(const std::string& file_a, const std::string& file_b, 
   if (label_b->empty()) *label_b = b;
 }
 
-json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs_a, std::vector<RunRecord>* runs_b,
-                    const std::string& label_a, const std::string& label_b) {
-  // Checked before simulating: runs pair up only where a scenario name is shared.
-  const auto names = [](const Study& s) {
-    json list = json::array();
-    for (const ScenarioOptions& sc : s.scenarios) list.push_back(sc.name);
-    return list;
-  };
-  bool shared = false;
-  for (const ScenarioOptions& sa : a.scenarios) {
-    for (const ScenarioOptions& sb : b.scenarios) shared = shared || sa.name == sb.name;
-  }
-  if (!shared) {
-    throw SpecError(b.file, "/scenarios",
-                    "shares no scenario name with " + a.file + ": expected one of " + names(a).dump() + ", got " +
-                        names(b).dump());
-  }
-  *runs_a = SimulateStudy(a);
-  *runs_b = SimulateStudy(b);
-  const std::vector<RunPair> pairs = MatchRuns(a, b, *runs_a, *runs_b);
+json CompareStudies(const Study& a, const Study& b, const ComparedRuns& runs, const std::string& label_a,
+                    const std::string& label_b) {
   json out;
   out["a"] = {{"name", a.name}, {"file", a.file}, {"label", label_a.empty() ? a.file : label_a}};
   out["b"] = {{"name", b.name}, {"file", b.file}, {"label", label_b.empty() ? b.file : label_b}};
   // Each side's own tuning cost (by the code tune uses), where it has a tuning block.
-  if (a.tuning) out["a"]["tuning_cost"] = ToJson(SpecCost(a, *runs_a));
-  if (b.tuning) out["b"]["tuning_cost"] = ToJson(SpecCost(b, *runs_b));
+  if (runs.cost_a) out["a"]["tuning_cost"] = ToJson(*runs.cost_a);
+  if (runs.cost_b) out["b"]["tuning_cost"] = ToJson(*runs.cost_b);
   json list = json::array();
-  for (const RunPair& p : pairs) {
+  for (const auto& [ia, ib] : runs.pairs) {
+    const RunRecord* pa = &runs.a[ia];
+    const RunRecord* pb = &runs.b[ib];
     json j;
-    j["scenario"] = a.scenarios[p.a->scenario].name;
-    j["controller_a"] = a.controllers[p.a->controller].name;
-    j["controller_b"] = b.controllers[p.b->controller].name;
-    j["status_a"] = ToString(p.a->result.status);
-    j["status_b"] = ToString(p.b->result.status);
+    j["scenario"] = a.scenarios[pa->scenario].name;
+    j["controller_a"] = a.controllers[pa->controller].name;
+    j["controller_b"] = b.controllers[pb->controller].name;
+    j["status_a"] = ToString(pa->result.status);
+    j["status_b"] = ToString(pb->result.status);
     json metrics = json::object();
     const auto entry = [](const std::optional<double>& va, const std::optional<double>& vb) {
       json e = {{"a", NumberOrNull(va)}, {"b", NumberOrNull(vb)}};
@@ -454,19 +411,19 @@ json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs
       bool any = false;
       for (int jn = 0; jn < 2; ++jn) {
         std::optional<double> va, vb;
-        if (p.a->metrics) va = MetricValue(*p.a->metrics, name, jn);
-        if (p.b->metrics) vb = MetricValue(*p.b->metrics, name, jn);
+        if (pa->metrics) va = MetricValue(*pa->metrics, name, jn);
+        if (pb->metrics) vb = MetricValue(*pb->metrics, name, jn);
         const bool disturbance = std::string(name) == "peak_deviation" || std::string(name) == "recovery_time" ||
                                  std::string(name) == "iae_after";
-        if (disturbance && !(p.a->metrics && p.a->metrics->has_disturbance)) continue;
+        if (disturbance && !(pa->metrics && pa->metrics->has_disturbance)) continue;
         any = true;
         m["joint_" + std::to_string(jn + 1)] = entry(va, vb);
       }
       if (any) metrics[name] = m;
     }
     std::optional<double> ea, eb;
-    if (p.a->metrics) ea = p.a->metrics->control_energy;
-    if (p.b->metrics) eb = p.b->metrics->control_energy;
+    if (pa->metrics) ea = pa->metrics->control_energy;
+    if (pb->metrics) eb = pb->metrics->control_energy;
     metrics["control_energy"] = entry(ea, eb);
     j["metrics"] = metrics;
     list.push_back(j);
@@ -585,21 +542,21 @@ std::vector<Figure> ComparisonFigures(const Study& a, const Study& b, const RunR
   return figures;
 }
 
-std::vector<std::string> WriteComparison(const Study& a, const Study& b, const std::vector<RunRecord>& runs_a,
-                                         const std::vector<RunRecord>& runs_b, const json& comparison,
+std::vector<std::string> WriteComparison(const Study& a, const Study& b, const ComparedRuns& runs, const json& comparison,
                                          const std::string& dir, std::string* warnings) {
   EnsureDirectory(dir);
   std::vector<std::string> written;
-  const std::vector<RunPair> pairs = MatchRuns(a, b, runs_a, runs_b);
-  for (const RunPair& p : pairs) {
-    const std::string stem = a.scenarios[p.a->scenario].name + "__" + a.controllers[p.a->controller].name;
+  for (const auto& [ia, ib] : runs.pairs) {
+    const RunRecord& ra = runs.a[ia];
+    const RunRecord& rb = runs.b[ib];
+    const std::string stem = a.scenarios[ra.scenario].name + "__" + a.controllers[ra.controller].name;
     const std::string csv_a = dir + "/a__" + stem + ".csv";
     const std::string csv_b = dir + "/b__" + stem + ".csv";
-    WriteFileAtomic(csv_a, RunCsv(a, *p.a));
-    WriteFileAtomic(csv_b, RunCsv(b, *p.b));
+    WriteFileAtomic(csv_a, RunCsv(a, ra));
+    WriteFileAtomic(csv_b, RunCsv(b, rb));
     written.push_back(csv_a);
     written.push_back(csv_b);
-    for (const Figure& f : ComparisonFigures(a, b, *p.a, *p.b, csv_a, csv_b, comparison)) {
+    for (const Figure& f : ComparisonFigures(a, b, ra, rb, csv_a, csv_b, comparison)) {
       if (RenderPng(f.commands, dir + "/" + f.file, warnings)) written.push_back(dir + "/" + f.file);
     }
   }

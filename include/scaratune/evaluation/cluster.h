@@ -110,8 +110,4 @@ class Cluster {
   int size_ = 1;
 };
 
-// Rebuilds a task from RunTask::Describe() (the kinds this library knows).
-// Throws std::invalid_argument for a description it does not know.
-std::unique_ptr<RunTask> RebuildRunTask(const nlohmann::json& description);
-
 }  // namespace scaratune

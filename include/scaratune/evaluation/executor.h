@@ -39,8 +39,8 @@ class RunTask {
   virtual ~RunTask() = default;
   // Fills `out` (scenario and controller set, result, metrics or rejection).
   virtual void Run(const std::vector<double>& values, const RunRequest& request, RunRecord* out) const = 0;
-  // Everything another process needs to rebuild this task
-  // (RebuildRunTask, cluster.h); null if it cannot be rebuilt elsewhere.
+  // Everything another process needs to rebuild this task ({"kind": ...,
+  // ...}, RebuildRunTask below); null if it cannot be rebuilt elsewhere.
   virtual nlohmann::json Describe() const { return nullptr; }
   // Unique within the process, so an executor can tell tasks apart.
   std::uint64_t id() const { return id_; }
@@ -48,6 +48,19 @@ class RunTask {
  private:
   std::uint64_t id_;
 };
+
+// Task kinds another process can rebuild from Describe(): the module that
+// defines a kind registers its factory once, at static initialisation (a
+// RunTaskKind object beside the task), so the executors rebuild tasks without
+// knowing their types. Every rank runs the same program, so a kind the
+// coordinator can describe is registered on every worker.
+using RunTaskFactory = std::unique_ptr<RunTask> (*)(const nlohmann::json& description);
+struct RunTaskKind {
+  RunTaskKind(const char* kind, RunTaskFactory factory);
+};
+// The task `description` (RunTask::Describe()) describes. Throws
+// std::invalid_argument for a kind nobody registered.
+std::unique_ptr<RunTask> RebuildRunTask(const nlohmann::json& description);
 
 class RunExecutor {
  public:

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scaratune/evaluation/compare.h"
 #include "scaratune/evaluation/cost.h"
 #include "scaratune/outputs/report.h"
 #include "scaratune/search/tuner.h"
@@ -55,16 +56,13 @@ std::optional<double> ConstraintValue(const TuningOptions& tuning, std::size_t i
 // best_gains.csv: pointer,value,lower,upper,scale,at_bound ("lower", "upper" or "").
 std::string BestGainsCsv(const ParameterSpace& space, const std::vector<double>& values);
 
-// Simulates two studies on their common runs (matched by scenario and
-// controller name, else by scenario name and controller position) and
-// returns {"a", "b", "runs": [{"scenario", "controller_a", "controller_b",
+// The comparison of two studies' matched runs (evaluation/compare.h) as
+// {"a", "b", "runs": [{"scenario", "controller_a", "controller_b",
 // "status_a", "status_b", "metrics": {metric: {"joint_1": {"a","b","diff"}, ...}}}]}.
-// Throws SpecError if the studies share no scenario.
 // "a"/"b" carry "label" (default the file) and, for a study with a tuning
 // block, its "tuning_cost"; each metric entry has "relative" = (b − a)/|a|.
-nlohmann::json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs_a,
-                              std::vector<RunRecord>* runs_b, const std::string& label_a = "",
-                              const std::string& label_b = "");
+nlohmann::json CompareStudies(const Study& a, const Study& b, const ComparedRuns& runs,
+                              const std::string& label_a = "", const std::string& label_b = "");
 // Fills empty labels with the file names, or the shortest distinct path ends
 // where the names are the same.
 void DefaultCompareLabels(const std::string& file_a, const std::string& file_b, std::string* label_a,
@@ -75,8 +73,8 @@ std::vector<Figure> ComparisonFigures(const Study& a, const Study& b, const RunR
                                       const std::string& csv_a, const std::string& csv_b,
                                       const nlohmann::json& comparison);
 std::string CompareTable(const nlohmann::json& comparison);
-std::vector<std::string> WriteComparison(const Study& a, const Study& b, const std::vector<RunRecord>& runs_a,
-                                         const std::vector<RunRecord>& runs_b, const nlohmann::json& comparison,
-                                         const std::string& dir, std::string* warnings);
+std::vector<std::string> WriteComparison(const Study& a, const Study& b, const ComparedRuns& runs,
+                                         const nlohmann::json& comparison, const std::string& dir,
+                                         std::string* warnings);
 
 }  // namespace scaratune

@@ -1,4 +1,4 @@
-#include "scaratune/outputs/regress.h"
+#include "scaratune/evaluation/regress.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,6 @@
 #include <sstream>
 
 #include "core/json_reader.h"
-#include "scaratune/search/study_check.h"
 
 namespace scaratune {
 
@@ -87,7 +86,7 @@ std::vector<RegressionRow> RunRegression(const RegressionFile& file) {
     if (!std::filesystem::is_regular_file(rc.spec_path, ec)) {
       r.Expected(cp + "/spec", rc.spec, "a study file (relative to this file's folder; resolved to " + rc.spec_path + ")");
     }
-    studies.push_back(LoadSearchableStudy(rc.spec_path));
+    studies.push_back(LoadStudy(rc.spec_path));
     const Study& study = studies.back();
     for (std::size_t k = 0; k < rc.expect.size(); ++k) {
       const RegressionExpectation& x = rc.expect[k];
