@@ -38,35 +38,252 @@ constexpr int kExitNoFeasible = 3;
 // regress --drift: the reference runs use the study's rtol and atol divided by this.
 constexpr double kDriftTightening = 100.0;
 
+// `scaratune --help`: every command in one line each, the exit statuses, an example.
 const char* kUsage =
-    "usage:\n"
-    "  scaratune simulate SPEC.json --out DIR   simulate every scenario x controller\n"
-    "  scaratune validate SPEC.json             check a study file, simulate nothing; summarise it\n"
-    "  scaratune resolve SPEC.json              print the study with every default filled in\n"
-    "                                           (tuning pointers address this document)\n"
-    "  scaratune tune SPEC.json --out DIR [--resume] [--max-evaluations N]\n"
-    "                                           run the study's tuning block; every evaluation\n"
-    "                                           goes to DIR/journal.jsonl, --resume continues it;\n"
-    "                                           exit 3 if no evaluation is feasible\n"
-    "  scaratune compare SPEC_A.json SPEC_B.json [--out DIR] [--label A=TEXT] [--label B=TEXT]\n"
-    "                                           simulate both, metrics side by side\n"
-    "  scaratune pareto SPEC.json --out DIR [--resume] [--max-evaluations N]\n"
-    "                                           trade-off front of the study's \"pareto\" block\n"
-    "                                           (--max-evaluations caps every phase of every sub-run)\n"
-    "  scaratune robustness SPEC.json --out DIR [--threads N] [--max-samples N]\n"
-    "                                           every run over the study's \"uncertainty\" samples\n"
-    "  scaratune compare ROBUSTNESS_A.json ROBUSTNESS_B.json [--out DIR]\n"
-    "                                           two robustness results side by side\n"
-    "  (simulate, tune, pareto and robustness take --threads N: 0 = all cores, the default)\n"
-    "  scaratune regress FILE.json              re-simulate and check stored metric values (exit 1 on a miss)\n"
-    "  scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A] [--drift F]\n"
-    "                                           write such a file from a spec; --drift F: each\n"
-    "                                           entry's atol is F x its change at 100x tighter\n"
-    "                                           integrator tolerances\n"
-    "  scaratune --version | --help\n";
+    "scaratune: tune the controllers of a 2-DOF SCARA robot by optimisation\n"
+    "\n"
+    "usage: scaratune COMMAND ARGS... [OPTIONS]\n"
+    "       scaratune COMMAND --help       usage, options with defaults, exit statuses, an example\n"
+    "       scaratune --version | --help\n"
+    "\n"
+    "commands:\n"
+    "  simulate SPEC.json --out DIR        simulate every scenario x controller: metrics, CSV, figures\n"
+    "  validate SPEC.json                  check a study file and summarise it; simulates nothing\n"
+    "  resolve SPEC.json                   print the study with every default filled in (JSON);\n"
+    "                                      tuning pointers address this document\n"
+    "  tune SPEC.json --out DIR            run the study's \"tuning\" block (journal, --resume)\n"
+    "  pareto SPEC.json --out DIR          the trade-off front of the study's \"pareto\" block\n"
+    "  robustness SPEC.json --out DIR      every run over the study's \"uncertainty\" samples\n"
+    "  compare A.json B.json [--out DIR]   two studies, or two robustness.json results, side by side\n"
+    "  regress FILE.json                   re-simulate and check stored metric values\n"
+    "  regress --record SPEC.json --out FILE.json\n"
+    "                                      write such a file from a study\n"
+    "\n"
+    "exit statuses:\n"
+    "  0         success\n"
+    "  1         runtime failure: an output file could not be written; regress: a stored value missed\n"
+    "  2         bad input: one line names the file, the JSON pointer of the field, the value found\n"
+    "            and what was expected; nothing is written\n"
+    "  3         tune or pareto found no feasible point (every file is still written)\n"
+    "  130, 143  tune or pareto interrupted by SIGINT or SIGTERM: partial results are written,\n"
+    "            --resume continues\n"
+    "\n"
+    "example:\n"
+    "  scaratune tune studies/tuning/hybrid_step_torque_limit.json --out results/first\n";
+
+// `scaratune COMMAND --help`, one text per command (docs/reference/cli.md is made from these).
+struct CommandHelp {
+  const char* command;
+  const char* text;
+};
+const CommandHelp kCommandHelp[] = {
+    {"simulate",
+     "usage: scaratune simulate SPEC.json --out DIR [--threads N]\n"
+     "\n"
+     "Simulates every scenario x controller of the study and prints one metrics table per scenario\n"
+     "(units in the headers). A run that is more than 50 % of the time at its torque limit, or whose\n"
+     "torque changes sign more than 100 times per second, gets a warning on stderr. A run that fails\n"
+     "(blow-up, step budget spent) is not an error: its status says why and its metrics are null.\n"
+     "\n"
+     "writes into DIR:\n"
+     "  summary.json                         every run: status, metrics, solver counters, provenance\n"
+     "  <scenario>__<controller>.csv         t,q1,q2,dq1,dq2,q1d,q2d,tau1,tau2 on the output_step grid\n"
+     "  <scenario>_q1.png, _q2.png, _tau1.png, _tau2.png (and _e1.png, _e2.png for tracking)\n"
+     "\n"
+     "options:\n"
+     "  --out DIR      output folder, created with its parents (required)\n"
+     "  --threads N    threads, 0 = all cores, at most 256 (default 0); results do not depend on it\n"
+     "\n"
+     "exit statuses:\n"
+     "  0  success, also when a run failed (see its status)\n"
+     "  1  an output file could not be written\n"
+     "  2  bad input (the study file, an option); nothing is written\n"
+     "\n"
+     "example:\n"
+     "  scaratune simulate studies/paper/methods_step.json --out results/methods_step\n"},
+    {"validate",
+     "usage: scaratune validate SPEC.json\n"
+     "\n"
+     "Reads the study with every rule of the reader and prints a summary of it (scenarios,\n"
+     "controllers, and the tuning, pareto and uncertainty blocks it has). Simulates nothing.\n"
+     "\n"
+     "options: none\n"
+     "\n"
+     "exit statuses:\n"
+     "  0  the study is valid\n"
+     "  2  it is not: one line names the file, the JSON pointer of the field, the value found and\n"
+     "     what was expected\n"
+     "\n"
+     "example:\n"
+     "  scaratune validate studies/tuning/hybrid_step_torque_limit.json\n"},
+    {"resolve",
+     "usage: scaratune resolve SPEC.json\n"
+     "\n"
+     "Prints the study as JSON with every default filled in (the plant, simulation, metrics,\n"
+     "scenarios and controllers; the tuning, pareto and uncertainty blocks as given). Tuning and\n"
+     "uncertainty pointers address this document: \"/controllers/0/backstepping/k1/0\" exists for a\n"
+     "hybrid even where the file says only {\"type\": \"hybrid\"}.\n"
+     "\n"
+     "options: none\n"
+     "\n"
+     "exit statuses:\n"
+     "  0  success\n"
+     "  2  the study is not valid\n"
+     "\n"
+     "example:\n"
+     "  scaratune resolve studies/paper/methods_step.json\n"},
+    {"tune",
+     "usage: scaratune tune SPEC.json --out DIR [--resume] [--max-evaluations N] [--threads N]\n"
+     "\n"
+     "Runs the study's \"tuning\" block: the optimizer it names evaluates candidate parameter values,\n"
+     "the first being the study's own (the baseline). Prints the strategy, every objective term and\n"
+     "constraint at the baseline and the best point, the parameters with their bounds, and the best\n"
+     "point's metrics; progress goes to stderr. Every evaluation is appended to DIR/journal.jsonl.\n"
+     "Under mpirun the evaluations are spread over the ranks (same results).\n"
+     "\n"
+     "writes into DIR:\n"
+     "  result.json     status, termination, baseline and best point, history, failed evaluations\n"
+     "  best_spec.json  the study with the best values written in (runs with simulate)\n"
+     "  best_gains.csv  pointer,value,lower,upper,scale,at_bound\n"
+     "  history.csv, history.png, journal.jsonl\n"
+     "\n"
+     "options:\n"
+     "  --out DIR              output folder, created with its parents (required)\n"
+     "  --resume               continue from DIR/journal.jsonl: evaluations found there are replayed,\n"
+     "                         the results equal an uninterrupted run's (default: off; a new journal\n"
+     "                         replaces an old one)\n"
+     "  --max-evaluations N    cap every optimizer phase at N >= 1 evaluations (default: the study's\n"
+     "                         budgets); a quick look, not a result\n"
+     "  --threads N            threads, 0 = all cores, at most 256 (default: the study's\n"
+     "                         tuning.threads); results do not depend on it\n"
+     "\n"
+     "exit statuses:\n"
+     "  0         success: a feasible best point\n"
+     "  1         an output file or the journal could not be written\n"
+     "  2         bad input (the study, an option, a journal of another study, DIR in use)\n"
+     "  3         no evaluation was feasible: every file is written, \"feasible_found\": false\n"
+     "  130, 143  interrupted by SIGINT or SIGTERM: partial results written, resume with --resume\n"
+     "\n"
+     "example:\n"
+     "  scaratune tune studies/tuning/hybrid_step_torque_limit.json --out results/hybrid_step_torque_limit\n"},
+    {"pareto",
+     "usage: scaratune pareto SPEC.json --out DIR [--resume] [--max-evaluations N] [--threads N]\n"
+     "\n"
+     "Computes the trade-off front of the study's \"pareto\" block (2 or 3 objectives) with the\n"
+     "parameters, constraints and optimizer of its \"tuning\" block, and places the study's own\n"
+     "point relative to the front. Every evaluation is appended to DIR/journal.jsonl.\n"
+     "\n"
+     "writes into DIR:\n"
+     "  pareto.json      front, knee, hypervolume and reference point, baseline, sub-runs\n"
+     "  front.csv, front.png, front/<i>.json (a runnable study per front point), journal.jsonl\n"
+     "\n"
+     "options:\n"
+     "  --out DIR              output folder, created with its parents (required)\n"
+     "  --resume               continue from DIR/journal.jsonl (default: off)\n"
+     "  --max-evaluations N    cap every phase of every sub-run at N >= 1 evaluations (default: the\n"
+     "                         study's budgets); a quick look, not a result\n"
+     "  --threads N            threads, 0 = all cores, at most 256 (default: the study's\n"
+     "                         tuning.threads)\n"
+     "\n"
+     "exit statuses:\n"
+     "  0         success: a non-empty front\n"
+     "  1         an output file or the journal could not be written\n"
+     "  2         bad input (the study, an option, a journal of another study, DIR in use)\n"
+     "  3         the front is empty: no evaluation was feasible\n"
+     "  130, 143  interrupted by SIGINT or SIGTERM: partial results written, resume with --resume\n"
+     "\n"
+     "example:\n"
+     "  scaratune pareto studies/pareto/settling_vs_peak_torque.json --out results/settling_vs_peak_torque\n"},
+    {"robustness",
+     "usage: scaratune robustness SPEC.json --out DIR [--threads N] [--max-samples N]\n"
+     "\n"
+     "Simulates every controller on every scenario for every sample of the study's \"uncertainty\"\n"
+     "block and prints, per run, the failure rate and the p50 and p95 of its metrics.\n"
+     "\n"
+     "writes into DIR:\n"
+     "  robustness.json  per run: failures, statistics of every metric, sensitivities, yield\n"
+     "  samples.csv      one row per sample and run: the sampled values and every metric\n"
+     "  dist_<metric>.png, tornado_<scenario>__<controller>.png\n"
+     "\n"
+     "options:\n"
+     "  --out DIR          output folder, created with its parents (required)\n"
+     "  --threads N        threads, 0 = all cores, at most 256 (default 0)\n"
+     "  --max-samples N    at most N samples, 1 <= N <= 1000000, same sampling and seed (default:\n"
+     "                     the block's samples); a quick look\n"
+     "\n"
+     "exit statuses:\n"
+     "  0  success, also when samples failed (see failure_rate)\n"
+     "  1  an output file could not be written\n"
+     "  2  bad input (the study has no uncertainty block, an option, DIR in use)\n"
+     "\n"
+     "example:\n"
+     "  scaratune robustness studies/uncertainty/paper_sampled_encoder.json --out results/encoder --max-samples 20\n"},
+    {"compare",
+     "usage: scaratune compare A.json B.json [--out DIR] [--label A=TEXT] [--label B=TEXT]\n"
+     "       scaratune compare A/robustness.json B/robustness.json [--out DIR]\n"
+     "\n"
+     "Two study files: simulates both, pairs their runs (same scenario name, then the same\n"
+     "controller name or position) and prints every metric with its unit for A, B, B - A and\n"
+     "(B - A)/|A|, and each side's tuning cost where it has a tuning block.\n"
+     "Two robustness.json results: p50, p95 and the failure rate of each run side by side.\n"
+     "\n"
+     "writes into DIR (with --out):\n"
+     "  compare.json; for studies also a__<scenario>__<controller>.csv, b__...csv and overlay\n"
+     "  figures <scenario>__<controller>_q1.png, _q2.png, _tau1.png, _tau2.png (_e1, _e2 for tracking)\n"
+     "\n"
+     "options:\n"
+     "  --out DIR         output folder (default: print only)\n"
+     "  --label A=TEXT    name of side A (default: the file name, or the shortest distinct end of\n"
+     "                    the paths when both files have the same name); likewise --label B=TEXT\n"
+     "\n"
+     "exit statuses:\n"
+     "  0  success\n"
+     "  1  an output file could not be written\n"
+     "  2  bad input (a study file, one study and one robustness.json, equal labels)\n"
+     "\n"
+     "example:\n"
+     "  scaratune compare studies/tuning/hybrid_step_torque_limit.json results/first/best_spec.json --label A=paper --label B=tuned\n"},
+    {"regress",
+     "usage: scaratune regress FILE.json\n"
+     "       scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A] [--drift F]\n"
+     "\n"
+     "Re-simulates the studies a regression file names and checks every stored metric value: a\n"
+     "value passes if |got - value| <= atol + rtol*|value| (the entry's own atol where it has one);\n"
+     "a null must stay null. Prints expected, got and difference per value.\n"
+     "With --record: writes every metric of every run of SPEC.json into FILE.json, with the\n"
+     "tolerances given and the command line.\n"
+     "\n"
+     "options (with --record):\n"
+     "  --out FILE.json    the regression file to write (required)\n"
+     "  --rtol R           relative tolerance of every entry, R >= 0 (default 1e-6)\n"
+     "  --atol A           absolute tolerance of every entry, A >= 0 (default 1e-9)\n"
+     "  --drift F          also run at 100x tighter integrator tolerances; each entry gets \"drift\"\n"
+     "                     (its change) and atol = max(A, F x drift) (default 0: off)\n"
+     "\n"
+     "exit statuses:\n"
+     "  0  every value passed (or the file was recorded)\n"
+     "  1  a value missed, or the file could not be written\n"
+     "  2  bad input (the regression file, a study it names, an option)\n"
+     "\n"
+     "example:\n"
+     "  scaratune regress data/regression/paper_methods_step.json\n"},
+};
+
+// The help text of `command`, or null if there is no such command.
+const char* HelpOf(const std::string& command) {
+  for (const CommandHelp& h : kCommandHelp) {
+    if (command == h.command) return h.text;
+  }
+  return nullptr;
+}
+
+bool AsksForHelp(const std::vector<std::string>& args) {
+  return std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "--help" || a == "-h"; });
+}
 
 int Usage(const std::string& message) {
-  std::cerr << "scaratune: " << message << "\n" << kUsage;
+  std::cerr << "scaratune: " << message << "\n"
+            << "(scaratune --help lists the commands; scaratune COMMAND --help gives one's options)\n";
   return kExitUsage;
 }
 
@@ -656,8 +873,22 @@ int main(int argc, char** argv) {
   if (IsWorker() && command != "tune" && command != "pareto" && command != "robustness") return kExitOk;
   try {
     if (command == "--help" || command == "-h" || command == "help") {
+      // `scaratune help COMMAND` is `scaratune COMMAND --help`.
+      if (command == "help" && !args.empty()) {
+        if (const char* text = HelpOf(args[0])) {
+          std::cout << text;
+          return kExitOk;
+        }
+        return Usage("unknown command \"" + args[0] + "\"");
+      }
       std::cout << kUsage;
       return kExitOk;
+    }
+    if (AsksForHelp(args)) {
+      if (const char* text = HelpOf(command)) {
+        std::cout << text;
+        return kExitOk;
+      }
     }
     if (command == "--version") {
       std::cout << "scaratune " << scaratune::VersionString() << "\n";
