@@ -312,8 +312,24 @@ if(SCARATUNE_BUILD_TESTS)
   add_test(NAME layout.check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layout)
   add_test(NAME layout.check_rejects_planted_faults
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_layout_test.py)
-  # The README's result tables are the values of those files (scripts/readme_tables).
-  add_test(NAME readme_tables COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_tables --check)
+  # --- docs: the manual's checks (docs/development/docs.md) -----------------------------
+  # The generated blocks of docs/ are up to date with their sources (data/regression, bench/results,
+  # schema/, python/scaratune_module.cc), and the CLI reference with `scaratune --help`.
+  add_test(NAME docs.generated COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/docs --check
+           paper-results tuned-results optimizer-quality optimizer-decision gradient-payoff simulate-bench
+           python-batch mpi-scaling robustness-studies pareto-studies study-format output-files python-api)
+  add_test(NAME docs.cli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/docs --check cli
+           --cli $<TARGET_FILE:scaratune_cli>)
+  # README and docs/ hold together: links, reachability, no commit hashes, no paths outside the repository.
+  add_test(NAME docs.pages COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/docs/check_docs.py)
+  if(NOT SCARATUNE_SANITIZE)
+    # schema/study.schema.json and the reader agree; the output files match their schemas.
+    add_test(NAME docs.study_schema COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/docs/check_study_schema.py
+             $<TARGET_FILE:scaratune_cli>)
+    add_test(NAME docs.output_schemas COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/docs/check_output_schemas.py
+             $<TARGET_FILE:scaratune_cli>)
+  endif()
+  # --- end of docs ---------------------------------------------------------------------
 endif()
 
 # python/: the module `scaratune` (pybind11), if found; not in sanitized builds.
