@@ -8,8 +8,8 @@
    and so is its `scaratune resolve` output (the study with every default written out).
 2. Every file of tests/docs/bad_studies/ is rejected by the schema and by `scaratune validate`
    (exit 2).
-3. Every key the readers accept (the key lists of JsonReader::CheckObject calls in the sources under
-   src/, and the pagmo option table with its ranges) is a property of the schema, with the same
+3. Every key the readers accept (the key lists of JsonReader::CheckObject calls in the sources of
+   src/study/, and the pagmo option table with its ranges) is a property of the schema, with the same
    range for the pagmo options. The resolve outputs of 1. (defaults written out) and the files of
    tests/docs/good_studies/ (every optional field) reach the schema's closed objects, so a field
    the reader writes or takes and the schema lacks fails there too.
@@ -101,8 +101,7 @@ def property_names(node, out):
 
 
 def reader_keys():
-    """Keys of every CheckObject(j, p, {...}) list and `keys{...}` set of the study readers: the sources
-    under src/ whose name or folder starts with "spec" (spec.cc, spec_term.cc, ..., or src/spec/)."""
+    """Keys of every CheckObject(j, p, {...}) list and `keys{...}` set of the study readers."""
     keys = {}
     for f in study_reader_sources():
         with open(f) as fh:
@@ -116,10 +115,12 @@ def reader_keys():
 
 
 def study_reader_sources():
+    """The study readers: every source of src/study/ (the module of the study's types and readers,
+    docs/development/layout.md), and any src/**/spec*.cc elsewhere."""
     out = []
     for f in sorted(glob.glob(os.path.join(ROOT, "src", "**", "*.cc"), recursive=True)):
         parts = os.path.relpath(f, os.path.join(ROOT, "src")).split(os.sep)
-        if any(p.startswith("spec") for p in parts):
+        if parts[0] == "study" or parts[-1].startswith("spec"):
             out.append(f)
     return out
 
