@@ -317,7 +317,8 @@ if(SCARATUNE_BUILD_TESTS)
   # schema/, python/scaratune_module.cc), and the CLI reference with `scaratune --help`.
   add_test(NAME docs.generated COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/docs --check
            paper-results tuned-results optimizer-quality optimizer-decision gradient-payoff simulate-bench
-           python-batch mpi-scaling robustness-studies pareto-studies study-format output-files python-api)
+           python-batch mpi-scaling robustness-studies pareto-studies throughput scipy-example studies
+           study-format output-files python-api)
   add_test(NAME docs.cli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/docs --check cli
            --cli $<TARGET_FILE:scaratune_cli>)
   # README and docs/ hold together: links, reachability, no commit hashes, no paths outside the repository.
