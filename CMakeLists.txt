@@ -11,10 +11,10 @@ endif()
 option(SCARATUNE_BUILD_TESTS "Build the GoogleTest suite" ON)
 # Unity build of the library and of the test program: sources compiled in a few
 # batches share the parsing of Eigen, Ceres and nlohmann-json and their template
-# instantiations, about half the compile time of one file each (README "Testing").
+# instantiations, about half the compile time of one file each (docs/development/testing.md).
 # OFF for an incremental edit-compile cycle, which then recompiles one file, not its batch.
 option(SCARATUNE_UNITY_BUILD "Compile the library's and the tests' sources in batches" ON)
-# Hardening builds (scripts/test makes one in build-asan/; README "Testing").
+# Hardening builds (scripts/test makes one in build-asan/; docs/development/testing.md).
 option(SCARATUNE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SCARATUNE_BUILD_FUZZERS "Build the libFuzzer targets (clang only; implies SCARATUNE_SANITIZE)" OFF)
 if(SCARATUNE_BUILD_FUZZERS AND NOT SCARATUNE_SANITIZE)
@@ -188,7 +188,7 @@ set_target_properties(scaratune_cli PROPERTIES OUTPUT_NAME scaratune)
 target_link_libraries(scaratune_cli PRIVATE scaratune::scaratune)
 target_compile_options(scaratune_cli PRIVATE -Wall -Wextra)
 
-# Install and export (README "Use as a library"): library, headers, CLI and
+# Install and export (docs/how-to/cpp.md): library, headers, CLI and
 # the CMake package, so that find_package(scaratune 0.2) works from the prefix.
 include(CMakePackageConfigHelpers)
 set(SCARATUNE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/scaratune)
@@ -217,7 +217,7 @@ if(SCARATUNE_BUILD_BENCH)
   add_executable(scaratune_gradient_bench bench/gradient_bench.cc)
   target_link_libraries(scaratune_gradient_bench PRIVATE scaratune::scaratune benchmark::benchmark)
   target_compile_definitions(scaratune_gradient_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  # The C++ baseline of bench/python_batch_bench.py (README "Use as a library").
+  # The C++ baseline of bench/python_batch_bench.py (docs/how-to/cpp.md).
   add_executable(scaratune_batch_bench bench/evaluator_batch_bench.cc)
   target_link_libraries(scaratune_batch_bench PRIVATE scaratune::scaratune benchmark::benchmark)
   target_compile_definitions(scaratune_batch_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -234,7 +234,7 @@ if(SCARATUNE_BUILD_BENCH)
 endif()
 
 if(SCARATUNE_BUILD_FUZZERS)
-  # tests/fuzz/spec_fuzzer.cc; run it as scripts/test does (README "Testing").
+  # tests/fuzz/spec_fuzzer.cc; run it as scripts/test does (docs/development/testing.md).
   add_executable(spec_fuzzer tests/fuzz/spec_fuzzer.cc)
   target_compile_options(scaratune PRIVATE ${SCARATUNE_FUZZ_COVERAGE})
   target_compile_options(spec_fuzzer PRIVATE ${SCARATUNE_FUZZ_COVERAGE})
@@ -252,7 +252,7 @@ if(SCARATUNE_BUILD_TESTS)
     # The tests' own code is compiled for compile time (they test the library,
     # built with the build type's flags): spec_test.cc takes 0.64x its -O3 time
     # at -O1, and under the sanitizers 0.28x at -O0 without the fuzzer's coverage
-    # of its -O1 time with it (README "Testing").
+    # of its -O1 time with it (docs/development/testing.md).
     if(SCARATUNE_SANITIZE)
       target_compile_options(${name} PRIVATE -O0)
     else()

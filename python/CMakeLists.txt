@@ -1,4 +1,4 @@
-# The Python module `scaratune` (README "Use as a library"), built only when
+# The Python module `scaratune` (docs/how-to/python.md), built only when
 # pybind11 is found. Debian's interpreter (/usr/bin/python3, with python3-numpy
 # and python3-pytest) unless Python3_EXECUTABLE is given: a python3 earlier on
 # PATH may be another version without NumPy.
