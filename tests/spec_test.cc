@@ -1,5 +1,5 @@
 // Study files (spec.h): defaults, strict validation with located errors, round trips.
-// Expected defaults are the paper's values as recorded in ../shared/paper/READING.md.
+// Expected defaults are the paper's values (docs/explanation/model-and-laws.md).
 #include "scaratune/study/spec.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 //   tau = M(q) ddq + C(q, dq) dq        (q in rad, tau in N·m, M in kg·m²)
 // plus the plant-only options for realistic studies (inertia scale, friction).
 //
-// Two readings of the printed coefficients (../shared/paper/READING.md):
+// Two readings of the printed coefficients (docs/explanation/model-and-laws.md):
 //  - kPaper: M and C exactly as printed; dM/dt − 2C is not skew-symmetric.
 //  - kConsistent: the same M, C from its Christoffel symbols, with
 //    h = 0.003006 sin q2 + 0.002535 cos q2.
