@@ -298,3 +298,54 @@ option(SCARATUNE_BUILD_PYTHON "Build the Python module (needs pybind11-dev and p
 if(SCARATUNE_BUILD_PYTHON AND NOT SCARATUNE_SANITIZE)
   add_subdirectory(python)
 endif()
+
+# ==== Robot dynamics (issue 28): serial chains from URDF, RNEA/CRBA on any scalar ====
+# A room of its own until it joins the library: scaratune_robot (include/scaratune/model/
+# chain.h, spatial.h, rigid_body_dynamics.h, urdf.h; src/model/), its tests (one program, with
+# Orocos KDL as the oracle: tests only) and bench/dynamics_bench.cc.
+find_package(urdfdom REQUIRED)
+add_library(scaratune_robot src/model/chain.cc src/model/urdf_chain.cc)
+add_library(scaratune::robot ALIAS scaratune_robot)
+target_include_directories(scaratune_robot PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_compile_features(scaratune_robot PUBLIC cxx_std_17)
+target_link_libraries(scaratune_robot PUBLIC Eigen3::Eigen PRIVATE urdfdom::urdfdom_model)
+target_compile_options(scaratune_robot PRIVATE -Wall -Wextra)
+set_target_properties(scaratune_robot PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(NOT SCARATUNE_SANITIZE)  # as for scaratune above
+  target_compile_definitions(scaratune_robot PUBLIC
+    "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
+endif()
+if(SCARATUNE_BUILD_TESTS OR SCARATUNE_BUILD_BENCH)
+  find_package(orocos_kdl 1.5 REQUIRED)  # no imported target: orocos_kdl_LIBRARIES is "orocos-kdl"
+endif()
+if(SCARATUNE_BUILD_TESTS)
+  set(SCARATUNE_ROBOT_TEST_SOURCES
+    ${CMAKE_CURRENT_SOURCE_DIR}/tests/chain_test.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/tests/urdf_chain_test.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/tests/rigid_body_dynamics_test.cc)
+  # The glob above put them into scaratune_tests; they are a program of their own (KDL,
+  # urdfdom, none of the library), and the allocation test replaces operator new.
+  get_target_property(_scaratune_test_sources scaratune_tests SOURCES)
+  list(REMOVE_ITEM _scaratune_test_sources ${SCARATUNE_ROBOT_TEST_SOURCES}
+       ${CMAKE_CURRENT_SOURCE_DIR}/tests/rigid_body_dynamics_allocation_test.cc)
+  set_property(TARGET scaratune_tests PROPERTY SOURCES ${_scaratune_test_sources})
+  function(scaratune_robot_test_program name)
+    add_executable(${name} ${ARGN})
+    target_include_directories(${name} PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+    target_link_libraries(${name} PRIVATE scaratune_robot urdfdom::urdfdom_model ${orocos_kdl_LIBRARIES}
+                          Ceres::ceres GTest::gtest_main)
+    target_compile_options(${name} PRIVATE -Wall -Wextra)
+    target_compile_definitions(${name} PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endfunction()
+  scaratune_robot_test_program(scaratune_robot_tests ${SCARATUNE_ROBOT_TEST_SOURCES})
+  scaratune_robot_test_program(scaratune_robot_allocation_test tests/rigid_body_dynamics_allocation_test.cc)
+endif()
+if(SCARATUNE_BUILD_BENCH)
+  # M and C q̇ + g on the six-axis arm against KDL's ChainDynParam.
+  add_executable(scaratune_dynamics_bench bench/dynamics_bench.cc)
+  target_include_directories(scaratune_dynamics_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(scaratune_dynamics_bench PRIVATE scaratune_robot ${orocos_kdl_LIBRARIES} benchmark::benchmark)
+  target_compile_definitions(scaratune_dynamics_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+endif()
+# ==== end robot dynamics (issue 28) ====
