@@ -165,11 +165,11 @@ TEST(UrdfChain, BranchesAndTips) {
                                                              "<axis xyz=\"1 0 0\"/><limit effort=\"1\" velocity=\"1\"/>") +
                                                  Link("d")),
                                            "b");
-  ExpectContains(moving_branch.what(), "joint 'j3': a revolute joint off the chain from the root to the tip 'b'");
+  ExpectContains(moving_branch.what(), "joint 'j3': a revolute joint off the chain from the root to the tip 'b', on link 'a'");
   EXPECT_GT(moving_branch.line(), 0);
 
   const RobotError middle_tip = ErrorOf(Robot(arm), "a");
-  ExpectContains(middle_tip.what(), "joint 'j2': a continuous joint off the chain");
+  ExpectContains(middle_tip.what(), "joint 'j2': a continuous joint beyond the tip 'a'");
 }
 
 TEST(UrdfChain, BadInputIsNamedWithFileElementAndLine) {
@@ -177,6 +177,7 @@ TEST(UrdfChain, BadInputIsNamedWithFileElementAndLine) {
   RobotError e = ErrorOf("<robot name=\"x\">\n  <link name=\"base\"/>\n  <link name=\"a\">\n  </joint>\n</robot>\n");
   EXPECT_EQ(e.element(), "XML");
   EXPECT_EQ(e.line(), 4);
+  ExpectContains(e.what(), "bad.urdf:4: XML: Error reading end tag.");
 
   e = ErrorOf(Robot(Joint("j", "continuous", "base", "missing") + Link("a")));
   ExpectContains(e.what(), "urdfdom rejects the URDF");
@@ -194,7 +195,7 @@ TEST(UrdfChain, BadInputIsNamedWithFileElementAndLine) {
   for (const char* mass : {"0", "-1"}) {
     e = ErrorOf(Robot(Joint("j", "continuous", "base", "a") + Link("a", std::stod(mass))));
     ExpectContains(e.what(), "link 'a': mass");
-    ExpectContains(e.what(), "a mass must be positive");
+    ExpectContains(e.what(), std::string("mass ") + mass + " kg (or none given): a mass must be positive");
   }
 
   e = ErrorOf(Robot(Joint("j", "continuous", "base", "a") +
@@ -205,7 +206,13 @@ TEST(UrdfChain, BadInputIsNamedWithFileElementAndLine) {
   ExpectContains(e.what(), "tip 'hand': no link of that name; the leaf links are 'a'");
 
   e = ErrorOf(Robot(Joint("j", "continuous", "base", "a", "xyz=\"0 0 0\"", "<axis xyz=\"0 0 0\"/>") + Link("a")));
-  ExpectContains(e.what(), "joint 'j'");
+  ExpectContains(e.what(), "bad.urdf:3: joint 'j': the axis has zero length");
+
+  // urdfdom reads an <inertial> without <mass> as 0 kg.
+  e = ErrorOf(Robot(Joint("j", "continuous", "base", "a") +
+                    "  <link name=\"a\"><inertial><inertia ixx=\"1\" iyy=\"1\" izz=\"1\" ixy=\"0\" ixz=\"0\" "
+                    "iyz=\"0\"/></inertial></link>\n"));
+  ExpectContains(e.what(), "bad.urdf:4: link 'a': mass 0 kg (or none given)");
 
   e = ErrorOf(Robot(Joint("j1", "continuous", "base", "a") + Link("a") +
                     Joint("j2", "continuous", "a", "b", "xyz=\"0 0 0\"", "<axis xyz=\"0 0 1\"/><mimic joint=\"j1\"/>") +

@@ -296,7 +296,9 @@ class ChainBuilder {
     if (!link.inertial) return;
     const urdf::Inertial& in = *link.inertial;
     if (!(in.mass > 0.0) || !std::isfinite(in.mass)) {
-      source_.Fail("link", link.name, "mass " + std::to_string(in.mass) + " kg: a mass must be positive");
+      std::ostringstream mass;
+      mass << in.mass;
+      source_.Fail("link", link.name, "mass " + mass.str() + " kg (or none given): a mass must be positive");
     }
     Eigen::Matrix3d I;
     I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
@@ -324,10 +326,13 @@ class ChainBuilder {
       if (on_path.count(joint->child_link_name)) continue;
       if (chain_.bodies.empty()) continue;
       if (joint->type != urdf::Joint::FIXED) {
+        const std::string tip = TipName(on_path);
+        const std::string where = on_path.count(link.name) && link.name != tip
+                                      ? "off the chain from the root to the tip '" + tip + "', on link '" + link.name + "'"
+                                      : "beyond the tip '" + tip + "'";
         source_.Fail("joint", joint->name,
-                     std::string("a ") + TypeName(joint->type) + " joint off the chain from the root to the tip '" +
-                         TipName(on_path) + "' (a branch on link '" + link.name +
-                         "'): a serial chain cannot carry it; choose another tip or fix the joint");
+                     std::string("a ") + TypeName(joint->type) + " joint " + where +
+                         ": a serial chain cannot carry it; choose another tip or make the joint fixed");
       }
       const Frame child_in_body = link_in_body * ToFrame(joint->parent_to_joint_origin_transform);
       const urdf::Link& child = *model_.getLink(joint->child_link_name);
