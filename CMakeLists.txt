@@ -63,6 +63,8 @@ scaratune_dependency(NLopt 2.7)
 scaratune_dependency(nlohmann_json 3.11)
 scaratune_dependency(OpenMP)
 scaratune_dependency(Pagmo 2.18)
+# URDF robots (model/urdf.h): urdfdom 3 reads the file; only src/model/urdf_chain.cc sees it.
+scaratune_dependency(urdfdom)
 
 include(GNUInstallDirs)
 
@@ -84,8 +86,10 @@ add_library(scaratune
   src/core/spec_error.cc
   src/core/version.cc
   # model/
+  src/model/chain.cc
   src/model/model.cc
   src/model/sensor.cc
+  src/model/urdf_chain.cc
   # simulation/
   src/simulation/integrator.cc
   src/simulation/simulator.cc
@@ -161,7 +165,8 @@ if(NOT SCARATUNE_SANITIZE)
     "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
 endif()
 target_link_libraries(scaratune PUBLIC
-  Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Pagmo::pagmo)
+  Eigen3::Eigen Ceres::ceres NLopt::nlopt nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Pagmo::pagmo
+  PRIVATE urdfdom::urdfdom_model)
 
 # Studies across the ranks of an MPI job (cluster.h). Without Open MPI
 # everything else builds, and mpirun is refused with a message.
@@ -222,6 +227,13 @@ if(SCARATUNE_BUILD_BENCH)
   add_executable(scaratune_batch_bench bench/evaluator_batch_bench.cc)
   target_link_libraries(scaratune_batch_bench PRIVATE scaratune::scaratune benchmark::benchmark)
   target_compile_definitions(scaratune_batch_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # M and C q̇ + g of the six-axis arm against Orocos KDL's ChainDynParam (KDL: bench and tests only).
+  find_package(orocos_kdl 1.5 REQUIRED)
+  add_executable(scaratune_dynamics_bench bench/dynamics_bench.cc)
+  target_include_directories(scaratune_dynamics_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(scaratune_dynamics_bench PRIVATE scaratune::scaratune ${orocos_kdl_LIBRARIES}
+                        urdfdom::urdfdom_model benchmark::benchmark)
+  target_compile_definitions(scaratune_dynamics_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   # SUNDIALS CVODE, benchmark-only: the reference the benchmark compares with.
   # Without it the benchmark builds without its CVODE cases.
   find_package(SUNDIALS 6 QUIET COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
@@ -273,14 +285,21 @@ if(SCARATUNE_BUILD_TESTS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
   endfunction()
   file(GLOB SCARATUNE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
-  # allocation_test.cc replaces the global operator new, so it is a program of its own.
-  list(REMOVE_ITEM SCARATUNE_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tests/allocation_test.cc)
-  scaratune_test_program(allocation_test tests/allocation_test.cc)
+  # The allocation tests replace the global operator new, so each is a program of its own.
+  foreach(allocation_test allocation_test rigid_body_dynamics_allocation_test)
+    list(REMOVE_ITEM SCARATUNE_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tests/${allocation_test}.cc)
+    scaratune_test_program(${allocation_test} tests/${allocation_test}.cc)
+  endforeach()
   # Every other <unit>_test.cc in one test program: one link instead of one per
   # unit and, with SCARATUNE_UNITY_BUILD, 4 batches of sources. Each file keeps
   # its helpers in a namespace named after it, so batches do not collide.
   scaratune_test_program(scaratune_tests ${SCARATUNE_TEST_SOURCES})
   set_target_properties(scaratune_tests PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 7)
+  # Orocos KDL, the independent oracle of the rigid-body dynamics (tests/rigid_body_dynamics_test.cc):
+  # in the tests only, never in the library. Its config sets no imported target.
+  find_package(orocos_kdl 1.5 REQUIRED)
+  target_include_directories(scaratune_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(scaratune_tests PRIVATE ${orocos_kdl_LIBRARIES} urdfdom::urdfdom_model)
   # tests/consumer/: a separate project built against an install of this build
   # (not in sanitized builds: the consumer is not built with the sanitizers).
   if(NOT SCARATUNE_SANITIZE)
@@ -340,53 +359,3 @@ if(SCARATUNE_BUILD_PYTHON AND NOT SCARATUNE_SANITIZE)
   add_subdirectory(python)
 endif()
 
-# ==== Robot dynamics (issue 28): serial chains from URDF, RNEA/CRBA on any scalar ====
-# A room of its own until it joins the library: scaratune_robot (include/scaratune/model/
-# chain.h, spatial.h, rigid_body_dynamics.h, urdf.h; src/model/), its tests (one program, with
-# Orocos KDL as the oracle: tests only) and bench/dynamics_bench.cc.
-find_package(urdfdom REQUIRED)
-add_library(scaratune_robot src/model/chain.cc src/model/urdf_chain.cc)
-add_library(scaratune::robot ALIAS scaratune_robot)
-target_include_directories(scaratune_robot PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_compile_features(scaratune_robot PUBLIC cxx_std_17)
-target_link_libraries(scaratune_robot PUBLIC Eigen3::Eigen PRIVATE urdfdom::urdfdom_model)
-target_compile_options(scaratune_robot PRIVATE -Wall -Wextra)
-set_target_properties(scaratune_robot PROPERTIES POSITION_INDEPENDENT_CODE ON)
-if(NOT SCARATUNE_SANITIZE)  # as for scaratune above
-  target_compile_definitions(scaratune_robot PUBLIC
-    "$<$<CXX_COMPILER_ID:GNU,Clang>:EIGEN_STRONG_INLINE=__attribute__((always_inline)) inline>")
-endif()
-if(SCARATUNE_BUILD_TESTS OR SCARATUNE_BUILD_BENCH)
-  find_package(orocos_kdl 1.5 REQUIRED)  # no imported target: orocos_kdl_LIBRARIES is "orocos-kdl"
-endif()
-if(SCARATUNE_BUILD_TESTS)
-  set(SCARATUNE_ROBOT_TEST_SOURCES
-    ${CMAKE_CURRENT_SOURCE_DIR}/tests/chain_test.cc
-    ${CMAKE_CURRENT_SOURCE_DIR}/tests/urdf_chain_test.cc
-    ${CMAKE_CURRENT_SOURCE_DIR}/tests/rigid_body_dynamics_test.cc)
-  # The glob above put them into scaratune_tests; they are a program of their own (KDL,
-  # urdfdom, none of the library), and the allocation test replaces operator new.
-  get_target_property(_scaratune_test_sources scaratune_tests SOURCES)
-  list(REMOVE_ITEM _scaratune_test_sources ${SCARATUNE_ROBOT_TEST_SOURCES}
-       ${CMAKE_CURRENT_SOURCE_DIR}/tests/rigid_body_dynamics_allocation_test.cc)
-  set_property(TARGET scaratune_tests PROPERTY SOURCES ${_scaratune_test_sources})
-  function(scaratune_robot_test_program name)
-    add_executable(${name} ${ARGN})
-    target_include_directories(${name} PRIVATE ${orocos_kdl_INCLUDE_DIRS})
-    target_link_libraries(${name} PRIVATE scaratune_robot urdfdom::urdfdom_model ${orocos_kdl_LIBRARIES}
-                          Ceres::ceres GTest::gtest_main)
-    target_compile_options(${name} PRIVATE -Wall -Wextra)
-    target_compile_definitions(${name} PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
-  endfunction()
-  scaratune_robot_test_program(scaratune_robot_tests ${SCARATUNE_ROBOT_TEST_SOURCES})
-  scaratune_robot_test_program(scaratune_robot_allocation_test tests/rigid_body_dynamics_allocation_test.cc)
-endif()
-if(SCARATUNE_BUILD_BENCH)
-  # M and C q̇ + g on the six-axis arm against KDL's ChainDynParam.
-  add_executable(scaratune_dynamics_bench bench/dynamics_bench.cc)
-  target_include_directories(scaratune_dynamics_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
-  target_link_libraries(scaratune_dynamics_bench PRIVATE scaratune_robot ${orocos_kdl_LIBRARIES} benchmark::benchmark)
-  target_compile_definitions(scaratune_dynamics_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-endif()
-# ==== end robot dynamics (issue 28) ====

@@ -21,7 +21,7 @@
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <urdf_parser/urdf_parser.h>
 
-#include "scaratune/model.h"
+#include "scaratune/model/model.h"
 #include "scaratune/model/rigid_body_dynamics.h"
 #include "scaratune/model/urdf.h"
 

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "evaluation/term_reduction.h"
+#include "scaratune/uncertainty/statistics.h"
 
 namespace scaratune {
 
