@@ -346,7 +346,7 @@ std::string DescribeScenario(const ScenarioOptions& sc) {
   }
   if (nonzero(sc.plant.viscous_friction)) {
     out += ", viscous friction [" + FormatNumber(sc.plant.viscous_friction[0]) + ", " +
-           FormatNumber(sc.plant.viscous_friction[1]) + "] N m s";
+           FormatNumber(sc.plant.viscous_friction[1]) + "] N m s/rad";
   }
   return out;
 }
