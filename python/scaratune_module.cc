@@ -421,8 +421,8 @@ PYBIND11_MODULE(scaratune, m) {
            "'feasible', 'parameters' {pointer: value}, and for a failed one 'failure' and 'failure_kind'}.")
       .def("tune", &PyStudy::Tune, py::arg("out_dir") = py::none(),
            "Runs the study's tuning block as `scaratune tune` does and returns the result.json document as a "
-           "dict. With out_dir, writes result.json, best_spec.json, history.csv and history.png there (no "
-           "journal). Ctrl-C stops it (partial results are written, then KeyboardInterrupt is raised).")
+           "dict. With out_dir, writes result.json, best_spec.json, best_gains.csv, history.csv and history.png "
+           "there (no journal). Ctrl-C stops it (partial results are written, then KeyboardInterrupt is raised).")
       .def("pareto", &PyStudy::Pareto, py::arg("out_dir") = py::none(),
            "Runs the study's pareto block as `scaratune pareto` does and returns the pareto.json document as a "
            "dict. With out_dir, writes pareto.json, front.csv, front.png and front/<i>.json there (no journal).")
