@@ -112,6 +112,7 @@ add_library(scaratune
   src/evaluation/cost.cc
   src/evaluation/executor.cc
   src/evaluation/journal.cc
+  src/evaluation/record_codec.cc
   src/evaluation/robustness.cc
   src/evaluation/runs.cc
   # search/

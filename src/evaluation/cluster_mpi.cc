@@ -26,6 +26,7 @@
 #include <mpi.h>
 
 #include "scaratune/evaluation/candidate.h"
+#include "scaratune/evaluation/record_codec.h"
 #include "scaratune/study/spec.h"
 
 namespace scaratune {
@@ -49,148 +50,11 @@ class MpiTimer {
   double start_;
 };
 
-// A worker's records travel as flat bytes: as JSON objects (some 40 keys a
-// record) they cost rank 0 about 20 us each to decode. The same fields as the
-// journal's, each double as its 8 bytes.
-class ByteWriter {
- public:
-  explicit ByteWriter(std::string* out) : out_(out) {}
-  template <typename T>
-  void Put(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    out_->append(reinterpret_cast<const char*>(&v), sizeof(T));
-  }
-  void Put(const std::string& text) {
-    Put<std::uint64_t>(text.size());
-    out_->append(text);
-  }
-  void Put(const std::optional<double>& v) {
-    Put<std::uint8_t>(v ? 1 : 0);
-    if (v) Put(*v);
-  }
-
- private:
-  std::string* out_;
-};
-
-class ByteReader {
- public:
-  explicit ByteReader(const std::string& in) : in_(in) {}
-  template <typename T>
-  T Get() {
-    static_assert(std::is_trivially_copyable_v<T>);
-    T v;
-    std::memcpy(&v, Take(sizeof(T)), sizeof(T));
-    return v;
-  }
-  std::string GetString() {
-    const std::size_t n = static_cast<std::size_t>(Get<std::uint64_t>());
-    return std::string(Take(n), n);
-  }
-  std::optional<double> GetOptional() {
-    if (Get<std::uint8_t>() == 0) return std::nullopt;
-    return Get<double>();
-  }
-
- private:
-  const char* Take(std::size_t n) {
-    if (n > in_.size() - pos_) throw std::runtime_error("a worker's reply is truncated");
-    const char* p = in_.data() + pos_;
-    pos_ += n;
-    return p;
-  }
-  const std::string& in_;
-  std::size_t pos_ = 0;
-};
-
-// The metric names in MetricSet's index order (JointMetricNames(), then control_energy).
-std::string MetricIndexName(std::size_t i) {
-  const auto& names = JointMetricNames();
-  return i < names.size() ? names[i] : "control_energy";
-}
-constexpr std::size_t kMetricIndices = 15;  // JointMetricNames() and control_energy
-
-void PutJoint(const JointMetrics& m, ByteWriter* w) {
-  w->Put(m.rise_time);
-  w->Put(m.settling_time);
-  w->Put(m.overshoot);
-  for (double v : {m.steady_state_error, m.max_abs_error, m.iae, m.ise, m.itae, m.peak_torque,
-                   m.saturation_fraction, m.torque_reversals}) {
-    w->Put(v);
-  }
-  w->Put(m.peak_deviation);
-  w->Put(m.recovery_time);
-  w->Put(m.iae_after);
-}
-
-JointMetrics GetJoint(ByteReader* r) {
-  JointMetrics m;
-  m.rise_time = r->GetOptional();
-  m.settling_time = r->GetOptional();
-  m.overshoot = r->GetOptional();
-  for (double* v : {&m.steady_state_error, &m.max_abs_error, &m.iae, &m.ise, &m.itae, &m.peak_torque,
-                    &m.saturation_fraction, &m.torque_reversals}) {
-    *v = r->Get<double>();
-  }
-  m.peak_deviation = r->GetOptional();
-  m.recovery_time = r->GetOptional();
-  m.iae_after = r->GetOptional();
-  return m;
-}
-
-void PutRecord(const RunRecord& r, ByteWriter* w) {
-  w->Put(static_cast<std::int32_t>(r.result.status));
-  w->Put(r.result.t_stop);
-  w->Put(r.result.message);
-  const SolverStats& s = r.result.stats;
-  for (long v : {s.accepted_steps, s.rejected_steps, s.rhs_evaluations, s.jacobian_evaluations, s.lu_decompositions}) {
-    w->Put<std::int64_t>(v);
-  }
-  w->Put<std::uint8_t>(r.metrics ? 1 : 0);
-  if (r.metrics) {
-    PutJoint(r.metrics->joints[0], w);
-    PutJoint(r.metrics->joints[1], w);
-    w->Put(r.metrics->control_energy);
-    w->Put<std::uint8_t>(r.metrics->has_disturbance ? 1 : 0);
-    std::uint32_t computed = 0;
-    for (std::size_t i = 0; i < kMetricIndices; ++i) {
-      if (r.metrics->computed.HasIndex(i)) computed |= 1u << i;
-    }
-    w->Put(computed);
-  }
-  w->Put(r.rejection);
-  w->Put<std::uint8_t>(r.sample_rejected ? 1 : 0);
-  w->Put<std::uint8_t>(r.cancelled ? 1 : 0);
-}
-
-void GetRecord(ByteReader* in, RunRecord* r) {
-  r->result.status = static_cast<SolverStatus>(in->Get<std::int32_t>());
-  r->result.t_stop = in->Get<double>();
-  r->result.message = in->GetString();
-  SolverStats& s = r->result.stats;
-  for (long* v : {&s.accepted_steps, &s.rejected_steps, &s.rhs_evaluations, &s.jacobian_evaluations,
-                  &s.lu_decompositions}) {
-    *v = static_cast<long>(in->Get<std::int64_t>());
-  }
-  if (in->Get<std::uint8_t>()) {
-    RunMetrics m;
-    m.joints[0] = GetJoint(in);
-    m.joints[1] = GetJoint(in);
-    m.control_energy = in->Get<double>();
-    m.has_disturbance = in->Get<std::uint8_t>() != 0;
-    const std::uint32_t computed = in->Get<std::uint32_t>();
-    if (computed != (1u << kMetricIndices) - 1) {
-      m.computed = MetricSet();
-      for (std::size_t i = 0; i < kMetricIndices; ++i) {
-        if (computed & (1u << i)) m.computed.Add(MetricIndexName(i));
-      }
-    }
-    r->metrics = m;
-  }
-  r->rejection = in->GetString();
-  r->sample_rejected = in->Get<std::uint8_t>() != 0;
-  r->cancelled = in->Get<std::uint8_t>() != 0;
-}
+// A worker's records travel as flat bytes (record_codec.h).
+using internal::ByteReader;
+using internal::ByteWriter;
+using internal::GetRecord;
+using internal::PutRecord;
 
 // Messages travel as CBOR (nlohmann's binary JSON): a double in 9 bytes
 // instead of up to 24 characters, and no number parsing on rank 0.

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 
 namespace scaratune {
 
@@ -23,8 +25,31 @@ using nlohmann::json;
 
 namespace {
 
-// 2: metrics carry saturation_fraction and torque_reversals.
-constexpr int kJournalVersion = 2;
+// What a journal line stores: the metric table's names and kinds, the cost
+// result's and the gradient's fields.
+constexpr std::uint64_t JournalFieldsFingerprint() {
+  return FieldsFingerprint(kCostGradientFields, FieldsFingerprint(kCostResultFields, MetricTableFingerprint()));
+}
+
+// The journal formats, oldest first: a format's version (in the header) and
+// the fingerprint of the fields it stores. A changed metric table or cost
+// result fails the static_assert below until a format is appended here with
+// the fingerprint the compiler's message shows; a journal of another format
+// is refused on resume.
+struct JournalFormat {
+  int version;
+  std::uint64_t fields;
+  const char* change;
+};
+constexpr JournalFormat kJournalFormats[] = {
+    {1, 0, "the first format"},
+    {2, 3045891737255040737u, "metrics carry saturation_fraction and torque_reversals"},
+};
+constexpr JournalFormat kJournalFormat = kJournalFormats[std::size(kJournalFormats) - 1];
+constexpr int kJournalVersion = kJournalFormat.version;
+static_assert(FingerprintIs<JournalFieldsFingerprint(), kJournalFormat.fields>::value);
+static_assert(FieldsInKeyOrder(kCostResultFields) && FieldsInKeyOrder(kCostGradientFields),
+              "JournalText writes the fields in their list's order, which must be nlohmann's (sorted) key order");
 
 json Exact(double v) {
   if (std::isfinite(v)) return v;
@@ -64,38 +89,20 @@ std::vector<double> ExactArrayFrom(const json& j) {
 }
 
 json JointJson(const JointMetrics& m) {
-  return {{"rise_time", ExactOptional(m.rise_time)},
-          {"settling_time", ExactOptional(m.settling_time)},
-          {"overshoot", ExactOptional(m.overshoot)},
-          {"steady_state_error", Exact(m.steady_state_error)},
-          {"max_abs_error", Exact(m.max_abs_error)},
-          {"iae", Exact(m.iae)},
-          {"ise", Exact(m.ise)},
-          {"itae", Exact(m.itae)},
-          {"peak_torque", Exact(m.peak_torque)},
-          {"saturation_fraction", Exact(m.saturation_fraction)},
-          {"torque_reversals", Exact(m.torque_reversals)},
-          {"peak_deviation", ExactOptional(m.peak_deviation)},
-          {"recovery_time", ExactOptional(m.recovery_time)},
-          {"iae_after", ExactOptional(m.iae_after)}};
+  json j = json::object();
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    if (f.per_joint()) j[f.name] = f.is_nullable() ? ExactOptional(f.Of(m)) : Exact(*f.Of(m));
+  }
+  return j;
 }
 
 JointMetrics JointFrom(const json& j) {
   JointMetrics m;
-  m.rise_time = ExactOptionalFrom(j.at("rise_time"));
-  m.settling_time = ExactOptionalFrom(j.at("settling_time"));
-  m.overshoot = ExactOptionalFrom(j.at("overshoot"));
-  m.steady_state_error = ExactFrom(j.at("steady_state_error"));
-  m.max_abs_error = ExactFrom(j.at("max_abs_error"));
-  m.iae = ExactFrom(j.at("iae"));
-  m.ise = ExactFrom(j.at("ise"));
-  m.itae = ExactFrom(j.at("itae"));
-  m.peak_torque = ExactFrom(j.at("peak_torque"));
-  m.saturation_fraction = ExactFrom(j.at("saturation_fraction"));
-  m.torque_reversals = ExactFrom(j.at("torque_reversals"));
-  m.peak_deviation = ExactOptionalFrom(j.at("peak_deviation"));
-  m.recovery_time = ExactOptionalFrom(j.at("recovery_time"));
-  m.iae_after = ExactOptionalFrom(j.at("iae_after"));
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    if (!f.per_joint()) continue;
+    const json& v = j.at(f.name);
+    f.Set(&m, f.is_nullable() ? ExactOptionalFrom(v) : std::optional<double>(ExactFrom(v)));
+  }
   return m;
 }
 
@@ -120,9 +127,10 @@ json JournalNumber(double v) { return Exact(v); }
 double JournalNumberFrom(const json& j) { return ExactFrom(j); }
 
 json JournalJson(const RunMetrics& m) {
-  json j = {{"joints", {JointJson(m.joints[0]), JointJson(m.joints[1])}},
-            {"control_energy", Exact(m.control_energy)},
-            {"has_disturbance", m.has_disturbance}};
+  json j = {{"joints", {JointJson(m.joints[0]), JointJson(m.joints[1])}}, {"has_disturbance", m.has_disturbance}};
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    if (!f.per_joint()) j[f.name] = Exact(*f.Of(m, 0));
+  }
   if (!m.computed.IsAll()) j["computed"] = m.computed.Names();
   return j;
 }
@@ -132,7 +140,9 @@ RunMetrics RunMetricsFromJournal(const json& m) {
     RunMetrics rm;
     rm.joints[0] = JointFrom(m.at("joints").at(0));
     rm.joints[1] = JointFrom(m.at("joints").at(1));
-    rm.control_energy = ExactFrom(m.at("control_energy"));
+    for (const MetricField<double>& f : kMetricTable<double>) {
+      if (!f.per_joint()) f.Set(&rm, 0, ExactFrom(m.at(f.name)));
+    }
     rm.has_disturbance = m.at("has_disturbance").get<bool>();
     if (m.contains("computed")) {
       rm.computed = MetricSet();
@@ -146,40 +156,113 @@ RunMetrics RunMetricsFromJournal(const json& m) {
   }
 }
 
-json JournalJson(const CostResult& r) {
-  json metrics = json::array();
-  for (const auto& [run, m] : r.metrics) {
+namespace {
+
+// The fields of kCostResultFields and kCostGradientFields, one overload per
+// type: to JSON (ToJournal), to text (Write, in textwriter below) and back (Read).
+template <typename T>
+struct IsOptional : std::false_type {};
+template <typename T>
+struct IsOptional<std::optional<T>> : std::true_type {};
+
+// Whether a field of `owner` is stored (flags of cost.h).
+template <typename F, typename M>
+bool Stored(const F& field, const M& value, bool with_uncertainty) {
+  if ((field.flags & kOnlyWithUncertainty) && !with_uncertainty) return false;
+  if constexpr (IsOptional<M>::value) {
+    return value.has_value();
+  } else {
+    return true;
+  }
+}
+
+// Whether a journal document holds a field: an optional one or one of the
+// kOnlyWithUncertainty group may be missing (the group as a whole).
+template <typename Fields>
+bool HasUncertaintyGroup(const json& j, const Fields& fields) {
+  bool any = false;
+  ForEachField(fields, [&](const auto& f) { any = any || ((f.flags & kOnlyWithUncertainty) && j.contains(f.name)); });
+  return any;
+}
+
+json ToJournal(const CostGradient& g);  // the nested list's, below
+void Read(const json& j, CostGradient* g);
+
+json ToJournal(double v) { return Exact(v); }
+json ToJournal(bool v) { return v; }
+json ToJournal(long v) { return v; }
+json ToJournal(const std::string& v) { return v; }
+json ToJournal(const std::vector<double>& v) { return ExactArray(v); }
+json ToJournal(const std::vector<std::vector<double>>& m) {
+  json out = json::array();
+  for (const std::vector<double>& row : m) out.push_back(ExactArray(row));
+  return out;
+}
+json ToJournal(const std::vector<std::optional<double>>& v) {
+  json out = json::array();
+  for (const std::optional<double>& x : v) out.push_back(ExactOptional(x));
+  return out;
+}
+json ToJournal(const std::map<std::pair<std::size_t, std::size_t>, RunMetrics>& runs) {
+  json out = json::array();
+  for (const auto& [run, m] : runs) {
     json entry = {{"scenario", run.first}, {"controller", run.second}};
     entry.update(JournalJson(m));
-    metrics.push_back(entry);
+    out.push_back(entry);
   }
-  json j = {{"cost", Exact(r.cost)},
-            {"objective_terms", ExactArray(r.objective_terms)},
-            {"constraint_values", ExactArray(r.constraint_values)},
-            {"feasible", r.feasible},
-            {"failed", r.failed},
-            {"failure", r.failure},
-            {"failure_kind", r.failure_kind},
-            {"metrics", metrics}};
-  if (r.gradient) {  // only gradient evaluations (gradient.h)
-    const auto rows = [](const std::vector<std::vector<double>>& m) {
-      json out = json::array();
-      for (const std::vector<double>& row : m) out.push_back(ExactArray(row));
-      return out;
-    };
-    j["gradient"] = {{"cost", ExactArray(r.gradient->cost)},
-                     {"objective_terms", rows(r.gradient->objective_terms)},
-                     {"constraint_values", rows(r.gradient->constraint_values)},
-                     {"not_differentiable", r.gradient->not_differentiable}};
-  }
-  if (!r.uncertain_values.empty()) {  // only studies with terms over the uncertainty set
-    json values = json::array();
-    for (const std::optional<double>& v : r.uncertain_values) values.push_back(ExactOptional(v));
-    j["uncertain_values"] = values;
-    j["failed_samples"] = r.failed_samples;
-  }
+  return out;
+}
+template <typename C, typename Fields>
+json FieldsToJournal(const C& c, const Fields& fields, bool with_uncertainty) {
+  json j = json::object();
+  ForEachField(fields, [&](const auto& f) {
+    const auto& v = c.*f.member;
+    if (!Stored(f, v, with_uncertainty)) return;
+    if constexpr (IsOptional<std::decay_t<decltype(v)>>::value) {
+      j[f.name] = ToJournal(*v);
+    } else {
+      j[f.name] = ToJournal(v);
+    }
+  });
   return j;
 }
+json ToJournal(const CostGradient& g) { return FieldsToJournal(g, kCostGradientFields, false); }
+
+void Read(const json& j, double* v) { *v = ExactFrom(j); }
+void Read(const json& j, bool* v) { *v = j.get<bool>(); }
+void Read(const json& j, long* v) { *v = j.get<long>(); }
+void Read(const json& j, std::string* v) { *v = j.get<std::string>(); }
+void Read(const json& j, std::vector<double>* v) { *v = ExactArrayFrom(j); }
+void Read(const json& j, std::vector<std::vector<double>>* m) {
+  for (const json& row : j) m->push_back(ExactArrayFrom(row));
+}
+void Read(const json& j, std::vector<std::optional<double>>* v) {
+  for (const json& x : j) v->push_back(ExactOptionalFrom(x));
+}
+void Read(const json& j, std::map<std::pair<std::size_t, std::size_t>, RunMetrics>* runs) {
+  for (const json& m : j) {
+    (*runs)[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = RunMetricsFromJournal(m);
+  }
+}
+template <typename C, typename Fields>
+void ReadFields(const json& j, const Fields& fields, C* c) {
+  const bool with_uncertainty = HasUncertaintyGroup(j, fields);
+  ForEachField(fields, [&](const auto& f) {
+    auto& v = c->*f.member;
+    if ((f.flags & kOnlyWithUncertainty) && !with_uncertainty) return;
+    if constexpr (IsOptional<std::decay_t<decltype(v)>>::value) {
+      if (!j.contains(f.name)) return;
+      Read(j.at(f.name), &v.emplace());
+    } else {
+      Read(j.at(f.name), &v);
+    }
+  });
+}
+void Read(const json& j, CostGradient* g) { ReadFields(j, kCostGradientFields, g); }
+
+}  // namespace
+
+json JournalJson(const CostResult& r) { return FieldsToJournal(r, kCostResultFields, HasUncertainty(r)); }
 
 namespace {
 
@@ -247,24 +330,129 @@ class TextWriter {
   bool fresh_ = true;
 };
 
+// kMetricTable's indices in name order (the text's key order).
+constexpr std::array<std::size_t, kMetricCount> MetricsByName() {
+  std::array<std::size_t, kMetricCount> order{};
+  for (std::size_t i = 0; i < kMetricCount; ++i) {
+    std::size_t k = i;
+    for (; k > 0 && CompareNames(kMetricTable<double>[order[k - 1]].name, kMetricTable<double>[i].name) > 0; --k) {
+      order[k] = order[k - 1];
+    }
+    order[k] = i;
+  }
+  return order;
+}
+constexpr std::array<std::size_t, kMetricCount> kMetricsByName = MetricsByName();
+
+// A run's keys in the text: the journal's own and the metrics of the run, in name order.
+enum RunKey : std::size_t { kComputedKey = kMetricCount, kControllerKey, kHasDisturbanceKey, kJointsKey, kScenarioKey };
+constexpr const char* kRunKeyNames[] = {"computed", "controller", "has_disturbance", "joints", "scenario"};
+constexpr std::size_t kRunKeyCount = std::size(kRunKeyNames) + kMetricCount - kJointMetricCount;
+constexpr const char* RunKeyName(std::size_t key) {
+  return key < kMetricCount ? kMetricTable<double>[key].name : kRunKeyNames[key - kMetricCount];
+}
+constexpr std::array<std::size_t, kRunKeyCount> RunKeysByName() {
+  std::array<std::size_t, kRunKeyCount> order{};
+  std::size_t n = 0;
+  const auto insert = [&](std::size_t key) {
+    std::size_t k = n++;
+    for (; k > 0 && CompareNames(RunKeyName(order[k - 1]), RunKeyName(key)) > 0; --k) order[k] = order[k - 1];
+    order[k] = key;
+  };
+  for (std::size_t i = 0; i < kMetricCount; ++i) {
+    if (!kMetricTable<double>[i].per_joint()) insert(i);
+  }
+  for (std::size_t key = kComputedKey; key <= kScenarioKey; ++key) insert(key);
+  return order;
+}
+constexpr std::array<std::size_t, kRunKeyCount> kRunKeysByName = RunKeysByName();
+
 void WriteJoint(TextWriter& w, const JointMetrics& m) {
   w.Open('{');
-  w.Key("iae").Number(m.iae);
-  w.Key("iae_after").Optional(m.iae_after);
-  w.Key("ise").Number(m.ise);
-  w.Key("itae").Number(m.itae);
-  w.Key("max_abs_error").Number(m.max_abs_error);
-  w.Key("overshoot").Optional(m.overshoot);
-  w.Key("peak_deviation").Optional(m.peak_deviation);
-  w.Key("peak_torque").Number(m.peak_torque);
-  w.Key("recovery_time").Optional(m.recovery_time);
-  w.Key("rise_time").Optional(m.rise_time);
-  w.Key("saturation_fraction").Number(m.saturation_fraction);
-  w.Key("settling_time").Optional(m.settling_time);
-  w.Key("steady_state_error").Number(m.steady_state_error);
-  w.Key("torque_reversals").Number(m.torque_reversals);
+  for (std::size_t i : kMetricsByName) {
+    const MetricField<double>& f = kMetricTable<double>[i];
+    if (!f.per_joint()) continue;
+    w.Key(f.name);
+    if (f.is_nullable()) {
+      w.Optional(f.Of(m));
+    } else {
+      w.Number(*f.Of(m));
+    }
+  }
   w.Close('}');
 }
+
+void WriteRun(TextWriter& w, const std::pair<std::size_t, std::size_t>& run, const RunMetrics& m) {
+  w.Open('{');
+  for (std::size_t key : kRunKeysByName) {
+    switch (key) {
+      case kComputedKey:
+        if (!m.computed.IsAll()) {
+          w.Key("computed").Open('[');
+          for (const std::string& name : m.computed.Names()) w.String(name);
+          w.Close(']');
+        }
+        break;
+      case kControllerKey:
+        w.Key("controller").Integer(static_cast<long long>(run.second));
+        break;
+      case kHasDisturbanceKey:
+        w.Key("has_disturbance").Bool(m.has_disturbance);
+        break;
+      case kJointsKey:
+        w.Key("joints").Open('[');
+        WriteJoint(w, m.joints[0]);
+        WriteJoint(w, m.joints[1]);
+        w.Close(']');
+        break;
+      case kScenarioKey:
+        w.Key("scenario").Integer(static_cast<long long>(run.first));
+        break;
+      default:
+        w.Key(kMetricTable<double>[key].name).Number(*kMetricTable<double>[key].Of(m, 0));
+    }
+  }
+  w.Close('}');
+}
+
+void Write(TextWriter& w, const CostGradient& g);  // the nested list's, below
+
+void Write(TextWriter& w, double v) { w.Number(v); }
+void Write(TextWriter& w, bool v) { w.Bool(v); }
+void Write(TextWriter& w, long v) { w.Integer(v); }
+void Write(TextWriter& w, const std::string& v) { w.String(v); }
+void Write(TextWriter& w, const std::vector<double>& v) { w.Numbers(v); }
+void Write(TextWriter& w, const std::vector<std::vector<double>>& m) {
+  w.Open('[');
+  for (const std::vector<double>& row : m) w.Numbers(row);
+  w.Close(']');
+}
+void Write(TextWriter& w, const std::vector<std::optional<double>>& v) {
+  w.Open('[');
+  for (const std::optional<double>& x : v) w.Optional(x);
+  w.Close(']');
+}
+void Write(TextWriter& w, const std::map<std::pair<std::size_t, std::size_t>, RunMetrics>& runs) {
+  w.Open('[');
+  for (const auto& [run, m] : runs) WriteRun(w, run, m);
+  w.Close(']');
+}
+template <typename C, typename Fields>
+void WriteFields(TextWriter& w, const C& c, const Fields& fields, bool with_uncertainty) {
+  w.Open('{');
+  ForEachField(fields, [&](const auto& f) {
+    const auto& v = c.*f.member;
+    if (!Stored(f, v, with_uncertainty)) return;
+    w.Key(f.name);
+    if constexpr (IsOptional<std::decay_t<decltype(v)>>::value) {
+      Write(w, *v);
+    } else {
+      Write(w, v);
+    }
+  });
+  w.Close('}');
+}
+void Write(TextWriter& w, const CostGradient& g) { WriteFields(w, g, kCostGradientFields, false); }
 
 }  // namespace
 
@@ -272,85 +460,14 @@ std::string JournalText(const CostResult& r) {
   std::string out;
   out.reserve(1024);
   TextWriter w(&out);
-  w.Open('{');
-  w.Key("constraint_values").Numbers(r.constraint_values);
-  w.Key("cost").Number(r.cost);
-  w.Key("failed").Bool(r.failed);
-  if (!r.uncertain_values.empty()) w.Key("failed_samples").Integer(r.failed_samples);
-  w.Key("failure").String(r.failure);
-  w.Key("failure_kind").String(r.failure_kind);
-  w.Key("feasible").Bool(r.feasible);
-  if (r.gradient) {
-    const auto rows = [&](const std::vector<std::vector<double>>& m) {
-      w.Open('[');
-      for (const std::vector<double>& row : m) w.Numbers(row);
-      w.Close(']');
-    };
-    w.Key("gradient").Open('{');
-    w.Key("constraint_values");
-    rows(r.gradient->constraint_values);
-    w.Key("cost").Numbers(r.gradient->cost);
-    w.Key("not_differentiable").String(r.gradient->not_differentiable);
-    w.Key("objective_terms");
-    rows(r.gradient->objective_terms);
-    w.Close('}');
-  }
-  w.Key("metrics").Open('[');
-  for (const auto& [run, m] : r.metrics) {
-    w.Open('{');
-    if (!m.computed.IsAll()) {
-      w.Key("computed").Open('[');
-      for (const std::string& name : m.computed.Names()) w.String(name);
-      w.Close(']');
-    }
-    w.Key("control_energy").Number(m.control_energy);
-    w.Key("controller").Integer(static_cast<long long>(run.second));
-    w.Key("has_disturbance").Bool(m.has_disturbance);
-    w.Key("joints").Open('[');
-    WriteJoint(w, m.joints[0]);
-    WriteJoint(w, m.joints[1]);
-    w.Close(']');
-    w.Key("scenario").Integer(static_cast<long long>(run.first));
-    w.Close('}');
-  }
-  w.Close(']');
-  w.Key("objective_terms").Numbers(r.objective_terms);
-  if (!r.uncertain_values.empty()) {
-    w.Key("uncertain_values").Open('[');
-    for (const std::optional<double>& v : r.uncertain_values) w.Optional(v);
-    w.Close(']');
-  }
-  w.Close('}');
+  WriteFields(w, r, kCostResultFields, HasUncertainty(r));
   return out;
 }
 
 CostResult CostResultFromJournal(const json& j) {
   try {
     CostResult r;
-    r.cost = ExactFrom(j.at("cost"));
-    r.objective_terms = ExactArrayFrom(j.at("objective_terms"));
-    r.constraint_values = ExactArrayFrom(j.at("constraint_values"));
-    r.feasible = j.at("feasible").get<bool>();
-    r.failed = j.at("failed").get<bool>();
-    r.failure = j.at("failure").get<std::string>();
-    r.failure_kind = j.at("failure_kind").get<std::string>();
-    for (const json& m : j.at("metrics")) {
-      r.metrics[{m.at("scenario").get<std::size_t>(), m.at("controller").get<std::size_t>()}] = RunMetricsFromJournal(m);
-    }
-    if (j.contains("gradient")) {
-      const json& g = j.at("gradient");
-      const auto rows = [](const json& m) {
-        std::vector<std::vector<double>> out;
-        for (const json& row : m) out.push_back(ExactArrayFrom(row));
-        return out;
-      };
-      r.gradient = CostGradient{ExactArrayFrom(g.at("cost")), rows(g.at("objective_terms")),
-                                rows(g.at("constraint_values")), g.at("not_differentiable").get<std::string>()};
-    }
-    if (j.contains("uncertain_values")) {
-      for (const json& v : j.at("uncertain_values")) r.uncertain_values.push_back(ExactOptionalFrom(v));
-      r.failed_samples = j.at("failed_samples").get<long>();
-    }
+    ReadFields(j, kCostResultFields, &r);
     return r;
   } catch (const json::exception& e) {
     throw JournalError(std::string("not a journal result: ") + e.what());

@@ -27,6 +27,8 @@ T Worse(const T& a, const T& b) {
 // metric is null there (the term's penalty stands in; *penalised is set).
 template <typename T, typename MetricOf>
 std::optional<T> ReduceTerm(const MetricTerm& term, const MetricOf& metric, bool* penalised = nullptr) {
+  const MetricField<double>* field = FindMetric(term.metric);
+  const bool of_run = field && !field->per_joint();  // one value per run: its "sum of joints" is that value
   T aggregate = T(0.0);
   for (std::size_t k = 0; k < term.scenarios.size(); ++k) {
     bool missing = false;
@@ -51,7 +53,7 @@ std::optional<T> ReduceTerm(const MetricTerm& term, const MetricOf& metric, bool
         v = Worse(joint_value(0), joint_value(1));
         break;
       case JointSelector::kSum:
-        v = term.metric == "control_energy" ? joint_value(0) : T(joint_value(0) + joint_value(1));
+        v = of_run ? joint_value(0) : T(joint_value(0) + joint_value(1));
         break;
     }
     if (missing) return std::nullopt;

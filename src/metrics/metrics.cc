@@ -295,12 +295,15 @@ class CubicError {
   double theta_end_;
 };
 
-// Bit indices of MetricSet: JointMetricNames() order, then control_energy.
-enum MetricBit : std::size_t {
-  kRiseTime, kSettlingTime, kOvershoot, kSteadyStateError, kMaxAbsError, kIae, kIse, kItae,
-  kPeakTorque, kSaturationFraction, kTorqueReversals, kPeakDeviation, kRecoveryTime, kIaeAfter,
-  kControlEnergy
-};
+// MetricSet indices of the metrics the computations ask for (an unknown name fails to compile).
+constexpr std::size_t kRiseTime = MetricIndex("rise_time"), kSettlingTime = MetricIndex("settling_time"),
+                      kOvershoot = MetricIndex("overshoot"), kMaxAbsError = MetricIndex("max_abs_error"),
+                      kIae = MetricIndex("iae"), kIse = MetricIndex("ise"), kItae = MetricIndex("itae"),
+                      kPeakTorque = MetricIndex("peak_torque"), kSaturationFraction = MetricIndex("saturation_fraction"),
+                      kTorqueReversals = MetricIndex("torque_reversals"), kPeakDeviation = MetricIndex("peak_deviation"),
+                      kRecoveryTime = MetricIndex("recovery_time"), kIaeAfter = MetricIndex("iae_after"),
+                      kControlEnergy = MetricIndex("control_energy");
+static_assert(kControlEnergy < kMetricCount && kRiseTime < kMetricCount && kIaeAfter < kMetricCount);
 
 class RunProbe {
  public:
@@ -438,99 +441,61 @@ bool MetricsOptions::IsValid(std::string* error, std::string* field) const {
   return true;
 }
 
-const std::array<const char*, 14>& JointMetricNames() {
-  static const std::array<const char*, 14> names = {
-      "rise_time",   "settling_time",       "overshoot",        "steady_state_error", "max_abs_error",
-      "iae",         "ise",                 "itae",             "peak_torque",        "saturation_fraction",
-      "torque_reversals", "peak_deviation", "recovery_time",    "iae_after"};
+const std::array<const char*, kJointMetricCount>& JointMetricNames() {
+  static const std::array<const char*, kJointMetricCount> names = [] {
+    std::array<const char*, kJointMetricCount> out{};
+    std::size_t k = 0;
+    for (const MetricField<double>& f : kMetricTable<double>) {
+      if (f.per_joint()) out[k++] = f.name;
+    }
+    return out;
+  }();
   return names;
 }
 
-bool IsMetricName(const std::string& name) {
-  if (name == "control_energy") return true;
-  for (const char* n : JointMetricNames()) {
-    if (name == n) return true;
-  }
-  return false;
-}
+bool IsMetricName(const std::string& name) { return MetricIndex(name.c_str()) < kMetricCount; }
 
 std::string MetricNameList() {
   std::string list;
-  for (const char* n : JointMetricNames()) list += std::string(list.empty() ? "" : ", ") + n;
-  return list + ", control_energy";
+  for (const MetricField<double>& f : kMetricTable<double>) list += std::string(list.empty() ? "" : ", ") + f.name;
+  return list;
 }
 
 const char* MetricUnit(const std::string& name) {
-  if (name == "rise_time" || name == "settling_time" || name == "recovery_time") return "s";
-  if (name == "overshoot") return "%";
-  if (name == "steady_state_error" || name == "max_abs_error" || name == "peak_deviation") return "rad";
-  if (name == "iae" || name == "iae_after") return "rad·s";
-  if (name == "ise") return "rad²·s";
-  if (name == "itae") return "rad·s²";
-  if (name == "peak_torque") return "N·m";
-  if (name == "torque_reversals") return "1/s";
-  if (name == "control_energy") return "N²·m²·s";
-  return "";
+  const MetricField<double>* f = FindMetric(name);
+  return f ? f->unit : "";
 }
-
-namespace {
-
-int MetricIndex(const std::string& name) {
-  const auto& names = JointMetricNames();
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (name == names[i]) return static_cast<int>(i);
-  }
-  return name == "control_energy" ? static_cast<int>(names.size()) : -1;
-}
-
-}  // namespace
 
 MetricSet MetricSet::All() {
   MetricSet set;
-  for (std::size_t i = 0; i <= JointMetricNames().size(); ++i) set.bits_.set(i);
+  for (std::size_t i = 0; i < kMetricCount; ++i) set.bits_.set(i);
   return set;
 }
 
 bool MetricSet::Add(const std::string& name) {
-  const int i = MetricIndex(name);
-  if (i < 0) return false;
-  bits_.set(static_cast<std::size_t>(i));
+  const std::size_t i = MetricIndex(name.c_str());
+  if (i >= kMetricCount) return false;
+  bits_.set(i);
   return true;
 }
 
 std::vector<std::string> MetricSet::Names() const {
   std::vector<std::string> names;
-  for (const char* name : JointMetricNames()) {
-    if (Has(name)) names.push_back(name);
+  for (std::size_t i = 0; i < kMetricCount; ++i) {
+    if (bits_.test(i)) names.push_back(kMetricTable<double>[i].name);
   }
-  if (Has("control_energy")) names.push_back("control_energy");
   return names;
 }
 
 bool MetricSet::Has(const std::string& name) const {
-  const int i = MetricIndex(name);
-  return i >= 0 && bits_.test(static_cast<std::size_t>(i));
+  const std::size_t i = MetricIndex(name.c_str());
+  return i < kMetricCount && bits_.test(i);
 }
 
 std::optional<double> MetricValue(const RunMetrics& m, const std::string& name, int joint) {
-  if (!m.computed.Has(name)) return std::nullopt;
-  if (name == "control_energy") return m.control_energy;
-  const JointMetrics& j = m.joints[joint];
-  if (name == "rise_time") return j.rise_time;
-  if (name == "settling_time") return j.settling_time;
-  if (name == "overshoot") return j.overshoot;
-  if (name == "steady_state_error") return j.steady_state_error;
-  if (name == "max_abs_error") return j.max_abs_error;
-  if (name == "iae") return j.iae;
-  if (name == "ise") return j.ise;
-  if (name == "itae") return j.itae;
-  if (name == "peak_torque") return j.peak_torque;
-  if (name == "saturation_fraction") return j.saturation_fraction;
-  if (name == "torque_reversals") return j.torque_reversals;
-  if (name == "peak_deviation") return j.peak_deviation;
-  if (name == "recovery_time") return j.recovery_time;
-  if (name == "iae_after") return j.iae_after;
-  return std::nullopt;
+  const std::size_t i = MetricIndex(name.c_str());
+  if (i >= kMetricCount || !m.computed.HasIndex(i)) return std::nullopt;
+  return kMetricTable<double>[i].Of(m, joint);
 }
 
 RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult<double>& result,
@@ -539,35 +504,23 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   if (!options.IsValid(&error)) throw std::invalid_argument("ComputeMetrics: " + error);
   RunMetrics m;
   m.computed = wanted;
-  const auto want = [&](MetricBit bit) { return wanted.HasIndex(bit); };
+  const auto want = [&](std::size_t bit) { return wanted.HasIndex(bit); };
   const std::vector<Seg>& segs = result.solution.segments;
   if (segs.empty()) return m;
   const RunProbe probe(loop, result);
   const ScenarioOptions& scenario = loop.scenario();
   m.has_disturbance = !scenario.disturbances.empty();
 
+  // The error metrics: the same code as on Jets (ComputeErrorMetrics), so a
+  // gradient evaluation's values are these bit for bit.
+  m.joints = ComputeErrorMetrics(result, scenario, options, wanted);
   if (want(kControlEnergy)) m.control_energy = ControlEnergy(loop, result);
   if (want(kPeakTorque)) {
     const std::array<double, 2> peak = PeakTorque(loop, result);
     for (int j = 0; j < 2; ++j) m.joints[j].peak_torque = peak[j];
   }
-  // The error metrics: the same code as on Jets (ComputeErrorMetrics), so a
-  // gradient evaluation's values are these bit for bit.
-  const std::array<ErrorMetrics<double>, 2> errors = ComputeErrorMetrics(result, scenario, options, wanted);
   for (int j = 0; j < 2; ++j) {
     JointMetrics& jm = m.joints[j];
-    const ErrorMetrics<double>& e = errors[j];
-    jm.ise = e.ise;
-    jm.iae = e.iae;
-    jm.itae = e.itae;
-    jm.max_abs_error = e.max_abs_error;
-    jm.steady_state_error = e.steady_state_error;
-    jm.rise_time = e.rise_time;
-    jm.settling_time = e.settling_time;
-    jm.overshoot = e.overshoot;
-    jm.iae_after = e.iae_after;
-    jm.peak_deviation = e.peak_deviation;
-    jm.recovery_time = e.recovery_time;
     if (want(kSaturationFraction) || want(kTorqueReversals)) {
       const auto& limit = scenario.actuator.torque_limit;
       internal::TorqueActivity activity(limit ? std::optional<double>((*limit)[j]) : std::nullopt);
@@ -631,7 +584,7 @@ std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& re
   if (segs.empty()) return out;
   const bool is_step = scenario.reference.type == ReferenceType::kStep;
   const auto by_value = [](const T& a, const T& b) { return Value(b) > Value(a) ? b : a; };
-  const auto want = [&](MetricBit bit) { return wanted.HasIndex(bit); };
+  const auto want = [&](std::size_t bit) { return wanted.HasIndex(bit); };
   std::optional<double> t_d;  // the first disturbance's start (a breakpoint: a step starts there)
   for (const Disturbance& d : scenario.disturbances) {
     if (!t_d || d.start < *t_d) t_d = d.start;
@@ -771,19 +724,11 @@ std::array<T, 2> PeakTorque(const ClosedLoop<T>& loop, const SimulationResult<T>
 }
 
 std::string WhyNoGradient(const std::string& metric, ReferenceType reference) {
-  for (const char* name : {"ise", "iae", "itae", "max_abs_error", "steady_state_error", "iae_after", "peak_deviation",
-                           "control_energy", "peak_torque"}) {
-    if (metric == name) return "";
-  }
-  if (metric == "recovery_time") return "";
-  if (metric == "rise_time" || metric == "settling_time" || metric == "overshoot") {
-    if (reference == ReferenceType::kStep) return "";
-    return metric + " has a gradient only on a step reference";
-  }
-  if (metric == "saturation_fraction" || metric == "torque_reversals") {
-    return metric + " is piecewise constant or counts events: it has no useful gradient";
-  }
-  return "\"" + metric + "\" has no gradient";
+  const MetricField<double>* f = FindMetric(metric);
+  if (!f) return "\"" + metric + "\" has no gradient";
+  if (!f->differentiable()) return metric + " " + f->no_gradient;
+  if (f->step_only() && reference != ReferenceType::kStep) return metric + " has a gradient only on a step reference";
+  return "";
 }
 
 template std::array<ErrorMetrics<double>, 2> ComputeErrorMetrics(const SimulationResult<double>&,

@@ -18,7 +18,7 @@ std::string ObjectiveName(const Study& study, const MetricTerm& t) {
   std::string scenarios;
   for (std::size_t s : t.scenarios) scenarios += (scenarios.empty() ? "" : "+") + study.scenarios[s].name;
   std::string name = t.metric;
-  if (t.metric != "control_energy") name += "[" + joint + "]";
+  if (const MetricField<double>* f = FindMetric(t.metric); f && f->per_joint()) name += "[" + joint + "]";
   name += " " + std::string(t.aggregate == Aggregate::kWorst ? "worst " : "") + scenarios;
   if (t.over_uncertainty) {
     name = t.statistic == SampleStatistic::kFailureRate ? "failure_rate " + scenarios

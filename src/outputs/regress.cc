@@ -95,7 +95,8 @@ std::vector<RegressionRow> RunRegression(const RegressionFile& file) {
       if (ScenarioIndex(study, x.scenario) < 0) r.Expected(ep + "/scenario", x.scenario, "a scenario of " + rc.spec);
       if (ControllerIndex(study, x.controller) < 0) r.Expected(ep + "/controller", x.controller, "a controller of " + rc.spec);
       if (!IsMetricName(x.metric)) r.Expected(ep + "/metric", x.metric, "one of " + MetricNameList());
-      if (x.metric != "control_energy" && x.joint == 0) r.Fail(ep + "/joint", "missing; a joint metric needs joint 1 or 2");
+      const MetricField<double>* field = FindMetric(x.metric);
+      if (field && field->per_joint() && x.joint == 0) r.Fail(ep + "/joint", "missing; a joint metric needs joint 1 or 2");
     }
   }
   std::vector<RegressionRow> rows;
@@ -168,14 +169,24 @@ namespace {
 // step have floors to match. torque_reversals (sign changes per second) has a
 // floor of one count, 1/T: a torque that grazes zero gains or loses a sign
 // change under a tolerance-sized difference. Other metrics (times, torques) have rtol.
-double RoundingFloor(const std::string& metric, const JointMetrics& m, double duration) {
+double RoundingFloor(const MetricField<double>& metric, const JointMetrics& m, double duration) {
   constexpr double kE = 1e-14;
-  if (metric == "torque_reversals") return 1.0 / duration;
-  if (metric == "steady_state_error" || metric == "max_abs_error" || metric == "peak_deviation") return kE;
-  if (metric == "iae" || metric == "iae_after") return kE * duration;
-  if (metric == "itae") return kE * duration * duration;
-  if (metric == "ise") return (2.0 * m.max_abs_error * kE + kE * kE) * duration;
-  if (metric == "overshoot") return 100.0 * kE;
+  switch (metric.round_off) {
+    case MetricRoundOff::kNone:
+      return 0.0;
+    case MetricRoundOff::kError:
+      return kE;
+    case MetricRoundOff::kErrorIntegral:
+      return kE * duration;
+    case MetricRoundOff::kTimeWeightedIntegral:
+      return kE * duration * duration;
+    case MetricRoundOff::kSquareIntegral:
+      return (2.0 * m.max_abs_error * kE + kE * kE) * duration;
+    case MetricRoundOff::kPercentOfStep:
+      return 100.0 * kE;
+    case MetricRoundOff::kCountPerSecond:
+      return 1.0 / duration;
+  }
   return 0.0;
 }
 
@@ -214,28 +225,31 @@ json RecordRegression(const Study& study, const std::vector<RunRecord>& runs, co
     const std::string& s = study.scenarios[r.scenario].name;
     const std::string& c = study.controllers[r.controller].name;
     for (int j = 0; j < 2; ++j) {
-      for (const char* name : JointMetricNames()) {
-        const std::string n = name;
-        const bool disturbance = n == "peak_deviation" || n == "recovery_time" || n == "iae_after";
-        if (disturbance && !r.metrics->has_disturbance) continue;
-        const std::optional<double> v = MetricValue(*r.metrics, n, j);
-        json e = {{"scenario", s}, {"controller", c}, {"metric", n}, {"joint", j + 1},
+      for (std::size_t i = 0; i < kMetricCount; ++i) {
+        const MetricField<double>& f = kMetricTable<double>[i];
+        if (!f.per_joint() || (f.disturbance_only() && !r.metrics->has_disturbance)) continue;
+        const std::optional<double> v = MetricValue(*r.metrics, f.name, j);
+        json e = {{"scenario", s}, {"controller", c}, {"metric", f.name}, {"joint", j + 1},
                   {"value", v ? json(*v) : json(nullptr)}};
         if (tight_runs) {
-          set_drift(&e, v, tight ? MetricValue(*tight, n, j) : std::nullopt,
-                    RoundingFloor(n, r.metrics->joints[j], study.simulation.duration));
-        } else if (n == "overshoot") {
-          // Overshoot is max(q − target) in percent of the step, with q ≈ target: it
-          // moves with the solver's error on q (≈ rtol·|q|), not with atol.
+          set_drift(&e, v, tight ? MetricValue(*tight, f.name, j) : std::nullopt,
+                    RoundingFloor(f, r.metrics->joints[j], study.simulation.duration));
+        } else if (f.round_off == MetricRoundOff::kPercentOfStep) {
+          // A percent of the step, max(q − target)/|S| with q ≈ target: it moves
+          // with the solver's error on q (≈ rtol·|q|), not with atol.
           e["atol"] = std::max(atol, 100.0 * study.simulation.integrator.rtol);
         }
         expect.push_back(e);
       }
     }
-    json e = {{"scenario", s}, {"controller", c}, {"metric", "control_energy"}, {"joint", nullptr},
-              {"value", r.metrics->control_energy}};
-    set_drift(&e, r.metrics->control_energy, tight ? std::optional<double>(tight->control_energy) : std::nullopt, 0.0);
-    expect.push_back(e);
+    for (const MetricField<double>& f : kMetricTable<double>) {
+      if (f.per_joint()) continue;
+      const double v = *f.Of(*r.metrics, 0);
+      json e = {{"scenario", s}, {"controller", c}, {"metric", f.name}, {"joint", nullptr}, {"value", v}};
+      set_drift(&e, v, tight ? f.Of(*tight, 0) : std::nullopt,
+                RoundingFloor(f, r.metrics->joints[0], study.simulation.duration));
+      expect.push_back(e);
+    }
   }
   return json{{"version", 1},
               {"command", command},

@@ -20,14 +20,19 @@ using nlohmann::json;
 
 namespace {
 
-// Every metric name: the per-joint ones, then control_energy.
+// Every metric name: the per-joint ones, then those of the run.
 std::vector<std::string> MetricNames() {
   std::vector<std::string> names(JointMetricNames().begin(), JointMetricNames().end());
-  names.push_back("control_energy");
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    if (!f.per_joint()) names.push_back(f.name);
+  }
   return names;
 }
 
-int Joints(const std::string& metric) { return metric == "control_energy" ? 1 : 2; }
+int Joints(const std::string& metric) {
+  const MetricField<double>* f = FindMetric(metric);
+  return f && !f->per_joint() ? 1 : 2;
+}
 
 // Metric values of one run, joint j, over the samples that did not fail; `index` gets their sample numbers.
 std::vector<double> Values(const RobustnessRun& run, const std::string& metric, int joint,

@@ -232,7 +232,7 @@ std::string TermName(const Study& study, const MetricTerm& t) {
   std::string name = t.metric + (unit.empty() ? "" : " [" + unit + "]") + " of " + study.controllers[t.controller].name +
                      " on " + scenarios;
   if (t.scenarios.size() > 1) name += t.aggregate == Aggregate::kWorst ? " (worst)" : " (mean)";
-  if (t.metric != "control_energy") {
+  if (const MetricField<double>* f = FindMetric(t.metric); f && f->per_joint()) {
     name += t.joint == JointSelector::kJoint1   ? ", joint 1"
             : t.joint == JointSelector::kJoint2 ? ", joint 2"
             : t.joint == JointSelector::kMax    ? ", max of joints"
@@ -449,25 +449,26 @@ json CompareStudies(const Study& a, const Study& b, std::vector<RunRecord>* runs
       e["relative"] = (va && vb && *va != 0.0) ? NumberOrNull((*vb - *va) / std::abs(*va)) : json(nullptr);
       return e;
     };
-    for (const char* name : JointMetricNames()) {
+    for (const MetricField<double>& f : kMetricTable<double>) {
+      if (!f.per_joint()) {
+        std::optional<double> ea, eb;
+        if (p.a->metrics) ea = f.Of(*p.a->metrics, 0);
+        if (p.b->metrics) eb = f.Of(*p.b->metrics, 0);
+        metrics[f.name] = entry(ea, eb);
+        continue;
+      }
       json m;
       bool any = false;
       for (int jn = 0; jn < 2; ++jn) {
         std::optional<double> va, vb;
-        if (p.a->metrics) va = MetricValue(*p.a->metrics, name, jn);
-        if (p.b->metrics) vb = MetricValue(*p.b->metrics, name, jn);
-        const bool disturbance = std::string(name) == "peak_deviation" || std::string(name) == "recovery_time" ||
-                                 std::string(name) == "iae_after";
-        if (disturbance && !(p.a->metrics && p.a->metrics->has_disturbance)) continue;
+        if (p.a->metrics) va = MetricValue(*p.a->metrics, f.name, jn);
+        if (p.b->metrics) vb = MetricValue(*p.b->metrics, f.name, jn);
+        if (f.disturbance_only() && !(p.a->metrics && p.a->metrics->has_disturbance)) continue;
         any = true;
         m["joint_" + std::to_string(jn + 1)] = entry(va, vb);
       }
-      if (any) metrics[name] = m;
+      if (any) metrics[f.name] = m;
     }
-    std::optional<double> ea, eb;
-    if (p.a->metrics) ea = p.a->metrics->control_energy;
-    if (p.b->metrics) eb = p.b->metrics->control_energy;
-    metrics["control_energy"] = entry(ea, eb);
     j["metrics"] = metrics;
     list.push_back(j);
   }
@@ -505,7 +506,7 @@ std::string CompareTable(const json& c) {
     for (const auto& m : r["metrics"].items()) {
       const std::string unit = MetricUnit(m.key());
       const std::string name = m.key() + (unit.empty() ? "" : " [" + unit + "]");
-      if (m.key() == "control_energy") {
+      if (const MetricField<double>* f = FindMetric(m.key()); f && !f->per_joint()) {
         std::snprintf(line, sizeof(line), " %-6s %14s %14s %14s %12s\n", "-", show(m.value()["a"]).c_str(),
                       show(m.value()["b"]).c_str(), show(m.value()["diff"]).c_str(),
                       percent(m.value()["relative"]).c_str());

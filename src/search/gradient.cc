@@ -14,60 +14,13 @@ namespace scaratune {
 
 namespace gradient_detail {
 
-// A run's Jet metrics: the error metrics of both joints and the control energy.
+// A run's metric on Jets, by its row; only the differentiable ones have a Jet
+// form (WhyNotDifferentiable rejects the others first).
 template <typename J>
-struct JetMetrics {
-  std::array<ErrorMetrics<J>, 2> joints;
-  J control_energy = J(0.0);
-  std::array<J, 2> peak_torque{J(0.0), J(0.0)};
-};
-
-template <typename J>
-std::optional<J> JetMetricValue(const JetMetrics<J>& m, const std::string& name, int joint) {
-  if (name == "control_energy") return m.control_energy;
-  if (name == "peak_torque") return m.peak_torque[joint];
-  const ErrorMetrics<J>& e = m.joints[joint];
-  if (name == "ise") return e.ise;
-  if (name == "iae") return e.iae;
-  if (name == "itae") return e.itae;
-  if (name == "max_abs_error") return e.max_abs_error;
-  if (name == "steady_state_error") return e.steady_state_error;
-  if (name == "rise_time") return e.rise_time;
-  if (name == "settling_time") return e.settling_time;
-  if (name == "overshoot") return e.overshoot;
-  if (name == "iae_after") return e.iae_after;
-  if (name == "peak_deviation") return e.peak_deviation;
-  if (name == "recovery_time") return e.recovery_time;
-  throw std::logic_error("no Jet form of metric " + name);  // WhyNotDifferentiable rejects these first
-}
-
-// The double metrics ComputeMetrics gives for `wanted`, from the Jets' values.
-template <typename J>
-RunMetrics ValuesOf(const JetMetrics<J>& m, const MetricSet& wanted, bool has_disturbance) {
-  RunMetrics out;
-  out.computed = wanted;
-  out.has_disturbance = has_disturbance;
-  const auto value = [](const std::optional<J>& v) { return v ? std::optional<double>(v->a) : std::nullopt; };
-  if (wanted.Has("control_energy")) out.control_energy = m.control_energy.a;
-  for (int j = 0; j < 2; ++j) {
-    const ErrorMetrics<J>& e = m.joints[j];
-    JointMetrics& o = out.joints[j];
-    o.steady_state_error = e.steady_state_error.a;  // ComputeMetrics always sets it
-    if (wanted.Has("peak_torque")) o.peak_torque = m.peak_torque[j].a;
-    if (wanted.Has("ise")) o.ise = e.ise.a;
-    if (wanted.Has("iae")) o.iae = e.iae.a;
-    if (wanted.Has("itae")) o.itae = e.itae.a;
-    if (wanted.Has("max_abs_error")) o.max_abs_error = e.max_abs_error.a;
-    if (wanted.Has("rise_time")) o.rise_time = value(e.rise_time);
-    if (wanted.Has("settling_time")) o.settling_time = value(e.settling_time);
-    if (wanted.Has("overshoot")) o.overshoot = value(e.overshoot);
-    if (wanted.Has("iae_after") || wanted.Has("peak_deviation")) {
-      o.iae_after = value(e.iae_after);
-      o.peak_deviation = value(e.peak_deviation);
-    }
-    if (wanted.Has("recovery_time")) o.recovery_time = value(e.recovery_time);
-  }
-  return out;
+std::optional<J> JetMetricValue(const RunMetricsOf<J>& m, const std::string& name, int joint) {
+  const MetricField<J>* f = FindMetric<J>(name);
+  if (!f || !f->differentiable()) throw std::logic_error("no Jet form of metric " + name);
+  return f->Of(m, joint);
 }
 
 template <typename J>
@@ -140,7 +93,7 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, cons
   const MetricSet& wanted = evaluator_.needed_metrics();
   // The runs side by side, each a job of the executor (threads; under MPI, rank 0's threads).
   std::vector<RunRecord> records(runs_.size());
-  std::vector<std::optional<JetMetrics<J>>> jet_runs(runs_.size());
+  std::vector<std::optional<RunMetricsOf<J>>> jet_runs(runs_.size());
   std::vector<char> at_limit_of(runs_.size(), 0);
   const auto run_one = [&](int k, const RunExecutor&) {
     const auto [s, c] = runs_[static_cast<std::size_t>(k)];
@@ -158,17 +111,20 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, cons
       record.result.message = run.message;
       record.result.t_stop = run.t_stop;
       if (run.status == SolverStatus::kOk) {
-        JetMetrics<J> m;
+        RunMetricsOf<J> m;
+        m.computed = wanted;
+        m.has_disturbance = !scenario.disturbances.empty();
         m.joints = ComputeErrorMetrics(run, scenario, candidate.metrics, wanted);
         const ClosedLoop<J> loop(candidate.controller_model, params, scenario);
         if (wanted.Has("control_energy")) m.control_energy = ControlEnergy(loop, run);
         if (wanted.Has("peak_torque")) {
-          m.peak_torque = PeakTorque(loop, run);
+          const std::array<J, 2> peak = PeakTorque(loop, run);
+          for (int j = 0; j < 2; ++j) m.joints[j].peak_torque = peak[j];
           for (int j = 0; j < 2 && scenario.actuator.torque_limit; ++j) {
-            if (m.peak_torque[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) at_limit_of[k] = 1;
+            if (peak[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) at_limit_of[k] = 1;
           }
         }
-        record.metrics = ValuesOf(m, wanted, !scenario.disturbances.empty());
+        record.metrics = ValuesOf(m);
         jet_runs[static_cast<std::size_t>(k)] = std::move(m);
       }
     } catch (const std::exception& e) {  // as SimulateRun: a status, never an exception
@@ -182,7 +138,7 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, cons
   } else if (!runs_.empty()) {
     run_one(0, executor);
   }
-  std::map<std::pair<std::size_t, std::size_t>, JetMetrics<J>> jets;
+  std::map<std::pair<std::size_t, std::size_t>, RunMetricsOf<J>> jets;
   for (std::size_t k = 0; k < runs_.size(); ++k) {
     if (jet_runs[k]) jets.emplace(runs_[k], std::move(*jet_runs[k]));
   }

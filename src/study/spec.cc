@@ -578,43 +578,36 @@ json Optional(const std::optional<double>& v) { return v ? json(*v) : json(nullp
 
 json ToJson(const JointMetrics& m) {
   json j = json::object();
-  j["rise_time"] = Optional(m.rise_time);
-  j["settling_time"] = Optional(m.settling_time);
-  j["overshoot"] = Optional(m.overshoot);
-  j["steady_state_error"] = NumberOrNull(m.steady_state_error);
-  j["max_abs_error"] = NumberOrNull(m.max_abs_error);
-  j["iae"] = NumberOrNull(m.iae);
-  j["ise"] = NumberOrNull(m.ise);
-  j["itae"] = NumberOrNull(m.itae);
-  j["peak_torque"] = NumberOrNull(m.peak_torque);
-  j["saturation_fraction"] = NumberOrNull(m.saturation_fraction);
-  j["torque_reversals"] = NumberOrNull(m.torque_reversals);
-  if (m.iae_after) {
-    j["peak_deviation"] = Optional(m.peak_deviation);
-    j["recovery_time"] = Optional(m.recovery_time);
-    j["iae_after"] = Optional(m.iae_after);
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    if (!f.per_joint()) continue;
+    // iae_after is there exactly when the run had a disturbance and its metrics after it were computed.
+    if (f.disturbance_only() && !m.iae_after) continue;
+    j[f.name] = f.is_nullable() ? Optional(f.Of(m)) : NumberOrNull(*f.Of(m));
   }
   return j;
 }
 
 json ToJson(const RunMetrics& m) {
   json joints = json::array({ToJson(m.joints[0]), ToJson(m.joints[1])});
-  for (const char* name : JointMetricNames()) {
-    if (!m.computed.Has(name)) {
-      for (json& j : joints) j.erase(name);
+  json out = json::object();
+  for (std::size_t i = 0; i < kMetricCount; ++i) {
+    const MetricField<double>& f = kMetricTable<double>[i];
+    if (f.per_joint()) {
+      if (!m.computed.HasIndex(i)) {
+        for (json& j : joints) j.erase(f.name);
+      }
+    } else if (m.computed.HasIndex(i)) {
+      out[f.name] = NumberOrNull(*f.Of(m, 0));
     }
   }
-  json out = {{"joints", std::move(joints)}};
-  if (m.computed.Has("control_energy")) out["control_energy"] = NumberOrNull(m.control_energy);
+  out["joints"] = std::move(joints);
   return out;
 }
 
 json ToJson(const SolverStats& s) {
-  return json{{"accepted_steps", s.accepted_steps},
-              {"rejected_steps", s.rejected_steps},
-              {"rhs_evaluations", s.rhs_evaluations},
-              {"jacobian_evaluations", s.jacobian_evaluations},
-              {"lu_decompositions", s.lu_decompositions}};
+  json j = json::object();
+  for (const SolverStatsField& f : kSolverStatsFields) j[f.name] = s.*f.member;
+  return j;
 }
 
 json ToJson(const ControllerSpec& c) {

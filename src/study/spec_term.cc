@@ -9,8 +9,10 @@ using nlohmann::json;
 
 namespace {
 
+// A time (in s) takes the default penalty 2·duration where it is null (never settles, never recovers).
 bool IsTimeMetric(const std::string& m) {
-  return m == "rise_time" || m == "settling_time" || m == "recovery_time";
+  const MetricField<double>* field = FindMetric(m);
+  return field && std::string(field->unit) == "s";
 }
 
 }  // namespace
@@ -125,8 +127,9 @@ MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, co
   }
   // Metrics that exist only for some scenarios.
   if (t.statistic == SampleStatistic::kFailureRate) return t;
-  const bool step_metric = t.metric == "rise_time" || t.metric == "settling_time" || t.metric == "overshoot";
-  const bool disturbance_metric = t.metric == "peak_deviation" || t.metric == "recovery_time" || t.metric == "iae_after";
+  const MetricField<double>* field = FindMetric(t.metric);
+  const bool step_metric = field && field->step_only();
+  const bool disturbance_metric = field && field->disturbance_only();
   for (std::size_t s : t.scenarios) {
     const ScenarioOptions& sc = study.scenarios[s];
     if (step_metric) {

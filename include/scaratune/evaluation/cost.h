@@ -30,9 +30,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
+#include "scaratune/core/fields.h"
 #include "scaratune/evaluation/candidate.h"
 #include "scaratune/evaluation/executor.h"
 #include "scaratune/evaluation/runs.h"
@@ -73,6 +75,26 @@ struct CostResult {
   // Set by a GradientEvaluator only.
   std::optional<CostGradient> gradient;
 };
+
+// The fields of a cost result and of its gradient as the journal stores them
+// (journal.cc's codecs loop over these lists; its version counts them), in
+// key order: the journal's text keeps nlohmann's sorted keys. A field flagged
+// kOnlyWithUncertainty is stored only when uncertain_values is not empty; a
+// std::optional one only when it is set.
+enum CostResultFieldFlag : unsigned { kOnlyWithUncertainty = 1u << 0 };
+inline bool HasUncertainty(const CostResult& r) { return !r.uncertain_values.empty(); }
+inline constexpr auto kCostGradientFields = std::make_tuple(
+    MakeField("constraint_values", &CostGradient::constraint_values), MakeField("cost", &CostGradient::cost),
+    MakeField("not_differentiable", &CostGradient::not_differentiable),
+    MakeField("objective_terms", &CostGradient::objective_terms));
+inline constexpr auto kCostResultFields = std::make_tuple(
+    MakeField("constraint_values", &CostResult::constraint_values), MakeField("cost", &CostResult::cost),
+    MakeField("failed", &CostResult::failed),
+    MakeField("failed_samples", &CostResult::failed_samples, kOnlyWithUncertainty),
+    MakeField("failure", &CostResult::failure), MakeField("failure_kind", &CostResult::failure_kind),
+    MakeField("feasible", &CostResult::feasible), MakeField("gradient", &CostResult::gradient),
+    MakeField("metrics", &CostResult::metrics), MakeField("objective_terms", &CostResult::objective_terms),
+    MakeField("uncertain_values", &CostResult::uncertain_values, kOnlyWithUncertainty));
 
 // The result of a candidate whose runs were not run because the study was stopped.
 inline bool IsCancelled(const CostResult& r) { return r.failure_kind == "cancelled"; }

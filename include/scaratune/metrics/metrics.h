@@ -22,12 +22,16 @@
 #pragma once
 
 #include <array>
-#include <functional>
 #include <bitset>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "scaratune/core/fields.h"
 #include "scaratune/simulation/simulator.h"
 
 namespace scaratune {
@@ -40,29 +44,31 @@ struct MetricsOptions {
   bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
-struct JointMetrics {
-  std::optional<double> rise_time;      // s
-  std::optional<double> settling_time;  // s
-  std::optional<double> overshoot;      // percent
-  double steady_state_error = 0.0;      // rad
-  double max_abs_error = 0.0;           // rad
-  double iae = 0.0;                     // rad·s
-  double ise = 0.0;                     // rad²·s
-  double itae = 0.0;                    // rad·s²
-  double peak_torque = 0.0;             // N·m
-  double saturation_fraction = 0.0;     // of the horizon, in [0, 1]
-  double torque_reversals = 0.0;        // 1/s
-  std::optional<double> peak_deviation;  // rad
-  std::optional<double> recovery_time;   // s
-  std::optional<double> iae_after;       // rad·s
+// The metrics of one joint, on T = double (JointMetrics) or on a
+// ceres::Jet (their gradients; ComputeErrorMetrics, PeakTorque). Every
+// member has its row in kMetricTable below, which the codecs loop over.
+template <typename T>
+struct JointMetricsOf {
+  std::optional<T> rise_time;         // s
+  std::optional<T> settling_time;     // s
+  std::optional<T> overshoot;         // percent
+  T steady_state_error = T(0.0);      // rad
+  T max_abs_error = T(0.0);           // rad
+  T iae = T(0.0);                     // rad·s
+  T ise = T(0.0);                     // rad²·s
+  T itae = T(0.0);                    // rad·s²
+  T peak_torque = T(0.0);             // N·m
+  T saturation_fraction = T(0.0);     // of the horizon, in [0, 1]
+  T torque_reversals = T(0.0);        // 1/s
+  std::optional<T> peak_deviation;    // rad
+  std::optional<T> recovery_time;     // s
+  std::optional<T> iae_after;         // rad·s
 };
+using JointMetrics = JointMetricsOf<double>;
 
-// Metric names in JSON order; per-joint ones first.
-const std::array<const char*, 14>& JointMetricNames();
-
-// The metrics a caller needs, by name (JointMetricNames() entries and
-// "control_energy"). A tuning candidate needs only those of its cost terms:
-// the others are not computed (each costs a pass over the dense solution).
+// The metrics a caller needs, by name (kMetricTable's names). A tuning
+// candidate needs only those of its cost terms: the others are not computed
+// (each costs a pass over the dense solution).
 class MetricSet {
  public:
   static MetricSet All();
@@ -71,33 +77,222 @@ class MetricSet {
   bool Add(const std::string& name);
   bool Has(const std::string& name) const;
   bool HasIndex(std::size_t index) const { return bits_.test(index); }
+  void AddIndex(std::size_t index) { bits_.set(index); }
   bool IsAll() const { return bits_ == All().bits_; }
-  std::vector<std::string> Names() const;  // in JointMetricNames() order, then control_energy
+  std::vector<std::string> Names() const;  // in kMetricTable's order
   bool operator==(const MetricSet& other) const { return bits_ == other.bits_; }
 
+  static constexpr std::size_t kCapacity = 32;
+
  private:
-  std::bitset<32> bits_;  // index in JointMetricNames(), then control_energy
+  std::bitset<kCapacity> bits_;  // index in kMetricTable
 };
 
-struct RunMetrics {
-  std::array<JointMetrics, 2> joints;
-  double control_energy = 0.0;  // N²·m²·s
+template <typename T>
+struct RunMetricsOf {
+  std::array<JointMetricsOf<T>, 2> joints;
+  T control_energy = T(0.0);  // N²·m²·s
+  // A metric of the run goes here, before has_disturbance (kMetricTable's size check counts them).
   bool has_disturbance = false;
   MetricSet computed = MetricSet::All();  // the others hold their defaults, and MetricValue gives nullopt
 };
+using RunMetrics = RunMetricsOf<double>;
 
-// A JointMetricNames() entry or "control_energy".
+// What a metric is, besides its value (MetricField::flags).
+enum MetricFlag : unsigned {
+  kStepOnly = 1u << 0,         // defined on a step reference with S_j ≠ 0 only (null otherwise), its gradient too
+  kDisturbanceOnly = 1u << 1,  // from the first disturbance's start: null (and not reported) without one
+};
+
+// How the round-off of e = q − qd (about 1e-14 rad) shows in a metric: the
+// floor of its regression tolerance (regress.cc).
+enum class MetricRoundOff {
+  kNone,                   // times, torques, fractions: rtol alone
+  kError,                  // a size of e: 1e-14 rad
+  kErrorIntegral,          // ∫|e| dt: 1e-14·T
+  kTimeWeightedIntegral,   // ∫t|e| dt: 1e-14·T²
+  kSquareIntegral,         // ∫e² dt: (2·max|e|·1e-14 + 1e-28)·T
+  kPercentOfStep,          // 100·e/|S| of a unit step: 1e-12 %, and its atol follows rtol
+  kCountPerSecond,         // events per second: one event, 1/T
+};
+
+// One metric: its name (in JSON, journals, studies' terms), unit, flags and
+// member. A metric is per joint (a member of JointMetricsOf, plain or null-
+// able) or of the run (a member of RunMetricsOf).
+template <typename T>
+struct MetricField {
+  const char* name;
+  const char* unit;  // for headers: "s", "%", "rad", ...; "" for a fraction
+  unsigned flags;    // MetricFlag
+  MetricRoundOff round_off;
+  const char* no_gradient;  // why it has no gradient (after its name, for messages); nullptr if it has one
+  T JointMetricsOf<T>::*value = nullptr;  // exactly one of these three is set
+  std::optional<T> JointMetricsOf<T>::*nullable = nullptr;
+  T RunMetricsOf<T>::*run = nullptr;
+
+  constexpr MetricField(const char* n, const char* u, unsigned f, MetricRoundOff r, const char* g,
+                        T JointMetricsOf<T>::*member)
+      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), value(member) {}
+  constexpr MetricField(const char* n, const char* u, unsigned f, MetricRoundOff r, const char* g,
+                        std::optional<T> JointMetricsOf<T>::*member)
+      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), nullable(member) {}
+  constexpr MetricField(const char* n, const char* u, unsigned f, MetricRoundOff r, const char* g,
+                        T RunMetricsOf<T>::*member)
+      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), run(member) {}
+
+  constexpr bool per_joint() const { return run == nullptr; }
+  constexpr bool is_nullable() const { return nullable != nullptr; }
+  constexpr bool step_only() const { return (flags & kStepOnly) != 0; }
+  constexpr bool disturbance_only() const { return (flags & kDisturbanceOnly) != 0; }
+  constexpr bool differentiable() const { return no_gradient == nullptr; }
+
+  // The value (nullopt if null) of a per-joint metric; `computed` is not consulted.
+  std::optional<T> Of(const JointMetricsOf<T>& m) const {
+    if (nullable) return m.*nullable;
+    return m.*value;
+  }
+  // Joint j's value (a metric of the run ignores j).
+  std::optional<T> Of(const RunMetricsOf<T>& m, int j) const {
+    if (run) return m.*run;
+    return Of(m.joints[static_cast<std::size_t>(j)]);
+  }
+  // Sets the value; nullopt makes a nullable metric null and leaves a plain one as it is.
+  void Set(JointMetricsOf<T>* m, const std::optional<T>& v) const {
+    if (nullable) {
+      m->*nullable = v;
+    } else if (v) {
+      m->*value = *v;
+    }
+  }
+  void Set(RunMetricsOf<T>* m, int j, const std::optional<T>& v) const {
+    if (run) {
+      if (v) m->*run = *v;
+    } else {
+      Set(&m->joints[static_cast<std::size_t>(j)], v);
+    }
+  }
+};
+
+inline constexpr const char* kHasGradient = nullptr;
+inline constexpr const char* kNoUsefulGradient = "is piecewise constant or counts events: it has no useful gradient";
+
+// Every metric, once. Its index is the metric's bit in MetricSet, and its
+// order that of summary.json, the journal, the MPI wire format and the
+// regression files (per-joint ones first there). Adding a metric: a member
+// above, a row here, its computation in ComputeMetrics (and for a gradient in
+// ComputeErrorMetrics), then the journal's and the wire format's versions
+// (journal.cc, record_codec.cc: their static_asserts say so).
+template <typename T>
+inline constexpr MetricField<T> kMetricTable[] = {
+    // name               unit        flags             regression floor                       gradient           member
+    {"rise_time",          "s",       kStepOnly,        MetricRoundOff::kNone,                 kHasGradient,      &JointMetricsOf<T>::rise_time},
+    {"settling_time",      "s",       kStepOnly,        MetricRoundOff::kNone,                 kHasGradient,      &JointMetricsOf<T>::settling_time},
+    {"overshoot",          "%",       kStepOnly,        MetricRoundOff::kPercentOfStep,        kHasGradient,      &JointMetricsOf<T>::overshoot},
+    {"steady_state_error", "rad",     0,                MetricRoundOff::kError,                kHasGradient,      &JointMetricsOf<T>::steady_state_error},
+    {"max_abs_error",      "rad",     0,                MetricRoundOff::kError,                kHasGradient,      &JointMetricsOf<T>::max_abs_error},
+    {"iae",                "rad·s",   0,                MetricRoundOff::kErrorIntegral,        kHasGradient,      &JointMetricsOf<T>::iae},
+    {"ise",                "rad²·s",  0,                MetricRoundOff::kSquareIntegral,       kHasGradient,      &JointMetricsOf<T>::ise},
+    {"itae",               "rad·s²",  0,                MetricRoundOff::kTimeWeightedIntegral, kHasGradient,      &JointMetricsOf<T>::itae},
+    {"peak_torque",        "N·m",     0,                MetricRoundOff::kNone,                 kHasGradient,      &JointMetricsOf<T>::peak_torque},
+    {"saturation_fraction", "",       0,                MetricRoundOff::kNone,                 kNoUsefulGradient, &JointMetricsOf<T>::saturation_fraction},
+    {"torque_reversals",   "1/s",     0,                MetricRoundOff::kCountPerSecond,       kNoUsefulGradient, &JointMetricsOf<T>::torque_reversals},
+    {"peak_deviation",     "rad",     kDisturbanceOnly, MetricRoundOff::kError,                kHasGradient,      &JointMetricsOf<T>::peak_deviation},
+    {"recovery_time",      "s",       kDisturbanceOnly, MetricRoundOff::kNone,                 kHasGradient,      &JointMetricsOf<T>::recovery_time},
+    {"iae_after",          "rad·s",   kDisturbanceOnly, MetricRoundOff::kErrorIntegral,        kHasGradient,      &JointMetricsOf<T>::iae_after},
+    {"control_energy",     "N²·m²·s", 0,                MetricRoundOff::kNone,                 kHasGradient,      &RunMetricsOf<T>::control_energy},
+};
+
+inline constexpr std::size_t kMetricCount = std::size(kMetricTable<double>);
+
+namespace internal {
+
+constexpr std::size_t CountMetrics(bool per_joint, bool nullable) {
+  std::size_t n = 0;
+  for (const MetricField<double>& f : kMetricTable<double>) n += f.per_joint() == per_joint && f.is_nullable() == nullable;
+  return n;
+}
+
+constexpr bool NamesAreUnique() {
+  for (std::size_t i = 0; i < kMetricCount; ++i) {
+    for (std::size_t k = 0; k < i; ++k) {
+      if (CompareNames(kMetricTable<double>[i].name, kMetricTable<double>[k].name) == 0) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace internal
+
+inline constexpr std::size_t kJointMetricCount = internal::CountMetrics(true, false) + internal::CountMetrics(true, true);
+
+// A member without its row (or a row twice) fails here: the structs hold exactly the table's metrics.
+static_assert(sizeof(JointMetrics) == internal::CountMetrics(true, false) * sizeof(double) +
+                                          internal::CountMetrics(true, true) * sizeof(std::optional<double>),
+              "every member of JointMetricsOf needs its row in kMetricTable");
+static_assert(offsetof(RunMetrics, has_disturbance) ==
+                  sizeof(std::array<JointMetrics, 2>) + internal::CountMetrics(false, false) * sizeof(double),
+              "every metric of RunMetricsOf needs its row in kMetricTable");
+static_assert(internal::CountMetrics(false, true) == 0, "a metric of the run is never null");
+static_assert(internal::NamesAreUnique(), "two rows of kMetricTable have the same name");
+static_assert(kMetricCount <= MetricSet::kCapacity, "MetricSet and the wire format's bit mask hold 32 metrics");
+
+// The index of a metric name in kMetricTable, or kMetricCount if it is none
+// (constexpr: `constexpr std::size_t kIae = MetricIndex("iae");`).
+constexpr std::size_t MetricIndex(const char* name) {
+  for (std::size_t i = 0; i < kMetricCount; ++i) {
+    if (CompareNames(kMetricTable<double>[i].name, name) == 0) return i;
+  }
+  return kMetricCount;
+}
+// The row of a metric name, or nullptr.
+template <typename T = double>
+const MetricField<T>* FindMetric(const std::string& name) {
+  const std::size_t i = MetricIndex(name.c_str());
+  return i < kMetricCount ? &kMetricTable<T>[i] : nullptr;
+}
+
+// The names and kinds (plain or nullable per joint, of the run) of the
+// table's rows, in order: what the journal and the wire format store, for
+// their versions.
+constexpr std::uint64_t MetricTableFingerprint(std::uint64_t h = kFnvOffset) {
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    h = FnvByte(FnvText(f.name, h), !f.per_joint() ? 'r' : f.is_nullable() ? 'n' : 'v');
+  }
+  return h;
+}
+
+// The names of the per-joint metrics, in the table's order.
+const std::array<const char*, kJointMetricCount>& JointMetricNames();
+
+// A name of kMetricTable.
 bool IsMetricName(const std::string& name);
 // Those names, comma-separated (for messages).
 std::string MetricNameList();
 
 // Unit of a metric name for headers ("s", "%", "rad", "rad·s", "N·m", "1/s",
-// "N²·m²·s"; "" for saturation_fraction, a fraction).
+// "N²·m²·s"; "" for saturation_fraction, a fraction, and for an unknown name).
 const char* MetricUnit(const std::string& name);
 
-// A named metric of joint j (0-based), or of the run ("control_energy");
+// A named metric of joint j (0-based; ignored for a metric of the run);
 // nullopt if it is null, not computed, or not a metric name.
 std::optional<double> MetricValue(const RunMetrics& metrics, const std::string& name, int joint);
+
+// The values of metrics on Jets (their parts dropped), every member.
+template <typename T>
+RunMetrics ValuesOf(const RunMetricsOf<T>& m) {
+  RunMetrics out;
+  out.has_disturbance = m.has_disturbance;
+  out.computed = m.computed;
+  for (std::size_t i = 0; i < kMetricCount; ++i) {
+    const MetricField<T>& f = kMetricTable<T>[i];
+    const MetricField<double>& to = kMetricTable<double>[i];
+    for (int j = 0; j < (f.per_joint() ? 2 : 1); ++j) {
+      const std::optional<T> v = f.Of(m, j);
+      to.Set(&out, j, v ? std::optional<double>(Value(*v)) : std::nullopt);
+    }
+  }
+  return out;
+}
 
 namespace internal {
 
@@ -153,14 +348,10 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
 // rise and settling times and the overshoot are null (as in JointMetrics). A tie
 // between two maxima, or an overshoot of exactly 0, is a kink: the parts are
 // those of the side taken.
+// The members ComputeErrorMetrics computes: all but peak_torque,
+// saturation_fraction and torque_reversals (left 0).
 template <typename T>
-struct ErrorMetrics {
-  T ise = T(0.0), iae = T(0.0), itae = T(0.0), max_abs_error = T(0.0), steady_state_error = T(0.0);
-  std::optional<T> rise_time;      // null as in JointMetrics (90 % never reached, or S_j = 0)
-  std::optional<T> settling_time;  // null as in JointMetrics (never settles, or S_j = 0)
-  std::optional<T> overshoot;      // null if S_j = 0
-  std::optional<T> iae_after, peak_deviation, recovery_time;  // with a disturbance, as in JointMetrics
-};
+using ErrorMetrics = JointMetricsOf<T>;
 // Only the `wanted` ones are computed (the others hold their defaults), but
 // the steady-state error always is.
 template <typename T>

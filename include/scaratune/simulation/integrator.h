@@ -86,6 +86,22 @@ struct SolverStats {
   long lu_decompositions = 0;
 };
 
+// The counters by name, in the order of summary.json's "solver" object and of
+// the MPI wire format (whose version counts them: record_codec.cc).
+struct SolverStatsField {
+  const char* name;
+  long SolverStats::*member;
+};
+inline constexpr SolverStatsField kSolverStatsFields[] = {
+    {"accepted_steps", &SolverStats::accepted_steps},
+    {"rejected_steps", &SolverStats::rejected_steps},
+    {"rhs_evaluations", &SolverStats::rhs_evaluations},
+    {"jacobian_evaluations", &SolverStats::jacobian_evaluations},
+    {"lu_decompositions", &SolverStats::lu_decompositions},
+};
+static_assert(sizeof(SolverStats) == sizeof(kSolverStatsFields) / sizeof(SolverStatsField) * sizeof(long),
+              "every counter of SolverStats needs its row in kSolverStatsFields");
+
 // One step of the dense solution: x(t0 + θh) = Σ_k coeff.col(k) θ^k for
 // t in [t0, t_end] (t_end < t0 + h only when an event truncated the step).
 template <typename T, int N>
