@@ -48,6 +48,15 @@ constexpr JournalFormat kJournalFormats[] = {
 constexpr JournalFormat kJournalFormat = kJournalFormats[std::size(kJournalFormats) - 1];
 constexpr int kJournalVersion = kJournalFormat.version;
 static_assert(FingerprintIs<JournalFieldsFingerprint(), kJournalFormat.fields>::value);
+// Whose a journal of another format is, for the message that refuses it.
+std::string FormatAge(int version) {
+  if (version > kJournalVersion) return "a newer scaratune's";
+  std::string added;
+  for (const JournalFormat& f : kJournalFormats) {
+    if (f.version > version) added += std::string(added.empty() ? "" : "; ") + f.change;
+  }
+  return "an older scaratune's, without what came since: " + added;
+}
 static_assert(FieldsInKeyOrder(kCostResultFields) && FieldsInKeyOrder(kCostGradientFields),
               "JournalText writes the fields in their list's order, which must be nlohmann's (sorted) key order");
 
@@ -524,9 +533,10 @@ Journal::Journal(const std::string& path, const std::string& command, const std:
       if (!j.is_object() || !j.contains("scaratune_journal")) {
         throw JournalError(where + ": not a scaratune journal header");
       }
-      if (j.value("scaratune_journal", 0) != kJournalVersion) {
-        throw JournalError(where + ": journal format " + j["scaratune_journal"].dump() + ", this scaratune reads " +
-                           std::to_string(kJournalVersion) + "; run without --resume to start afresh");
+      if (const int version = j.value("scaratune_journal", 0); version != kJournalVersion) {
+        throw JournalError(where + ": journal format " + j["scaratune_journal"].dump() + " (" + FormatAge(version) +
+                           "), this scaratune reads format " + std::to_string(kJournalVersion) +
+                           "; run without --resume to start afresh");
       }
       if (j.value("command", std::string()) != command || j.value("study", std::string()) != fingerprint) {
         throw JournalError(path + " was written by `" + j.value("command", std::string("?")) +
