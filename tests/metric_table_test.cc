@@ -100,17 +100,19 @@ Study SmallStudy() {
                     "small.json");
 }
 
-TEST(MetricTable, HoldsTodaysMetricsInTheirOrder) {
-  // The names, order and kinds journal format 2 and wire format 1 store (metrics.h's definitions).
+TEST(MetricTable, HoldsTheMetricsOfJournalFormat2InTheirOrder) {
+  // The names, order and kinds journal format 2 and wire format 1 store (metrics.h's definitions);
+  // a metric added since comes after them.
   const std::vector<std::string> names = {"rise_time",     "settling_time",       "overshoot",
                                           "steady_state_error", "max_abs_error", "iae",
                                           "ise",           "itae",                "peak_torque",
                                           "saturation_fraction", "torque_reversals", "peak_deviation",
                                           "recovery_time", "iae_after",           "control_energy"};
-  ASSERT_EQ(kMetricCount, names.size());
+  ASSERT_GE(kMetricCount, names.size());
+  if (JournalFormatVersion() == 2) EXPECT_EQ(kMetricCount, names.size());
   const std::set<std::string> nullable = {"rise_time", "settling_time", "overshoot", "peak_deviation", "recovery_time",
                                           "iae_after"};
-  for (std::size_t i = 0; i < kMetricCount; ++i) {
+  for (std::size_t i = 0; i < names.size(); ++i) {
     const MetricField<double>& f = kMetricTable<double>[i];
     EXPECT_EQ(f.name, names[i]);
     EXPECT_EQ(f.is_nullable(), nullable.count(f.name) == 1) << f.name;
@@ -119,8 +121,7 @@ TEST(MetricTable, HoldsTodaysMetricsInTheirOrder) {
     EXPECT_TRUE(IsMetricName(f.name));
     EXPECT_STREQ(MetricUnit(f.name), f.unit);
   }
-  EXPECT_EQ(kJointMetricCount, 14u);
-  for (std::size_t i = 0; i < kJointMetricCount; ++i) EXPECT_EQ(JointMetricNames()[i], names[i]);
+  for (std::size_t i = 0; i < 14; ++i) EXPECT_EQ(JointMetricNames()[i], names[i]);
   EXPECT_FALSE(IsMetricName("failure_rate"));
   EXPECT_EQ(MetricIndex("nope"), kMetricCount);
   EXPECT_EQ(MetricNameList().find("rise_time, settling_time"), 0u);
@@ -288,8 +289,7 @@ TEST(MetricTable, RegressionFileHasEveryMetric) {
   std::vector<RunRecord> runs(1);
   runs[0].metrics = Planted();
   const json doc = RecordRegression(study, runs, "small.json", 1e-6, 1e-9, "test");
-  const json& expect = doc["cases"][0]["expect"];
-  EXPECT_EQ(expect.size(), 2 * kJointMetricCount + (kMetricCount - kJointMetricCount));
+  EXPECT_EQ(doc["cases"][0]["expect"].size(), 2 * kJointMetricCount + (kMetricCount - kJointMetricCount));
   const TempDir dir;
   scaratune_test::WriteText(dir / "regression.json", doc.dump(2));
   const RegressionFile file = LoadRegressionFile(dir / "regression.json");
@@ -351,13 +351,15 @@ TEST(MetricTable, ValuesOfJetsTakeEveryMetric) {
 }
 
 TEST(MetricTable, GradientsAreThoseOfTheDifferentiableRows) {
-  // The metrics ComputeErrorMetrics, ControlEnergy and PeakTorque differentiate (metrics.h).
+  // The metrics ComputeErrorMetrics, ControlEnergy and PeakTorque differentiate (metrics.h), of
+  // those of journal format 2; the two others have none.
   const std::set<std::string> differentiable = {
       "rise_time", "settling_time",  "overshoot",     "steady_state_error", "max_abs_error",
       "iae",       "ise",            "itae",          "peak_torque",        "peak_deviation",
       "recovery_time", "iae_after",  "control_energy"};
+  for (const char* name : {"saturation_fraction", "torque_reversals"}) EXPECT_FALSE(FindMetric(name)->differentiable());
   for (const MetricField<double>& f : kMetricTable<double>) {
-    EXPECT_EQ(f.differentiable(), differentiable.count(f.name) == 1) << f.name;
+    if (differentiable.count(f.name)) EXPECT_TRUE(f.differentiable()) << f.name;
     EXPECT_EQ(WhyNoGradient(f.name, ReferenceType::kStep).empty(), f.differentiable()) << f.name;
     const bool on_cosine = f.differentiable() && !f.step_only();
     EXPECT_EQ(WhyNoGradient(f.name, ReferenceType::kCosine).empty(), on_cosine) << f.name;
@@ -446,10 +448,12 @@ TEST(JournalVersion, FieldFingerprintsSeeNamesOrderAndFlags) {
   SUCCEED();
 }
 
-TEST(JournalVersion, AFreshJournalHasTodaysHeader) {
+TEST(JournalVersion, AFreshJournalHasItsFormatInTheHeader) {
   const TempDir dir;
   { Journal journal(dir / "journal.jsonl", "tune", "abc", false, nullptr); }
-  EXPECT_EQ(Slurp(dir / "journal.jsonl"), "{\"command\":\"tune\",\"scaratune_journal\":2,\"study\":\"abc\"}\n");
+  EXPECT_GE(JournalFormatVersion(), 2);
+  EXPECT_EQ(Slurp(dir / "journal.jsonl"), "{\"command\":\"tune\",\"scaratune_journal\":" +
+                                              std::to_string(JournalFormatVersion()) + ",\"study\":\"abc\"}\n");
 }
 
 TEST(JournalVersion, AnOlderJournalIsRefusedWithWhatChanged) {
@@ -460,17 +464,25 @@ TEST(JournalVersion, AnOlderJournalIsRefusedWithWhatChanged) {
     Journal journal(path, "tune", "abc", true, nullptr);
     ADD_FAILURE() << "a journal of format 1 was resumed";
   } catch (const JournalError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + " line 1: journal format 1 (an older scaratune's, without what came since: metrics carry "
-                     "saturation_fraction and torque_reversals), this scaratune reads format 2; run without "
-                     "--resume to start afresh");
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(path + " line 1: journal format 1 (an older scaratune's, without what came since: metrics "
+                                "carry saturation_fraction and torque_reversals",
+                         0),
+              0u)
+        << what;
+    EXPECT_NE(what.find("), this scaratune reads format " + std::to_string(JournalFormatVersion()) +
+                        "; run without --resume to start afresh"),
+              std::string::npos)
+        << what;
   }
-  scaratune_test::WriteText(path, "{\"command\":\"tune\",\"scaratune_journal\":3,\"study\":\"abc\"}\n");
+  const std::string newer = std::to_string(JournalFormatVersion() + 1);
+  scaratune_test::WriteText(path, "{\"command\":\"tune\",\"scaratune_journal\":" + newer + ",\"study\":\"abc\"}\n");
   try {
     Journal journal(path, "tune", "abc", true, nullptr);
-    ADD_FAILURE() << "a journal of format 3 was resumed";
+    ADD_FAILURE() << "a journal of a newer format was resumed";
   } catch (const JournalError& e) {
-    EXPECT_NE(std::string(e.what()).find("journal format 3 (a newer scaratune's), this scaratune reads format 2"),
+    EXPECT_NE(std::string(e.what()).find("journal format " + newer + " (a newer scaratune's), this scaratune reads format " +
+                                         std::to_string(JournalFormatVersion())),
               std::string::npos)
         << e.what();
   }

@@ -132,6 +132,8 @@ bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
 
 }  // namespace
 
+int JournalFormatVersion() { return kJournalVersion; }
+
 json JournalNumber(double v) { return Exact(v); }
 double JournalNumberFrom(const json& j) { return ExactFrom(j); }
 

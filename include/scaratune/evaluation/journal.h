@@ -60,6 +60,11 @@ CostResult CostResultFromJournal(const nlohmann::json& j);  // throws JournalErr
 // line is written on the optimizer's thread for every evaluation.
 std::string JournalText(const CostResult& result);
 
+// The format a journal is written in (its header's "scaratune_journal"); a
+// journal of another format is refused on resume. It changes with the fields
+// a line stores (journal.cc).
+int JournalFormatVersion();
+
 // Identity of a study for the journal header: version, command, the spec as
 // read and with its defaults resolved.
 std::string StudyFingerprint(const std::string& command, const Study& study);
