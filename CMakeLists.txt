@@ -117,6 +117,7 @@ add_library(scaratune
   src/evaluation/cost.cc
   src/evaluation/executor.cc
   src/evaluation/journal.cc
+  src/evaluation/record_codec.cc
   src/evaluation/regress.cc
   src/evaluation/robustness.cc
   src/evaluation/runs.cc
