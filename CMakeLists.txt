@@ -286,7 +286,7 @@ if(SCARATUNE_BUILD_TESTS)
   endfunction()
   file(GLOB SCARATUNE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
   # The allocation tests replace the global operator new, so each is a program of its own.
-  foreach(allocation_test allocation_test rigid_body_dynamics_allocation_test)
+  foreach(allocation_test allocation_test rigid_body_dynamics_allocation_test chain_laws_allocation_test)
     list(REMOVE_ITEM SCARATUNE_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tests/${allocation_test}.cc)
     scaratune_test_program(${allocation_test} tests/${allocation_test}.cc)
   endforeach()

@@ -1,0 +1,205 @@
+// No heap allocation in the n-joint laws (chain_laws.h): this program counts
+// every heap allocation while the model terms and the three laws run on the
+// six-axis arm, in double, with Jet gains on a double state, and with a Jet
+// state. It replaces the global operator new (all forms), as
+// tests/rigid_body_dynamics_allocation_test.cc does, and also wraps malloc,
+// calloc and realloc around glibc's own (__libc_*): Eigen's dynamic-size
+// matrices allocate with std::malloc (Eigen/src/Core/util/Memory.h), which a
+// counting operator new alone does not see.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+
+#include <ceres/jet.h>
+#include <gtest/gtest.h>
+
+#include "scaratune/model/chain_laws.h"
+#include "scaratune/model/urdf.h"
+
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t n, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
+}
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+
+void Count() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+
+void* Allocate(std::size_t size, std::size_t alignment) {
+  Count();
+  if (size == 0) size = 1;
+  void* p = alignment <= alignof(std::max_align_t) ? __libc_malloc(size) : __libc_memalign(alignment, size);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+}  // namespace
+
+// glibc's free releases what these return.
+extern "C" void* malloc(std::size_t size) noexcept {
+  Count();
+  return __libc_malloc(size);
+}
+extern "C" void* calloc(std::size_t n, std::size_t size) noexcept {
+  Count();
+  return __libc_calloc(n, size);
+}
+extern "C" void* realloc(void* p, std::size_t size) noexcept {
+  Count();
+  return __libc_realloc(p, size);
+}
+
+void* operator new(std::size_t size) { return Allocate(size, 0); }
+void* operator new[](std::size_t size) { return Allocate(size, 0); }
+void* operator new(std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
+void* operator new[](std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return Allocate(size, 0);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return Allocate(size, 0);
+  } catch (...) {
+    return nullptr;
+  }
+}
+// Every form of new above returns glibc memory, which free releases (GCC cannot see that).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace scaratune {
+namespace chain_laws_allocation_test {
+
+class Counting {
+ public:
+  Counting() {
+    g_allocations = 0;
+    g_counting = true;
+  }
+  ~Counting() { g_counting = false; }
+  long count() const { return g_allocations.load(); }
+};
+
+const Eigen::Vector3d kGravity(0.0, 0.0, -9.81);
+
+// Gains of scalar G and a state of scalar T for the chain (made before counting).
+template <typename G>
+ChainControllerParams<G> Gains(int n) {
+  ChainControllerParams<double> c;
+  c.backstepping.k1 = JointVector<double>::Constant(n, 10.0);
+  c.backstepping.k2 = JointVector<double>::Constant(n, 50.0);
+  c.pch.KP = JointVector<double>::Constant(n, 100.0);
+  c.pch.KD = JointVector<double>::Constant(n, 5.0);
+  c.pch.a = MdEntries<double>::Zero(MdEntryCount(n));
+  for (int i = 0, k = 0; i < n; k += n - i, ++i) c.pch.a(k) = 0.1 * (i + 1);  // diagonal entries
+  return CastGains<G>(c);
+}
+
+// The terms and every law once; the count of their allocations.
+template <typename T, typename G>
+long AllocationsOfEachLaw(const Chain& chain) {
+  const int n = chain.dof();
+  const ChainControllerParams<G> c = Gains<G>(n);
+  ChainControllerInput<T> in;
+  in.q.resize(n);
+  in.dq.resize(n);
+  for (int i = 0; i < n; ++i) {
+    in.q(i) = T(0.1 * i + 0.3);
+    in.dq(i) = T(0.5 - 0.2 * i);
+  }
+  in.ref.qd = JointVector<double>::Constant(n, 0.2);
+  in.ref.dqd = JointVector<double>::Constant(n, -0.1);
+  in.ref.ddqd = JointVector<double>::Constant(n, 0.4);
+  using R = Promoted<T, G>;
+  JointVector<R> tau(n);
+  Counting counting;
+  const ChainModelTerms<T> terms = EvaluateChainModel(chain, in.q, in.dq, kGravity);
+  tau = ChainBacksteppingTorque(terms, c.backstepping, in);
+  tau += ChainPchTorque(terms, c.pch, in);
+  tau += ChainControllerTorque(terms, c, 0.5, c.t1, in);
+  tau += ChainControllerTorque(terms, c, 0.0, c.t1, in);  // before t1
+  if constexpr (std::is_same<T, G>::value) {
+    tau += ChainBacksteppingTorque(chain, kGravity, c.backstepping, in);
+    tau += ChainPchTorque(chain, kGravity, c.pch, in);
+    tau += ChainControllerTorque(chain, kGravity, c, 0.5, c.t1, in);
+  }
+  return counting.count();
+}
+
+TEST(ChainLawsAllocation, CounterSeesAllocations) {
+  long n = 0;
+  {
+    Counting c;
+    int* volatile p = new int(3);  // through a volatile pointer, or the pair may be elided
+    delete p;
+    n = c.count();
+  }
+  EXPECT_EQ(n, 1);
+}
+
+TEST(ChainLawsAllocation, CounterSeesEigenAllocations) {
+  long n = 0;
+  {
+    Counting c;
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(100);  // std::malloc inside Eigen
+    v(0) = 1.0;
+    EXPECT_EQ(v.sum(), 1.0);
+    n = c.count();
+  }
+  EXPECT_GE(n, 1);
+}
+
+TEST(ChainLawsAllocation, LawsAllocateNothing) {
+  const Chain chain = ReadUrdfChain(std::string(SCARATUNE_SOURCE_DIR) + "/data/robots/ur5_like.urdf");
+  using Jet12 = ceres::Jet<double, 12>;
+  using Jet46 = ceres::Jet<double, 46>;
+  EXPECT_EQ((AllocationsOfEachLaw<double, double>(chain)), 0);
+  EXPECT_EQ((AllocationsOfEachLaw<double, Jet46>(chain)), 0);
+  EXPECT_EQ((AllocationsOfEachLaw<Jet12, Jet12>(chain)), 0);
+  EXPECT_EQ((AllocationsOfEachLaw<Jet12, double>(chain)), 0);
+}
+
+// The counter sees allocations made inside the laws' calls: a state of the
+// wrong length throws, and the exception's message is on the heap.
+TEST(ChainLawsAllocation, CounterSeesTheLawsThrowing) {
+  const Chain chain = ReadUrdfChain(std::string(SCARATUNE_SOURCE_DIR) + "/data/robots/ur5_like.urdf");
+  const ChainControllerParams<double> c = Gains<double>(6);
+  ChainControllerInput<double> in;
+  in.q = JointVector<double>::Zero(6);
+  in.dq = JointVector<double>::Zero(5);  // wrong length
+  in.ref.qd = in.ref.dqd = in.ref.ddqd = JointVector<double>::Zero(6);
+  long count = 0;
+  {
+    Counting counting;
+    try {
+      ChainBacksteppingTorque(chain, kGravity, c.backstepping, in);
+    } catch (const std::invalid_argument&) {
+    }
+    count = counting.count();
+  }
+  EXPECT_GT(count, 0);
+}
+
+}  // namespace chain_laws_allocation_test
+}  // namespace scaratune
