@@ -1,5 +1,6 @@
 // The Python module `scaratune` (pybind11): studies, simulation, the tuning
-// cost as a function for other optimisers, and the tune / pareto commands.
+// cost as a function for other optimisers, the tune / pareto commands, and a
+// robot's rigid-body dynamics from its URDF.
 // Bindings only: every result comes from the library functions the CLI uses.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -18,6 +19,8 @@
 #include "scaratune/evaluation/cost.h"
 #include "scaratune/evaluation/executor.h"
 #include "scaratune/evaluation/runs.h"
+#include "scaratune/model/rigid_body_dynamics.h"
+#include "scaratune/model/urdf.h"
 #include "scaratune/outputs/pareto_report.h"
 #include "scaratune/outputs/report.h"
 #include "scaratune/outputs/tuning_report.h"
@@ -339,6 +342,91 @@ PyStudy LoadStudy(py::object source) {
   return PyStudy(scaratune::LoadSearchableStudy(path));
 }
 
+// A serial arm from its URDF (model/urdf.h) with its dynamics
+// (model/rigid_body_dynamics.h) on NumPy vectors. Dynamic-size storage, so a
+// chain of any length works (the fixed-size path is for the simulator).
+class PyRobot {
+ public:
+  using Vector = scaratune::JointVector<double, Eigen::Dynamic>;
+  using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+  PyRobot(scaratune::Chain chain, std::string file, const std::optional<std::vector<double>>& gravity)
+      : chain_(std::move(chain)), file_(std::move(file)) {
+    if (gravity) {
+      if (gravity->size() != 3 || !std::isfinite((*gravity)[0]) || !std::isfinite((*gravity)[1]) ||
+          !std::isfinite((*gravity)[2])) {
+        throw py::value_error("gravity_vector: expected 3 finite numbers (m/s², in the root link's frame), got " +
+                              std::to_string(gravity->size()) + " numbers");
+      }
+      gravity_ = Eigen::Vector3d((*gravity)[0], (*gravity)[1], (*gravity)[2]);
+    }
+  }
+
+  const scaratune::Chain& chain() const { return chain_; }
+  const std::string& file() const { return file_; }
+  const Eigen::Vector3d& gravity() const { return gravity_; }
+
+  py::array_t<double> MassMatrix(const Array& q) const {
+    const Eigen::MatrixXd M = scaratune::MassMatrix(chain_, Joints(q, "q"));
+    const auto n = static_cast<py::ssize_t>(M.rows());
+    py::array_t<double> out({n, n});
+    auto m = out.mutable_unchecked<2>();
+    for (py::ssize_t r = 0; r < n; ++r) {
+      for (py::ssize_t c = 0; c < n; ++c) m(r, c) = M(r, c);
+    }
+    return out;
+  }
+  py::array_t<double> Coriolis(const Array& q, const Array& dq) const {
+    return ToArray(scaratune::BiasForces(chain_, Joints(q, "q"), Joints(dq, "dq"), Eigen::Vector3d::Zero().eval()));
+  }
+  py::array_t<double> Gravity(const Array& q) const {
+    return ToArray(scaratune::GravityTorques(chain_, Joints(q, "q"), gravity_));
+  }
+  py::array_t<double> InverseDynamics(const Array& q, const Array& dq, const Array& ddq) const {
+    return ToArray(scaratune::InverseDynamics(chain_, Joints(q, "q"), Joints(dq, "dq"), Joints(ddq, "ddq"), gravity_));
+  }
+
+ private:
+  // One finite number per joint, or a ValueError naming the argument.
+  Vector Joints(const Array& a, const char* name) const {
+    const int n = chain_.dof();
+    if (a.ndim() != 1 || a.shape(0) != n) {
+      std::string shape = "(";
+      for (py::ssize_t d = 0; d < a.ndim(); ++d) shape += (d ? ", " : "") + std::to_string(a.shape(d));
+      shape += a.ndim() == 1 ? ",)" : ")";
+      throw py::value_error(std::string(name) + ": expected shape (" + std::to_string(n) +
+                            ",), one value per joint of '" + chain_.name + "', got an array of shape " + shape);
+    }
+    Vector v(n);
+    for (int i = 0; i < n; ++i) {
+      v(i) = a.data()[i];
+      if (!std::isfinite(v(i))) throw py::value_error(std::string(name) + "[" + std::to_string(i) + "] is not finite");
+    }
+    return v;
+  }
+  static py::array_t<double> ToArray(const Vector& v) {
+    py::array_t<double> out(static_cast<py::ssize_t>(v.size()));
+    for (Eigen::Index i = 0; i < v.size(); ++i) out.mutable_data()[i] = v(i);
+    return out;
+  }
+
+  scaratune::Chain chain_;
+  std::string file_;
+  Eigen::Vector3d gravity_{0.0, 0.0, -9.81};
+};
+
+PyRobot LoadRobot(py::object path, const std::optional<std::string>& tip,
+                  const std::optional<std::vector<double>>& gravity) {
+  const py::object os = py::module_::import("os");
+  const std::string file = os.attr("fspath")(path).cast<std::string>();  // str or os.PathLike
+  scaratune::Chain chain;
+  {
+    py::gil_scoped_release release;
+    chain = scaratune::ReadUrdfChain(file, tip.value_or(""));
+  }
+  return PyRobot(std::move(chain), file, gravity);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(scaratune, m) {
@@ -346,7 +434,9 @@ PYBIND11_MODULE(scaratune, m) {
       "scaratune: tuning the controllers of the 2-DOF SCARA robot by optimisation.\n\n"
       "    study = scaratune.load_study('studies/tuning/hybrid_step_torque_limit.json')\n"
       "    study.cost(x), study.cost_batch(X)   # the tuning cost, as `scaratune tune` computes it\n"
-      "    study.simulate(), study.tune(), study.pareto()\n\n"
+      "    study.simulate(), study.tune(), study.pareto()\n"
+      "    robot = scaratune.Robot('data/robots/ur5_like.urdf')\n"
+      "    robot.mass_matrix(q), robot.coriolis(q, dq), robot.gravity(q), robot.inverse_dynamics(q, dq, ddq)\n\n"
       "Study files are described in the README (\"Study files\", \"Tuning studies\").";
   m.attr("__version__") = scaratune::Version();
 
@@ -366,6 +456,24 @@ PYBIND11_MODULE(scaratune, m) {
       error.attr("file") = e.file();
       error.attr("pointer") = e.pointer();
       PyErr_SetObject(spec_error, error.ptr());
+    }
+  });
+  static PyObject* robot_error = PyErr_NewExceptionWithDoc(
+      "scaratune.RobotError",
+      "A URDF the robot reader rejects: a ValueError whose message names the file, the URDF element and, when "
+      "known, its line (also its .file, .element and .line attributes; line 0 when unknown).",
+      PyExc_ValueError, nullptr);
+  if (!robot_error) throw py::error_already_set();
+  m.attr("RobotError") = py::reinterpret_borrow<py::object>(robot_error);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const scaratune::RobotError& e) {
+      py::object error = py::reinterpret_borrow<py::object>(robot_error)(py::str(e.what()));
+      error.attr("file") = e.file();
+      error.attr("element") = e.element();
+      error.attr("line") = e.line();
+      PyErr_SetObject(robot_error, error.ptr());
     }
   });
 
@@ -436,4 +544,46 @@ PYBIND11_MODULE(scaratune, m) {
         "content. Every rule of the study reader applies; a rejected study raises scaratune.SpecError (a "
         "ValueError) whose message names the file ('<dict>' for a dict) and the JSON pointer of the field, "
         "also given as its .file and .pointer attributes.");
+
+  py::class_<PyRobot>(m, "Robot",
+                      "A serial arm read from its URDF: the chain of revolute, continuous and prismatic joints from "
+                      "the root link to one tip (fixed joints merged into their links), with its rigid-body "
+                      "dynamics tau = M(q) ddq + C(q, dq) dq + g(q). Vectors are NumPy arrays (or sequences) of "
+                      "one float per joint, root to tip, in rad, rad/s, rad/s² (m, m/s, m/s² for a prismatic "
+                      "joint); torques in N·m (N). A vector of the wrong length or with a non-finite entry raises "
+                      "ValueError naming the argument. Immutable.")
+      .def(py::init(&LoadRobot), py::arg("path"), py::arg("tip") = py::none(), py::arg("gravity_vector") = py::none(),
+           "Reads the URDF at path (str or os.PathLike). tip: the last link of the chain (None: the one leaf of a "
+           "tree without branches). gravity_vector: the gravitational acceleration in the root link's frame, 3 "
+           "numbers in m/s² (None: (0, 0, -9.81)). A file the reader rejects (malformed XML, a branching tree "
+           "without a tip, a floating or planar joint, a moving link without inertia, ...) raises "
+           "scaratune.RobotError (a ValueError) naming the file and the element.")
+      .def_property_readonly("name", [](const PyRobot& r) { return r.chain().name; }, "The URDF's robot name.")
+      .def_property_readonly("file", &PyRobot::file, "The path it was read from, as given.")
+      .def_property_readonly("dof", [](const PyRobot& r) { return r.chain().dof(); },
+                             "The number of moving joints, n.")
+      .def_property_readonly("joint_names", [](const PyRobot& r) { return r.chain().JointNames(); },
+                             "The moving joints' names, root to tip (the order of every vector).")
+      .def_property_readonly("link_names", [](const PyRobot& r) { return r.chain().LinkNames(); },
+                             "The links the joints move, root to tip (links fixed to them are merged in).")
+      .def_property_readonly("gravity_vector",
+                             [](const PyRobot& r) {
+                               return std::vector<double>(r.gravity().data(), r.gravity().data() + 3);
+                             },
+                             "The gravitational acceleration in the root link's frame, m/s².")
+      .def("mass_matrix", &PyRobot::MassMatrix, py::arg("q"),
+           "M(q), the joint-space inertia matrix: an (n, n) array, symmetric positive definite, kg·m² (kg for "
+           "prismatic joints). Composite-rigid-body algorithm.")
+      .def("coriolis", &PyRobot::Coriolis, py::arg("q"), py::arg("dq"),
+           "C(q, dq) dq, the Coriolis and centripetal torques (the vector, without gravity): an (n,) array. "
+           "Recursive Newton-Euler with ddq = 0 and no gravity.")
+      .def("gravity", &PyRobot::Gravity, py::arg("q"),
+           "g(q), the torque that holds the arm still at q against gravity_vector: an (n,) array.")
+      .def("inverse_dynamics", &PyRobot::InverseDynamics, py::arg("q"), py::arg("dq"), py::arg("ddq"),
+           "The joint torques M(q) ddq + C(q, dq) dq + g(q) that give the acceleration ddq: an (n,) array. "
+           "Recursive Newton-Euler.")
+      .def("__repr__", [](const PyRobot& r) {
+        return "<scaratune.Robot '" + r.chain().name + "': " + std::to_string(r.chain().dof()) + " joints, " +
+               r.chain().root_link + " to " + r.chain().tip_link + ">";
+      });
 }
