@@ -332,6 +332,13 @@ if(SCARATUNE_BUILD_TESTS)
   add_test(NAME layout.check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layout)
   add_test(NAME layout.check_rejects_planted_faults
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_layout_test.py)
+  # No routine in include/ or src/ over 80 lines without a "Long:" reason above it
+  # (scripts/long_functions), and the script finds planted ones.
+  add_test(NAME long_functions.check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/long_functions --check)
+  add_test(NAME long_functions.finds_planted_functions
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/long_functions_test.py)
+  # The README's result tables are the values of those files (scripts/readme_tables).
+  add_test(NAME readme_tables COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_tables --check)
   # --- docs: the manual's checks (docs/development/docs.md) -----------------------------
   # The generated blocks of docs/ are up to date with their sources (data/regression, bench/results,
   # schema/, python/scaratune_module.cc), and the CLI reference with `scaratune --help`.

@@ -554,6 +554,58 @@ TEST(IntegratorTest, EventOnNonlinearSolutionAndRestart) {
   EXPECT_EQ(sol.segments.back().mode, 1);
 }
 
+// Van der Pol, μ = 5: x1' = x2, x2' = μ (1 − x1²) x2 − x1. Mildly stiff and
+// nonlinear, so J changes along the orbit and is refreshed often. As a
+// template it serves double states; VanDerPolJetOnly has the same Derivative
+// for Jets only, so Radau runs its Newton iteration in T and differences f in
+// T for J (integrator_impl.h, StateJacobian).
+struct VanDerPol {
+  template <typename X>
+  void Derivative(double, const Eigen::Matrix<X, 2, 1>& x, Eigen::Matrix<X, 2, 1>* dx) const {
+    (*dx)(0) = x(1);
+    (*dx)(1) = 5.0 * (1.0 - x(0) * x(0)) * x(1) - x(0);
+  }
+};
+struct VanDerPolJetOnly {
+  using J = ceres::Jet<double, 2>;
+  void Derivative(double t, const Eigen::Matrix<J, 2, 1>& x, Eigen::Matrix<J, 2, 1>* dx) const {
+    VanDerPol().Derivative(t, x, dx);
+  }
+};
+
+TEST(IntegratorTest, JetOnlySystemTakesTheDoubleRunsStepsAndValues) {
+  // Value parts never depend on derivative parts, and the Jacobian is the
+  // same forward difference on values either way: the Jet-only run must take
+  // the double run's steps and values bit for bit.
+  using J = VanDerPolJetOnly::J;
+  static_assert(!internal::kHasValues<VanDerPolJetOnly, 2>);
+  static_assert(internal::kHasValues<VanDerPol, 2>);
+  IntegratorOptions options;
+  Radau5Integrator<double, 2> integ_d(options);
+  DenseSolution<double, 2> sol_d;
+  SolverStats stats_d;
+  Eigen::Vector2d xd(2.0, 0.0);
+  ASSERT_EQ(integ_d.Advance(VanDerPol(), 0.0, 10.0, 0, &xd, &sol_d, &stats_d).status, SolverStatus::kOk);
+  Radau5Integrator<J, 2> integ(options);
+  DenseSolution<J, 2> sol;
+  SolverStats stats;
+  Eigen::Matrix<J, 2, 1> x(J(2.0, 0), J(0.0, 1));
+  ASSERT_EQ(integ.Advance(VanDerPolJetOnly(), 0.0, 10.0, 0, &x, &sol, &stats).status, SolverStatus::kOk);
+  EXPECT_GT(stats_d.jacobian_evaluations, 20);  // J was refreshed along the way, not once
+  EXPECT_GT(stats_d.rejected_steps, 0);         // and the rejection path ran
+  EXPECT_EQ(stats.accepted_steps, stats_d.accepted_steps);
+  EXPECT_EQ(stats.rejected_steps, stats_d.rejected_steps);
+  EXPECT_EQ(stats.jacobian_evaluations, stats_d.jacobian_evaluations);
+  EXPECT_EQ(stats.rhs_evaluations, stats_d.rhs_evaluations);
+  ASSERT_EQ(sol.segments.size(), sol_d.segments.size());
+  for (std::size_t k = 0; k < sol.segments.size(); ++k) {
+    ASSERT_EQ(sol.segments[k].h, sol_d.segments[k].h) << "step " << k;
+    for (int c = 0; c < 4; ++c) {
+      for (int i = 0; i < 2; ++i) ASSERT_EQ(sol.segments[k].coeff(i, c).a, sol_d.segments[k].coeff(i, c)) << k;
+    }
+  }
+}
+
 TEST(IntegratorTest, JetStateDerivativeFollowsInitialCondition) {
   // For x' = A x, ∂x(t)/∂x0 = exp(tA): the Jet parts carried through Radau must match.
   using J = ceres::Jet<double, 2>;
