@@ -339,8 +339,9 @@ class ClusterExecutor : public RunExecutor {
  private:
   bool Stopped() const { return stop_ && stop_->load(); }
   // Hands out the requests of `batches` and of every batch the job threads
-  // queue (if `queue`), until all are back and no job thread runs.
+  // queue (if `queue`), until all are back and no job thread runs (Scheduler).
   void Spread(std::vector<Batch*> batches, JobQueue* queue) const;
+  class Scheduler;
   Cluster* cluster_;
   Cluster::Impl* impl_;
   ThreadExecutor local_;
@@ -392,200 +393,288 @@ void ClusterExecutor::RunJobs(int jobs, const std::function<void(int, const RunE
   if (error) std::rethrow_exception(error);
 }
 
-void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const {
-  const auto start = std::chrono::steady_clock::now();
-  ClusterStats& stats = impl_->stats;
-  const int ranks = cluster_->size();
-  impl_->worker_task.resize(static_cast<std::size_t>(ranks), 0);
-  std::uint64_t next_id = 1;
-  std::vector<Batch*> active;  // taken, not finished
-  const auto take = [&](Batch* b) {
-    const std::size_t n = b->requests->size();
-    b->records->assign(n, RunRecord());
-    b->id = next_id++;
-    b->left = n;
-    b->done.assign(n, false);
-    // Chunks small enough to balance 100x cost differences, large enough that a
-    // message (~50 us) stays small beside a chunk's simulations (~1 ms each);
-    // send() shrinks them as the batch drains.
-    b->chunk = std::clamp<std::size_t>(n / (4 * static_cast<std::size_t>(ranks)), 1, 8);
-    ++stats.batches;
-    stats.requests += static_cast<long>(n);
-    active.push_back(b);
-  };
-  const auto finish_done = [&]() {  // hands back every batch whose records are all in
-    std::vector<Batch*> still;
-    bool any = false;
-    for (Batch* b : active) {
-      if (b->left > 0) {
-        still.push_back(b);
-        continue;
-      }
-      any = true;
-      if (queue) {
-        std::lock_guard<std::mutex> lock(queue->mutex);
-        b->finished = true;
-      } else {
-        b->finished = true;
-      }
-    }
-    active.swap(still);
-    if (any && queue) queue->changed.notify_all();
-  };
-  const auto record = [&](Batch* b, std::size_t i, RunRecord&& r) {
-    (*b->records)[i] = std::move(r);
-    b->done[i] = true;
-    --b->left;
-  };
-  for (Batch* b : batches) take(b);
+// Spread's scheduler: it hands the requests of its batches out to the worker
+// ranks in chunks, runs requests one at a time on rank 0 between the workers'
+// replies, and hands each batch back (Batch::finished) once all its records
+// are in. Each turn of Run() takes the first of these states that applies:
+//   taking     batches that job threads queued (RunJobs) become active; with
+//              none active and no job thread running, the scheduler ends;
+//   stopping   after a stop, what is not back is recorded as cancelled;
+//   sending    every worker is topped up to kChunksInFlight chunks (then goes on);
+//   receiving  a worker's reply is decoded into its batch's records;
+//   running    one request not handed out runs here, on rank 0;
+//   waiting    nothing is out and job threads run: wait for their next batch;
+//   idle       nothing to hand out or run, a worker's reply is due: poll.
+class ClusterExecutor::Scheduler {
+ public:
+  Scheduler(const ClusterExecutor& executor, JobQueue* queue)
+      : executor_(executor),
+        impl_(executor.impl_),
+        stats_(executor.impl_->stats),
+        ranks_(executor.cluster_->size()),
+        queue_(queue),
+        at_worker_(static_cast<std::size_t>(ranks_)) {
+    impl_->worker_task.resize(static_cast<std::size_t>(ranks_), 0);
+  }
+
+  void Take(Batch* b);
+  void Run();
+
+ private:
   // Each worker holds up to two chunks, the one it runs and the next, so that
   // it never waits for rank 0 to finish a run of its own before it has work.
-  constexpr std::size_t kChunksInFlight = 2;
-  std::vector<std::deque<Batch*>> at_worker(static_cast<std::size_t>(ranks));  // in the order sent
-  int busy = 0;
-  const auto send = [&](int w, Batch* b) {
-    const std::vector<RunRequest>& requests = *b->requests;
-    if (impl_->worker_task[w] != b->task->id()) {
-      std::string text = Encode(json{{"id", b->task->id()}, {"task", b->task->Describe()}});
-      MpiTimer timer(&stats.mpi_time_s);
-      impl_->sends.Send(std::move(text), w, kTask, &stats.bytes_sent);
-      impl_->worker_task[w] = b->task->id();
-    }
-    // Guided: a share of what is left, so that the last chunks are single runs
-    // and no rank is left with a long one while the others are idle.
-    const std::size_t share = static_cast<std::size_t>(2 * ranks);
-    const std::size_t guided = (requests.size() - b->next + share - 1) / share;
-    const std::size_t end = std::min(requests.size(), b->next + std::clamp<std::size_t>(guided, 1, b->chunk));
-    // Each candidate once per chunk: its scenarios and samples name it by index.
-    MpiTimer message_timer(&stats.message_time_s);  // encoding the chunk (and its send, also in mpi_time_s)
-    json work = {{"batch", b->id}, {"first", b->next}, {"candidates", json::array()}, {"requests", json::array()}};
-    std::vector<std::pair<std::size_t, std::size_t>> sent;  // (candidate in the batch, index in the chunk)
-    for (std::size_t i = b->next; i < end; ++i) {
-      const RunRequest& r = requests[i];
-      auto it = std::find_if(sent.begin(), sent.end(), [&r](const auto& p) { return p.first == r.candidate; });
-      if (it == sent.end()) {
-        work["candidates"].push_back((*b->candidates)[r.candidate]);
-        it = sent.insert(sent.end(), {r.candidate, sent.size()});
-      }
-      work["requests"].push_back(
-          {{"candidate", it->second}, {"scenario", r.scenario}, {"controller", r.controller}, {"sample", r.sample}});
-    }
-    {
-      MpiTimer timer(&stats.mpi_time_s);
-      impl_->sends.Send(Encode(work), w, kWork, &stats.bytes_sent);
-    }
-    ++stats.chunks_sent;
-    b->next = end;
-    at_worker[w].push_back(b);
-    ++busy;
-  };
-  const auto next_open = [&]() -> Batch* {  // the oldest batch with requests not handed out
-    for (Batch* b : active) {
-      if (b->next < b->requests->size()) return b;
-    }
-    return nullptr;
-  };
-  bool stopped = false;
-  double idle_since = -1.0;  // MPI_Wtime since which nothing came back or ran; < 0: something did
+  static constexpr std::size_t kChunksInFlight = 2;
+
+  bool TakeQueued();
+  void Cancel();
+  void SendChunks();
+  void Send(int w, Batch* b);
+  bool Receive();
+  bool RunOneHere();
+  void WaitForBatch();
+  void Idle();
+  void Record(Batch* b, std::size_t i, RunRecord&& r);
+  void FinishDone();
+  Batch* NextOpen() const;
+
+  const ClusterExecutor& executor_;
+  Cluster::Impl* impl_;
+  ClusterStats& stats_;
+  const int ranks_;
+  JobQueue* queue_;  // null: only the batches taken before Run()
+  std::uint64_t next_id_ = 1;
+  std::vector<Batch*> active_;                   // taken, not finished
+  std::vector<std::deque<Batch*>> at_worker_;    // each worker's chunks, in the order sent
+  int busy_ = 0;                                 // chunks out
+  bool stopped_ = false;
+  double idle_since_ = -1.0;  // MPI_Wtime since which nothing came back or ran; < 0: something did
+};
+
+void ClusterExecutor::Scheduler::Run() {
   while (true) {
-    if (queue) {
-      std::lock_guard<std::mutex> lock(queue->mutex);
-      while (!queue->waiting.empty()) {
-        take(queue->waiting.front());
-        queue->waiting.pop_front();
-      }
-      if (active.empty() && queue->running == 0) break;
-    } else if (active.empty()) {
-      break;
-    }
-    finish_done();  // empty batches
-    stats.most_batches_at_once = std::max<long>(stats.most_batches_at_once, static_cast<long>(active.size()));
-    if (!stopped && Stopped()) stopped = impl_->stopped = true;
-    if (stopped) {  // what is not back is not run
-      for (Batch* b : active) {
-        for (std::size_t i = 0; i < b->requests->size(); ++i) {
-          if (!b->done[i]) record(b, i, CancelledRecord((*b->requests)[i]));
-        }
-      }
-      finish_done();
-      if (queue) {
-        std::unique_lock<std::mutex> lock(queue->mutex);
-        queue->changed.wait_for(lock, std::chrono::milliseconds(1));
-      }
+    if (!TakeQueued()) break;
+    FinishDone();  // empty batches
+    stats_.most_batches_at_once = std::max<long>(stats_.most_batches_at_once, static_cast<long>(active_.size()));
+    if (!stopped_ && executor_.Stopped()) stopped_ = impl_->stopped = true;
+    if (stopped_) {
+      Cancel();
       continue;
     }
-    for (std::size_t held = 0; held < kChunksInFlight; ++held) {  // every worker's first chunk, then second ones
-      for (int w = 1; w < ranks; ++w) {
-        if (at_worker[w].size() > held) continue;
-        Batch* b = next_open();
-        if (!b) break;
-        // A second chunk only while 4 runs per rank are left: at a batch's end a
-        // queued chunk would leave rank 0 idle instead.
-        if (held > 0 && b->requests->size() - b->next < 4 * static_cast<std::size_t>(ranks)) break;
-        send(w, b);
-      }
-    }
-    int flag = 0;
-    MPI_Status status;
-    if (busy > 0) {
-      MpiTimer timer(&stats.mpi_time_s);
-      impl_->sends.Reap();
-      MPI_Iprobe(MPI_ANY_SOURCE, kDone, MPI_COMM_WORLD, &flag, &status);
-    }
-    if (flag) {
-      std::string text;
-      {
-        MpiTimer timer(&stats.mpi_time_s);
-        text = ReceiveText(status, &stats.bytes_received);
-      }
-      MpiTimer message_timer(&stats.message_time_s);  // decoding the records, to the end of this branch
-      std::deque<Batch*>& held = at_worker[status.MPI_SOURCE];
-      if (held.empty()) continue;  // a chunk of a batch cut short by a stop
-      Batch* b = held.front();  // a worker answers its chunks in the order sent
-      ByteReader reply(text);
-      const std::size_t first = static_cast<std::size_t>(reply.Get<std::uint64_t>());
-      const std::size_t count = static_cast<std::size_t>(reply.Get<std::uint64_t>());
-      for (std::size_t k = 0; k < count; ++k) {
-        RunRecord r;
-        StampRequest((*b->requests)[first + k], &r);
-        GetRecord(&reply, &r);
-        record(b, first + k, std::move(r));
-      }
-      held.pop_front();
-      --busy;
-      idle_since = -1.0;
-      finish_done();
+    SendChunks();
+    if (Receive() || RunOneHere()) continue;
+    if (queue_ && busy_ == 0) {
+      WaitForBatch();
       continue;
     }
-    if (Batch* b = next_open()) {  // one run at a time, so that rank 0 answers the workers between runs
-      const std::size_t i = b->next++;
-      const std::vector<RunRequest> mine{(*b->requests)[i]};
-      std::vector<RunRecord> out;
-      local_.Execute(*b->task, *b->candidates, mine, &out);
-      ++stats.coordinator_runs;
-      idle_since = -1.0;
-      record(b, i, std::move(out.front()));
-      finish_done();
-      continue;
-    }
-    if (queue && busy == 0) {  // nothing out: wait for a job's next batch
-      std::unique_lock<std::mutex> lock(queue->mutex);
-      queue->changed.wait_for(lock, std::chrono::milliseconds(1),
-                              [&] { return !queue->waiting.empty() || queue->running == 0; });
-      continue;
-    }
-    // Nothing to hand out or run here: a worker's reply is due. Poll at once
-    // for a while (the last replies of a batch), then between short sleeps.
-    const double now = MPI_Wtime();
-    if (idle_since < 0.0) idle_since = now;
-    if (now - idle_since < 1e-3) {
-      std::this_thread::yield();
-    } else {
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
-    stats.coordinator_idle_s += MPI_Wtime() - now;
+    Idle();
   }
-  stats.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Taking: a batch becomes active, its records cleared and its chunk size set.
+void ClusterExecutor::Scheduler::Take(Batch* b) {
+  const std::size_t n = b->requests->size();
+  b->records->assign(n, RunRecord());
+  b->id = next_id_++;
+  b->left = n;
+  b->done.assign(n, false);
+  // Chunks small enough to balance 100x cost differences, large enough that a
+  // message (~50 us) stays small beside a chunk's simulations (~1 ms each);
+  // Send() shrinks them as the batch drains.
+  b->chunk = std::clamp<std::size_t>(n / (4 * static_cast<std::size_t>(ranks_)), 1, 8);
+  ++stats_.batches;
+  stats_.requests += static_cast<long>(n);
+  active_.push_back(b);
+}
+
+// Taking: the queued batches; false when the scheduler's work is done.
+bool ClusterExecutor::Scheduler::TakeQueued() {
+  if (!queue_) return !active_.empty();
+  std::lock_guard<std::mutex> lock(queue_->mutex);
+  while (!queue_->waiting.empty()) {
+    Take(queue_->waiting.front());
+    queue_->waiting.pop_front();
+  }
+  return !(active_.empty() && queue_->running == 0);
+}
+
+// Stopping: what is not back is not run.
+void ClusterExecutor::Scheduler::Cancel() {
+  for (Batch* b : active_) {
+    for (std::size_t i = 0; i < b->requests->size(); ++i) {
+      if (!b->done[i]) Record(b, i, CancelledRecord((*b->requests)[i]));
+    }
+  }
+  FinishDone();
+  if (queue_) {
+    std::unique_lock<std::mutex> lock(queue_->mutex);
+    queue_->changed.wait_for(lock, std::chrono::milliseconds(1));
+  }
+}
+
+// Sending: every worker's first chunk, then second ones.
+void ClusterExecutor::Scheduler::SendChunks() {
+  for (std::size_t held = 0; held < kChunksInFlight; ++held) {
+    for (int w = 1; w < ranks_; ++w) {
+      if (at_worker_[w].size() > held) continue;
+      Batch* b = NextOpen();
+      if (!b) break;
+      // A second chunk only while 4 runs per rank are left: at a batch's end a
+      // queued chunk would leave rank 0 idle instead.
+      if (held > 0 && b->requests->size() - b->next < 4 * static_cast<std::size_t>(ranks_)) break;
+      Send(w, b);
+    }
+  }
+}
+
+// Sending one chunk of b to worker w (its task first, if w holds another).
+void ClusterExecutor::Scheduler::Send(int w, Batch* b) {
+  const std::vector<RunRequest>& requests = *b->requests;
+  if (impl_->worker_task[w] != b->task->id()) {
+    std::string text = Encode(json{{"id", b->task->id()}, {"task", b->task->Describe()}});
+    MpiTimer timer(&stats_.mpi_time_s);
+    impl_->sends.Send(std::move(text), w, kTask, &stats_.bytes_sent);
+    impl_->worker_task[w] = b->task->id();
+  }
+  // Guided: a share of what is left, so that the last chunks are single runs
+  // and no rank is left with a long one while the others are idle.
+  const std::size_t share = static_cast<std::size_t>(2 * ranks_);
+  const std::size_t guided = (requests.size() - b->next + share - 1) / share;
+  const std::size_t end = std::min(requests.size(), b->next + std::clamp<std::size_t>(guided, 1, b->chunk));
+  // Each candidate once per chunk: its scenarios and samples name it by index.
+  MpiTimer message_timer(&stats_.message_time_s);  // encoding the chunk (and its send, also in mpi_time_s)
+  json work = {{"batch", b->id}, {"first", b->next}, {"candidates", json::array()}, {"requests", json::array()}};
+  std::vector<std::pair<std::size_t, std::size_t>> sent;  // (candidate in the batch, index in the chunk)
+  for (std::size_t i = b->next; i < end; ++i) {
+    const RunRequest& r = requests[i];
+    auto it = std::find_if(sent.begin(), sent.end(), [&r](const auto& p) { return p.first == r.candidate; });
+    if (it == sent.end()) {
+      work["candidates"].push_back((*b->candidates)[r.candidate]);
+      it = sent.insert(sent.end(), {r.candidate, sent.size()});
+    }
+    work["requests"].push_back(
+        {{"candidate", it->second}, {"scenario", r.scenario}, {"controller", r.controller}, {"sample", r.sample}});
+  }
+  {
+    MpiTimer timer(&stats_.mpi_time_s);
+    impl_->sends.Send(Encode(work), w, kWork, &stats_.bytes_sent);
+  }
+  ++stats_.chunks_sent;
+  b->next = end;
+  at_worker_[w].push_back(b);
+  ++busy_;
+}
+
+// Receiving: a worker's reply, if one is in; true if one was taken.
+bool ClusterExecutor::Scheduler::Receive() {
+  int flag = 0;
+  MPI_Status status;
+  if (busy_ > 0) {
+    MpiTimer timer(&stats_.mpi_time_s);
+    impl_->sends.Reap();
+    MPI_Iprobe(MPI_ANY_SOURCE, kDone, MPI_COMM_WORLD, &flag, &status);
+  }
+  if (!flag) return false;
+  std::string text;
+  {
+    MpiTimer timer(&stats_.mpi_time_s);
+    text = ReceiveText(status, &stats_.bytes_received);
+  }
+  MpiTimer message_timer(&stats_.message_time_s);  // decoding the records, to the end
+  std::deque<Batch*>& held = at_worker_[status.MPI_SOURCE];
+  if (held.empty()) return true;  // a chunk of a batch cut short by a stop
+  Batch* b = held.front();  // a worker answers its chunks in the order sent
+  ByteReader reply(text);
+  const std::size_t first = static_cast<std::size_t>(reply.Get<std::uint64_t>());
+  const std::size_t count = static_cast<std::size_t>(reply.Get<std::uint64_t>());
+  for (std::size_t k = 0; k < count; ++k) {
+    RunRecord r;
+    StampRequest((*b->requests)[first + k], &r);
+    GetRecord(&reply, &r);
+    Record(b, first + k, std::move(r));
+  }
+  held.pop_front();
+  --busy_;
+  idle_since_ = -1.0;
+  FinishDone();
+  return true;
+}
+
+// Running: one request at a time, so that rank 0 answers the workers between runs.
+bool ClusterExecutor::Scheduler::RunOneHere() {
+  Batch* b = NextOpen();
+  if (!b) return false;
+  const std::size_t i = b->next++;
+  const std::vector<RunRequest> mine{(*b->requests)[i]};
+  std::vector<RunRecord> out;
+  executor_.local_.Execute(*b->task, *b->candidates, mine, &out);
+  ++stats_.coordinator_runs;
+  idle_since_ = -1.0;
+  Record(b, i, std::move(out.front()));
+  FinishDone();
+  return true;
+}
+
+// Waiting: nothing is out; a job's next batch (or its end) is.
+void ClusterExecutor::Scheduler::WaitForBatch() {
+  std::unique_lock<std::mutex> lock(queue_->mutex);
+  queue_->changed.wait_for(lock, std::chrono::milliseconds(1),
+                           [&] { return !queue_->waiting.empty() || queue_->running == 0; });
+}
+
+// Idle: nothing to hand out or run here, a worker's reply is due. Poll at once
+// for a while (the last replies of a batch), then between short sleeps.
+void ClusterExecutor::Scheduler::Idle() {
+  const double now = MPI_Wtime();
+  if (idle_since_ < 0.0) idle_since_ = now;
+  if (now - idle_since_ < 1e-3) {
+    std::this_thread::yield();
+  } else {
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  stats_.coordinator_idle_s += MPI_Wtime() - now;
+}
+
+void ClusterExecutor::Scheduler::Record(Batch* b, std::size_t i, RunRecord&& r) {
+  (*b->records)[i] = std::move(r);
+  b->done[i] = true;
+  --b->left;
+}
+
+// Hands back every batch whose records are all in.
+void ClusterExecutor::Scheduler::FinishDone() {
+  std::vector<Batch*> still;
+  bool any = false;
+  for (Batch* b : active_) {
+    if (b->left > 0) {
+      still.push_back(b);
+      continue;
+    }
+    any = true;
+    if (queue_) {
+      std::lock_guard<std::mutex> lock(queue_->mutex);
+      b->finished = true;
+    } else {
+      b->finished = true;
+    }
+  }
+  active_.swap(still);
+  if (any && queue_) queue_->changed.notify_all();
+}
+
+// The oldest batch with requests not handed out.
+Batch* ClusterExecutor::Scheduler::NextOpen() const {
+  for (Batch* b : active_) {
+    if (b->next < b->requests->size()) return b;
+  }
+  return nullptr;
+}
+
+void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const {
+  const auto start = std::chrono::steady_clock::now();
+  Scheduler scheduler(*this, queue);
+  for (Batch* b : batches) scheduler.Take(b);
+  scheduler.Run();
+  impl_->stats.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 Cluster::Cluster(int rank, int size) : impl_(std::make_unique<Impl>()), rank_(rank), size_(size) {}

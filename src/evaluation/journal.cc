@@ -363,6 +363,8 @@ std::string StudyFingerprint(const std::string& command, const Study& study) {
                  study.source.dump());
 }
 
+// Long: resuming is one pass over the file (header, entries, a torn last line cut off) whose line
+// number and good length every error and the final truncation share; the codecs are issue 25 item 2's.
 Journal::Journal(const std::string& path, const std::string& command, const std::string& fingerprint, bool resume,
                  std::string* warnings)
     : path_(path) {

@@ -621,6 +621,8 @@ T StateCrossing(const Segment<T, 4>& s, int j, double t, double level_rate = 0.0
   }
 }
 
+// Long: one walk per joint over the segments feeds every error metric at once (the wanted flags and the
+// disturbance window shared); the metric table of issue 25 item 2 reshapes it, so it is not split here.
 template <typename T>
 std::array<ErrorMetrics<T>, 2> ComputeErrorMetrics(const SimulationResult<T>& result, const ScenarioOptions& scenario,
                                                    const MetricsOptions& options, const MetricSet& wanted) {

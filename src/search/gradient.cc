@@ -77,6 +77,53 @@ std::vector<double> PartsOf(const J& x, std::size_t n, const std::vector<double>
   return out;
 }
 
+// dvalue/du of each parameter (parameters.h's maps).
+std::vector<double> UnitChain(const ParameterSpace& space, const std::vector<double>& values) {
+  std::vector<double> chain(space.size());
+  for (std::size_t i = 0; i < space.size(); ++i) {
+    const ParameterOptions& p = space[i];
+    chain[i] = p.scale == ParameterScale::kLog ? values[i] * std::log(p.upper / p.lower) : p.upper - p.lower;
+  }
+  return chain;
+}
+
+// The parts ∂/∂u of the cost, its objective terms and the constraints' g_i
+// from the runs' Jet metrics, by the cost's own reduction (ReduceTerm);
+// *penalised if a null metric took its term's penalty.
+template <typename J>
+CostGradient GradientFromJets(const TuningOptions& tuning,
+                              const std::map<std::pair<std::size_t, std::size_t>, JetMetrics<J>>& jets, std::size_t n,
+                              const std::vector<double>& chain, bool* penalised) {
+  const auto term_jet = [&](const MetricTerm& term) {
+    return *internal::ReduceTerm<J>(
+        term,
+        [&](std::size_t s, std::size_t c, int j) -> std::optional<std::optional<J>> {
+          return JetMetricValue(jets.at({s, c}), term.metric, j);
+        },
+        penalised);
+  };
+  CostGradient g;
+  J cost = J(0.0);
+  for (const MetricTerm& term : tuning.objective) {
+    const J v = J(term.weight * term_jet(term) / term.scale);
+    g.objective_terms.push_back(PartsOf(v, n, chain));
+    cost += v;
+  }
+  g.cost = PartsOf(cost, n, chain);
+  for (const MetricTerm& term : tuning.constraints) {
+    const J v = term_jet(term);
+    // CostFromRuns' g_i: the larger of the two bounds' violations.
+    std::optional<J> constraint;
+    if (term.max) constraint = J((v - *term.max) / term.scale);
+    if (term.min) {
+      const J below = J((*term.min - v) / term.scale);
+      if (!constraint || below.a > constraint->a) constraint = below;
+    }
+    g.constraint_values.push_back(PartsOf(*constraint, n, chain));
+  }
+  return g;
+}
+
 }  // namespace gradient_detail
 
 using namespace gradient_detail;
@@ -131,12 +178,7 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, cons
   } catch (const SpecError&) {
     return WithoutGradient(evaluator_.Evaluate(values, false), "rejected candidate");
   }
-  // dvalue/du of each parameter (parameters.h's maps).
-  std::vector<double> chain(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const ParameterOptions& p = space[i];
-    chain[i] = p.scale == ParameterScale::kLog ? values[i] * std::log(p.upper / p.lower) : p.upper - p.lower;
-  }
+  const std::vector<double> chain = UnitChain(space, values);
   const MetricSet& wanted = evaluator_.needed_metrics();
   // The runs side by side, each a job of the executor (threads; under MPI, rank 0's threads).
   std::vector<RunRecord> records(runs_.size());
@@ -194,33 +236,7 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, cons
   }
 
   bool penalised = false;
-  const auto term_jet = [&](const MetricTerm& term) {
-    return *internal::ReduceTerm<J>(
-        term,
-        [&](std::size_t s, std::size_t c, int j) -> std::optional<std::optional<J>> {
-          return JetMetricValue(jets.at({s, c}), term.metric, j);
-        },
-        &penalised);
-  };
-  CostGradient g;
-  J cost = J(0.0);
-  for (const MetricTerm& term : tuning.objective) {
-    const J v = J(term.weight * term_jet(term) / term.scale);
-    g.objective_terms.push_back(PartsOf(v, n, chain));
-    cost += v;
-  }
-  g.cost = PartsOf(cost, n, chain);
-  for (const MetricTerm& term : tuning.constraints) {
-    const J v = term_jet(term);
-    // CostFromRuns' g_i: the larger of the two bounds' violations.
-    std::optional<J> constraint;
-    if (term.max) constraint = J((v - *term.max) / term.scale);
-    if (term.min) {
-      const J below = J((*term.min - v) / term.scale);
-      if (!constraint || below.a > constraint->a) constraint = below;
-    }
-    g.constraint_values.push_back(PartsOf(*constraint, n, chain));
-  }
+  CostGradient g = GradientFromJets<J>(tuning, jets, n, chain, &penalised);
   if (at_limit) return WithoutGradient(std::move(result), "a peak torque is at the torque limit (a kink)");
   if (penalised) {
     return WithoutGradient(std::move(result), "a null metric takes its term's penalty (never settles or recovers)");

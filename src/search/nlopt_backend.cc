@@ -299,6 +299,33 @@ long NloptEvaluationBudget(const TuningOptions& tuning) {
   return per_start * o.restarts + (o.local ? o.local->max_evaluations : 0);
 }
 
+namespace {
+
+// The restarts' start points in unit coordinates: the given one, then
+// restarts − 1 uniform ones from the seed.
+std::vector<std::vector<double>> StartPoints(const OptimizerOptions& o, const std::vector<double>& initial_unit) {
+  std::vector<std::vector<double>> starts{initial_unit};
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (int r = 1; r < o.restarts; ++r) {
+    std::vector<double> s(initial_unit.size());
+    for (double& v : s) v = uniform(rng);
+    starts.push_back(s);
+  }
+  return starts;
+}
+
+// Appends *records to *out, numbered on from out's last evaluation (1-based).
+void AppendNumbered(std::vector<EvaluationRecord>* records, std::vector<EvaluationRecord>* out) {
+  const long offset = static_cast<long>(out->size());
+  for (std::size_t i = 0; i < records->size(); ++i) {
+    (*records)[i].evaluation = offset + static_cast<long>(i) + 1;
+    out->push_back(std::move((*records)[i]));
+  }
+}
+
+}  // namespace
+
 NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuning, const ScalarProblem& problem,
                            const std::vector<double>& start_values, const TuneControl& control,
                            const std::string& label, std::vector<EvaluationRecord>* out,
@@ -310,17 +337,7 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
   const auto phase_name = [&](const std::string& phase) {
     return scope.phase.empty() ? phase : scope.phase + ", " + phase;
   };
-  const std::size_t n = evaluator.space().size();
-  const std::vector<double> initial_unit = evaluator.space().Units(start_values);
-
-  std::vector<std::vector<double>> starts{initial_unit};
-  std::mt19937_64 rng(o.seed);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  for (int r = 1; r < o.restarts; ++r) {
-    std::vector<double> s(n);
-    for (double& v : s) v = uniform(rng);
-    starts.push_back(s);
-  }
+  const std::vector<std::vector<double>> starts = StartPoints(o, evaluator.space().Units(start_values));
   const long per_start = std::max<long>(1, o.max_evaluations / o.restarts);
   std::vector<std::vector<EvaluationRecord>> per_restart(starts.size());
   std::vector<PhaseOutcome> outcomes(starts.size());
@@ -381,11 +398,7 @@ NloptRun MinimizeWithNlopt(const Evaluator& evaluator, const TuningOptions& tuni
     run.message += "; local " + o.local->algorithm + ": " + local.reason;
   }
   if (interrupted) run.reason = "interrupted";
-  const long offset = static_cast<long>(out->size());
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    records[i].evaluation = offset + static_cast<long>(i) + 1;
-    out->push_back(std::move(records[i]));
-  }
+  AppendNumbered(&records, out);
   return run;
 }
 

@@ -236,6 +236,85 @@ double Median(std::vector<double> v) {
 }
 
 
+// A run's details before it starts: the algorithm, whether candidates go as
+// one batch, the population and how constraints are handled.
+json RunDetails(const PagmoOptions& o, const VectorProblem& problem, bool batch) {
+  json details = {{"algorithm", ToString(o.algorithm)},
+                  {"batch_evaluation", batch},
+                  {"population", o.population},
+                  {"constraints", problem.constraints.empty()    ? "none"
+                                  : TakesConstraints(o.algorithm) ? "native"
+                                                                  : "feasibility rule"}};
+  if (!batch) {
+    details["note"] = std::string(ToString(o.algorithm)) +
+                      " has no batch fitness evaluator in pagmo 2.18: candidates are evaluated one at a time";
+  }
+  return details;
+}
+
+// The log of a run's generations: for each, the best and median first
+// objective of its evaluations, how many were feasible and the best feasible
+// so far; the records' index where it ended (run->generation_ends); progress.
+class GenerationLog {
+ public:
+  GenerationLog(const Context& context, const VectorProblem& problem, const PagmoOptions& o,
+                const TuneControl& control, const std::vector<EvaluationRecord>& records, PopulationRun* run)
+      : context_(context), problem_(problem), o_(o), control_(control), records_(records), run_(run),
+        first_record_(static_cast<long>(records.size())) {}
+
+  // Generation g took the records from `begin` on.
+  void Close(long g, std::size_t begin) {
+    double best, median;
+    long feasible;
+    BestOf(begin, records_.size(), &best, &median, &feasible);
+    best_so_far_ = std::min(best_so_far_, best);
+    generations_.push_back({{"generation", g},
+                            {"evaluations", records_.size()},
+                            {"best", NumberOrNull(best)},
+                            {"median", NumberOrNull(median)},
+                            {"feasible", feasible},
+                            {"best_so_far", NumberOrNull(best_so_far_)}});
+    run_->generation_ends.push_back(records_.size());
+    if (control_.progress) {
+      TuneProgress progress;
+      progress.phase = std::string(ToString(o_.algorithm)) + " generation " + std::to_string(g) + " of " +
+                       std::to_string(o_.generations);
+      progress.done = static_cast<long>(records_.size());
+      progress.budget = first_record_ + o_.population * (o_.generations + 1);
+      if (std::isfinite(best_so_far_)) progress.best_feasible_cost = best_so_far_;
+      control_.progress(progress);
+    }
+  }
+  const json& generations() const { return generations_; }
+
+ private:
+  void BestOf(std::size_t begin, std::size_t end, double* best, double* median, long* feasible) const {
+    std::vector<double> all;
+    *best = std::numeric_limits<double>::infinity();
+    *feasible = 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      const CostResult& r = records_[i].result;
+      const double f = problem_.objectives[0](r);
+      all.push_back(f);
+      if (context_.Feasible(r)) {
+        ++*feasible;
+        *best = std::min(*best, f);
+      }
+    }
+    *median = Median(all);
+  }
+
+  const Context& context_;
+  const VectorProblem& problem_;
+  const PagmoOptions& o_;
+  const TuneControl& control_;
+  const std::vector<EvaluationRecord>& records_;
+  PopulationRun* run_;
+  const long first_record_;
+  double best_so_far_ = std::numeric_limits<double>::infinity();
+  json generations_ = json::array();
+};
+
 }  // namespace
 
 PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions& tuning, const VectorProblem& problem,
@@ -253,56 +332,8 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
   const bool batch = TakesBatches(o.algorithm);
 
   PopulationRun run;
-  run.details = {{"algorithm", ToString(o.algorithm)},
-                 {"batch_evaluation", batch},
-                 {"population", o.population},
-                 {"constraints", problem.constraints.empty()    ? "none"
-                                 : TakesConstraints(o.algorithm) ? "native"
-                                                                 : "feasibility rule"}};
-  if (!batch) {
-    run.details["note"] = std::string(ToString(o.algorithm)) +
-                          " has no batch fitness evaluator in pagmo 2.18: candidates are evaluated one at a time";
-  }
-  json generations = json::array();
-  const auto best_of = [&](std::size_t begin, std::size_t end, double* best, double* median, long* feasible) {
-    std::vector<double> all;
-    *best = std::numeric_limits<double>::infinity();
-    *feasible = 0;
-    for (std::size_t i = begin; i < end; ++i) {
-      const CostResult& r = (*records)[i].result;
-      const double f = problem.objectives[0](r);
-      all.push_back(f);
-      if (context.Feasible(r)) {
-        ++*feasible;
-        *best = std::min(*best, f);
-      }
-    }
-    *median = Median(all);
-  };
-  double best_so_far = std::numeric_limits<double>::infinity();
-  const long first_record = static_cast<long>(records->size());
-  const auto close_generation = [&](long g, std::size_t begin) {
-    double best, median;
-    long feasible;
-    best_of(begin, records->size(), &best, &median, &feasible);
-    best_so_far = std::min(best_so_far, best);
-    generations.push_back({{"generation", g},
-                           {"evaluations", records->size()},
-                           {"best", NumberOrNull(best)},
-                           {"median", NumberOrNull(median)},
-                           {"feasible", feasible},
-                           {"best_so_far", NumberOrNull(best_so_far)}});
-    run.generation_ends.push_back(records->size());
-    if (control.progress) {
-      TuneProgress progress;
-      progress.phase = std::string(ToString(o.algorithm)) + " generation " + std::to_string(g) + " of " +
-                       std::to_string(o.generations);
-      progress.done = static_cast<long>(records->size());
-      progress.budget = first_record + o.population * (o.generations + 1);
-      if (std::isfinite(best_so_far)) progress.best_feasible_cost = best_so_far;
-      control.progress(progress);
-    }
-  };
+  run.details = RunDetails(o, problem, batch);
+  GenerationLog log(context, problem, o, control, *records, &run);
 
   long done = 0;
   try {
@@ -321,7 +352,7 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
     }
     pagmo::population pop{prob, 0u, static_cast<unsigned>(o.seed)};
     for (std::size_t i = 0; i < initial.size(); ++i) pop.push_back(initial[i], fitness[i]);
-    close_generation(0, begin0);
+    log.Close(0, begin0);
     run.reason = "generations_done";
     for (long g = 1; g <= o.generations; ++g) {
       if (control.stop && control.stop->load()) {
@@ -331,7 +362,7 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
       context.StartGeneration(g);
       const std::size_t begin = records->size();
       pop = algorithm.evolve(pop);
-      close_generation(g, begin);
+      log.Close(g, begin);
       done = g;
     }
   } catch (const StopRequested&) {
@@ -340,7 +371,7 @@ PopulationRun MinimizeWithPagmo(const Evaluator& evaluator, const TuningOptions&
     run.reason = std::string("failure: ") + e.what();
   }
   run.details["generations_done"] = done;
-  run.details["generations"] = generations;
+  run.details["generations"] = log.generations();
   run.message = std::string(ToString(o.algorithm)) + ": " + std::to_string(done) + " of " +
                 std::to_string(o.generations) + " generations of " + std::to_string(o.population) +
                 (batch ? ", each evaluated as one batch" : ", one candidate at a time");

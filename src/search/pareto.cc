@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <numeric>
@@ -205,224 +206,328 @@ BaselineComparison CompareWithFront(const std::vector<std::vector<double>>& fron
   return c;
 }
 
+namespace {
+
+using CostFunction = std::function<double(const CostResult&)>;
+
+// An NLopt sub-run: its label in the result and its scalarised problem.
+struct SubRun {
+  std::string label;
+  ScalarProblem problem;
+};
+
+// One Pareto study, as the steps RunPareto takes: the baseline; the sub-runs
+// (one pagmo population run on all objectives, or the anchors, then the
+// scalarised problems between them); the objectives' ranges; the front, its
+// hypervolume and knee; the baseline against the front. Every evaluation is
+// kept in records_ in the order of the sub-runs, and every feasible one enters
+// the archive (absorbed in that order, so the front does not depend on where
+// or when a sub-run ran).
+class ParetoRun {
+ public:
+  ParetoRun(const Study& study, const TuneControl& control)
+      : control_(control),
+        pareto_(*study.pareto),
+        scalar_(ScalarStudy(study)),
+        tuning_(*scalar_.tuning),
+        evaluator_(scalar_, control.executor),
+        m_(pareto_.objectives.size()),
+        tuning_constraints_(TuningProblem(tuning_).constraints),
+        planned_(m_ + InteriorRuns()),
+        budget_(static_cast<long>(planned_) * NloptEvaluationBudget(tuning_)) {}
+
+  bool population_method() const {
+    return pareto_.method != ParetoMethod::kEpsilonConstraint && pareto_.method != ParetoMethod::kWeightedSum;
+  }
+  bool interrupted() const { return control_.stop && control_.stop->load(); }
+
+  void Baseline();
+  void PopulationMethod();
+  void Anchors();
+  void Ranges();
+  void Interior();
+  void Front();
+  void Hypervolume();
+  void Knee();
+  void CompareBaseline();
+  ParetoResult& result() { return result_; }
+
+ private:
+  // The evaluator's objective terms are the Pareto objectives, one per term.
+  static Study ScalarStudy(const Study& study) {
+    Study scalar = study;
+    scalar.tuning->objective = study.pareto->objectives;
+    return scalar;
+  }
+  // Interior sub-runs the study may take (only if an anchor found a feasible point).
+  std::size_t InteriorRuns() const {
+    return pareto_.method == ParetoMethod::kEpsilonConstraint
+               ? (m_ == 2 ? pareto_.points : pareto_.points * pareto_.points)
+               : WeightLattice(m_, std::max(1, pareto_.points - 1)).size();
+  }
+  // Objective k; a failed candidate has no objectives: it costs failure_cost in every sub-run.
+  CostFunction Objective(std::size_t k) const {
+    return [k, failure_cost = tuning_.failure_cost](const CostResult& r) {
+      return r.failed ? failure_cost : r.objective_terms[k];
+    };
+  }
+  std::vector<SubRun> EpsilonConstraintProblems() const;
+  std::vector<SubRun> WeightedSumProblems() const;
+  void SubRuns(const std::vector<SubRun>& runs);
+  void Absorb() {
+    for (; archived_ < records_.size(); ++archived_) archive_.Insert(records_[archived_]);
+  }
+
+  const TuneControl& control_;
+  const ParetoOptions& pareto_;
+  const Study scalar_;
+  const TuningOptions& tuning_;
+  const Evaluator evaluator_;
+  const std::size_t m_;
+  const std::vector<CostFunction> tuning_constraints_;
+  const std::size_t planned_;  // sub-runs
+  const long budget_;          // evaluations of all planned sub-runs
+  ParetoResult result_;
+  ParetoArchive archive_;
+  std::vector<EvaluationRecord> records_;
+  std::size_t archived_ = 0;   // records_ absorbed into archive_
+  PopulationRun population_run_;
+  std::vector<double> lo_, hi_, range_;  // of each objective over the anchors' front
+  std::vector<std::vector<double>> f_;   // the front's objectives
+  std::vector<double> base_;             // the baseline's (a failed one at the front's worst corner)
+};
+
+void ParetoRun::Baseline() {
+  result_.baseline.values = evaluator_.space().InitialValues();
+  result_.baseline.result = JournaledEvaluate(evaluator_, control_.journal, "pareto/baseline/0", result_.baseline.values);
+}
+
+// NLopt sub-runs, numbered on from the ones before. Independent ones (the
+// interior levels or weights) go side by side as the executor's jobs, each
+// into its own records; they are absorbed in their order.
+void ParetoRun::SubRuns(const std::vector<SubRun>& runs) {
+  const std::size_t first = result_.sub_runs.size();
+  const long done_before = static_cast<long>(records_.size());
+  std::vector<std::vector<EvaluationRecord>> own(runs.size());
+  std::vector<std::optional<NloptRun>> ended(runs.size());
+  // TuneControl::progress is never called concurrently: one lock over the jobs.
+  std::mutex progress_mutex;
+  TuneControl job_control = control_;
+  if (control_.progress) {
+    job_control.progress = [&](const TuneProgress& p) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      control_.progress(p);
+    };
+  }
+  const auto body = [&](int j, const RunExecutor& executor) {
+    if (interrupted()) return;
+    const std::string key = "sub-run " + std::to_string(first + j + 1);
+    ProgressScope scope;
+    scope.phase = key + " of " + std::to_string(planned_) + " (" + runs[j].label + ")";
+    scope.done = done_before;
+    scope.budget = budget_;
+    ended[j] = MinimizeWithNlopt(evaluator_, tuning_, runs[j].problem, evaluator_.space().InitialValues(), job_control,
+                                 key, &own[j], scope, &executor);
+  };
+  const int jobs = static_cast<int>(runs.size());
+  if (jobs > 1 && !NloptIsRandomised(tuning_.optimizer.algorithm)) {
+    evaluator_.executor().RunJobs(jobs, body);
+  } else {
+    for (int j = 0; j < jobs; ++j) body(j, evaluator_.executor());
+  }
+  for (std::size_t j = 0; j < runs.size(); ++j) {
+    if (!ended[j]) continue;
+    const long offset = static_cast<long>(records_.size());
+    for (EvaluationRecord& rec : own[j]) {
+      rec.evaluation += offset;
+      records_.push_back(std::move(rec));
+    }
+    Absorb();
+    result_.sub_runs.push_back({{"run", runs[j].label}, {"evaluations", own[j].size()}, {"reason", ended[j]->reason}});
+  }
+}
+
+// nsga2, moead, nspso: one pagmo run on all objectives; its every feasible
+// evaluation enters the archive.
+void ParetoRun::PopulationMethod() {
+  VectorProblem problem;
+  for (std::size_t k = 0; k < m_; ++k) problem.objectives.push_back(Objective(k));
+  problem.constraints = tuning_constraints_;
+  population_run_ = MinimizeWithPagmo(evaluator_, tuning_, problem, evaluator_.space().InitialValues(), control_,
+                                      std::string("pareto/") + ToString(pareto_.method), &records_);
+  Absorb();
+  result_.sub_runs.push_back({{"run", ToString(pareto_.method)},
+                              {"evaluations", records_.size()},
+                              {"reason", population_run_.reason},
+                              {"message", population_run_.message},
+                              {"details", population_run_.details}});
+}
+
+// The anchors: each objective alone.
+void ParetoRun::Anchors() {
+  std::vector<SubRun> anchors;
+  for (std::size_t k = 0; k < m_; ++k) {
+    ScalarProblem p;
+    p.objective = Objective(k);
+    p.constraints = tuning_constraints_;
+    anchors.push_back({"anchor " + std::to_string(k + 1), p});
+  }
+  SubRuns(anchors);
+}
+
+// Each objective's range [lo, hi] over the front so far (the anchors', or the
+// population's); 1 where it is empty or flat.
+void ParetoRun::Ranges() {
+  lo_.assign(m_, std::numeric_limits<double>::infinity());
+  hi_.assign(m_, -std::numeric_limits<double>::infinity());
+  for (const EvaluationRecord& e : archive_.front()) {
+    for (std::size_t k = 0; k < m_; ++k) {
+      lo_[k] = std::min(lo_[k], e.result.objective_terms[k]);
+      hi_[k] = std::max(hi_[k], e.result.objective_terms[k]);
+    }
+  }
+  range_.assign(m_, 1.0);
+  for (std::size_t k = 0; k < m_; ++k) {
+    if (std::isfinite(lo_[k]) && hi_[k] > lo_[k]) range_[k] = hi_[k] - lo_[k];
+  }
+}
+
+// epsilon_constraint: `points` interior levels ε of each secondary objective
+// between the anchors' values (the anchors hold the ends); minimise the first
+// objective subject to (f_k − ε_k) / range_k ≤ 0.
+std::vector<SubRun> ParetoRun::EpsilonConstraintProblems() const {
+  std::vector<std::vector<double>> levels;
+  const auto level = [&](std::size_t k, int i) { return lo_[k] + (i + 1.0) / (pareto_.points + 1.0) * (hi_[k] - lo_[k]); };
+  if (m_ == 2) {
+    for (int i = 0; i < pareto_.points; ++i) levels.push_back({level(1, i)});
+  } else {
+    for (int i = 0; i < pareto_.points; ++i) {
+      for (int j = 0; j < pareto_.points; ++j) levels.push_back({level(1, i), level(2, j)});
+    }
+  }
+  std::vector<SubRun> runs;
+  for (const std::vector<double>& eps : levels) {
+    ScalarProblem p;
+    p.objective = Objective(0);
+    p.constraints = tuning_constraints_;
+    std::string label = "epsilon";
+    for (std::size_t k = 1; k < m_; ++k) {
+      const double e = eps[k - 1], scale = range_[k];
+      p.constraints.push_back(
+          [k, e, scale](const CostResult& r) { return r.failed ? 1.0 : (r.objective_terms[k] - e) / scale; });
+      label += " " + std::to_string(e);
+    }
+    runs.push_back({label, p});
+  }
+  return runs;
+}
+
+// weighted_sum: minimise Σ λ_k f_k / range_k over the weight lattice.
+std::vector<SubRun> ParetoRun::WeightedSumProblems() const {
+  std::vector<SubRun> runs;
+  for (const std::vector<double>& w : WeightLattice(m_, std::max(1, pareto_.points - 1))) {
+    ScalarProblem p;
+    p.objective = [w, range = range_, failure_cost = tuning_.failure_cost](const CostResult& r) {
+      if (r.failed) return failure_cost;
+      double s = 0.0;
+      for (std::size_t k = 0; k < w.size(); ++k) s += w[k] * r.objective_terms[k] / range[k];
+      return s;
+    };
+    p.constraints = tuning_constraints_;
+    std::string label = "weights";
+    for (double v : w) label += " " + std::to_string(v);
+    runs.push_back({label, p});
+  }
+  return runs;
+}
+
+// The scalarised sub-runs between the anchors, if an anchor found a feasible point.
+void ParetoRun::Interior() {
+  if (archive_.front().empty()) return;
+  SubRuns(pareto_.method == ParetoMethod::kEpsilonConstraint ? EpsilonConstraintProblems() : WeightedSumProblems());
+}
+
+// The front, sorted by the objectives; a failed baseline has no objectives and
+// then stands at the front's worst corner.
+void ParetoRun::Front() {
+  result_.front = archive_.front();
+  std::sort(result_.front.begin(), result_.front.end(), [](const EvaluationRecord& a, const EvaluationRecord& b) {
+    return a.result.objective_terms < b.result.objective_terms;
+  });
+  for (const EvaluationRecord& e : result_.front) f_.push_back(e.result.objective_terms);
+  base_ = result_.baseline.result.objective_terms;
+  if (result_.baseline.result.failed) {
+    for (std::size_t k = 0; k < m_; ++k) {
+      base_[k] = f_.empty() ? 0.0 : f_[0][k];
+      for (const auto& p : f_) base_[k] = std::max(base_[k], p[k]);
+    }
+  }
+}
+
+// The front's hypervolume at the given reference point or the derived one;
+// for a population method also the archive's after each generation, at the
+// same point.
+void ParetoRun::Hypervolume() {
+  if (pareto_.reference_point) {
+    result_.reference_point = *pareto_.reference_point;
+    result_.reference_given = true;
+  } else {
+    result_.reference_point = DerivedReferencePoint(f_, base_);
+  }
+  result_.hypervolume = scaratune::Hypervolume(f_, result_.reference_point);
+  if (!population_method()) return;
+  ParetoArchive so_far;
+  std::size_t next = 0;
+  json& generations = result_.sub_runs[0]["details"]["generations"];
+  for (std::size_t g = 0; g < population_run_.generation_ends.size() && g < generations.size(); ++g) {
+    for (; next < population_run_.generation_ends[g]; ++next) so_far.Insert(records_[next]);
+    std::vector<std::vector<double>> points;
+    for (const EvaluationRecord& e : so_far.front()) points.push_back(e.result.objective_terms);
+    generations[g]["hypervolume"] = scaratune::Hypervolume(points, result_.reference_point);
+    generations[g]["front_points"] = points.size();
+  }
+}
+
+// The knee (KneeIndex) and the evaluation counts.
+void ParetoRun::Knee() {
+  result_.knee = KneeIndex(f_);
+  result_.evaluations = static_cast<long>(records_.size());
+  result_.failures = CountFailures(records_);
+}
+
+// Where the baseline stands against the front (CompareWithFront); nothing for a failed one.
+void ParetoRun::CompareBaseline() {
+  if (result_.baseline.result.failed) return;
+  const BaselineComparison c = CompareWithFront(f_, base_, range_);
+  result_.baseline_dominated = c.dominated;
+  result_.baseline_epsilon = c.epsilon;
+  result_.dominating_point = c.dominating_point;
+  result_.relative_improvement = c.relative_improvement;
+}
+
+}  // namespace
+
 ParetoResult RunPareto(const Study& study, const TuneControl& control) {
   CheckSearch(study, study.file);
   const auto start = std::chrono::steady_clock::now();
-  const ParetoOptions& pareto = *study.pareto;
-  // The evaluator's objective terms are the Pareto objectives, one per term.
-  Study scalar = study;
-  scalar.tuning->objective = pareto.objectives;
-  const TuningOptions& tuning = *scalar.tuning;
-  const Evaluator evaluator(scalar, control.executor);
-  const std::size_t m = pareto.objectives.size();
-
-  ParetoResult result;
-  result.baseline.values = evaluator.space().InitialValues();
-  result.baseline.result = JournaledEvaluate(evaluator, control.journal, "pareto/baseline/0", result.baseline.values);
-
-  ParetoArchive archive;
-  std::vector<EvaluationRecord> records;
-  std::size_t archived = 0;
-  const auto absorb = [&]() {
-    for (; archived < records.size(); ++archived) archive.Insert(records[archived]);
-  };
-  const auto tuning_constraints = TuningProblem(tuning).constraints;
-  // A failed candidate has no objectives: it costs failure_cost in every sub-run.
-  const double failure_cost = tuning.failure_cost;
-  const auto objective_k = [failure_cost](std::size_t k) {
-    return [k, failure_cost](const CostResult& r) { return r.failed ? failure_cost : r.objective_terms[k]; };
-  };
-  // Sub-runs the study may take (the interior ones only if an anchor found a feasible point).
-  const std::size_t interior = pareto.method == ParetoMethod::kEpsilonConstraint
-                                   ? (m == 2 ? pareto.points : pareto.points * pareto.points)
-                                   : WeightLattice(m, std::max(1, pareto.points - 1)).size();
-  const std::size_t planned = m + interior;
-  const long budget = static_cast<long>(planned) * NloptEvaluationBudget(tuning);
-  const auto interrupted = [&]() { return control.stop && control.stop->load(); };
-  // NLopt sub-runs, numbered on from the ones before. Independent ones (the
-  // interior levels or weights) go side by side as the executor's jobs, each
-  // into its own records; they are absorbed in their order, so the archive
-  // does not depend on where or when they ran.
-  struct SubRun {
-    std::string label;
-    ScalarProblem problem;
-  };
-  const auto sub_runs = [&](const std::vector<SubRun>& runs) {
-    const std::size_t first = result.sub_runs.size();
-    const long done_before = static_cast<long>(records.size());
-    std::vector<std::vector<EvaluationRecord>> own(runs.size());
-    std::vector<std::optional<NloptRun>> ended(runs.size());
-    // TuneControl::progress is never called concurrently: one lock over the jobs.
-    std::mutex progress_mutex;
-    TuneControl job_control = control;
-    if (control.progress) {
-      job_control.progress = [&](const TuneProgress& p) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        control.progress(p);
-      };
-    }
-    const auto body = [&](int j, const RunExecutor& executor) {
-      if (interrupted()) return;
-      const std::string key = "sub-run " + std::to_string(first + j + 1);
-      ProgressScope scope;
-      scope.phase = key + " of " + std::to_string(planned) + " (" + runs[j].label + ")";
-      scope.done = done_before;
-      scope.budget = budget;
-      ended[j] = MinimizeWithNlopt(evaluator, tuning, runs[j].problem, evaluator.space().InitialValues(), job_control,
-                                   key, &own[j], scope, &executor);
-    };
-    const int jobs = static_cast<int>(runs.size());
-    if (jobs > 1 && !NloptIsRandomised(tuning.optimizer.algorithm)) {
-      evaluator.executor().RunJobs(jobs, body);
-    } else {
-      for (int j = 0; j < jobs; ++j) body(j, evaluator.executor());
-    }
-    for (std::size_t j = 0; j < runs.size(); ++j) {
-      if (!ended[j]) continue;
-      const long offset = static_cast<long>(records.size());
-      for (EvaluationRecord& rec : own[j]) {
-        rec.evaluation += offset;
-        records.push_back(std::move(rec));
-      }
-      absorb();
-      result.sub_runs.push_back({{"run", runs[j].label}, {"evaluations", own[j].size()}, {"reason", ended[j]->reason}});
-    }
-  };
-
-  const bool population_method =
-      pareto.method != ParetoMethod::kEpsilonConstraint && pareto.method != ParetoMethod::kWeightedSum;
-  PopulationRun population_run;
-  if (population_method) {
-    // One pagmo run on all objectives; its every feasible evaluation enters the archive.
-    VectorProblem problem;
-    for (std::size_t k = 0; k < m; ++k) problem.objectives.push_back(objective_k(k));
-    problem.constraints = tuning_constraints;
-    population_run = MinimizeWithPagmo(evaluator, tuning, problem, evaluator.space().InitialValues(), control,
-                                       std::string("pareto/") + ToString(pareto.method), &records);
-    absorb();
-    result.sub_runs.push_back({{"run", ToString(pareto.method)},
-                               {"evaluations", records.size()},
-                               {"reason", population_run.reason},
-                               {"message", population_run.message},
-                               {"details", population_run.details}});
-  }
-
-  // Anchors: each objective alone.
-  std::vector<double> lo(m, std::numeric_limits<double>::infinity()), hi(m, -std::numeric_limits<double>::infinity());
-  if (!population_method) {
-    std::vector<SubRun> anchors;
-    for (std::size_t k = 0; k < m; ++k) {
-      ScalarProblem p;
-      p.objective = objective_k(k);
-      p.constraints = tuning_constraints;
-      anchors.push_back({"anchor " + std::to_string(k + 1), p});
-    }
-    sub_runs(anchors);
-  }
-  for (const EvaluationRecord& e : archive.front()) {
-    for (std::size_t k = 0; k < m; ++k) {
-      lo[k] = std::min(lo[k], e.result.objective_terms[k]);
-      hi[k] = std::max(hi[k], e.result.objective_terms[k]);
-    }
-  }
-  std::vector<double> range(m, 1.0);
-  for (std::size_t k = 0; k < m; ++k) {
-    if (std::isfinite(lo[k]) && hi[k] > lo[k]) range[k] = hi[k] - lo[k];
-  }
-
-  if (!archive.front().empty() && !population_method) {
-    if (pareto.method == ParetoMethod::kEpsilonConstraint) {
-      // Interior levels of each secondary objective (the anchors hold the ends).
-      std::vector<std::vector<double>> levels;
-      const auto level = [&](std::size_t k, int i) { return lo[k] + (i + 1.0) / (pareto.points + 1.0) * (hi[k] - lo[k]); };
-      if (m == 2) {
-        for (int i = 0; i < pareto.points; ++i) levels.push_back({level(1, i)});
-      } else {
-        for (int i = 0; i < pareto.points; ++i) {
-          for (int j = 0; j < pareto.points; ++j) levels.push_back({level(1, i), level(2, j)});
-        }
-      }
-      std::vector<SubRun> interior_runs;
-      for (const std::vector<double>& eps : levels) {
-        ScalarProblem p;
-        p.objective = objective_k(0);
-        p.constraints = tuning_constraints;
-        std::string label = "epsilon";
-        for (std::size_t k = 1; k < m; ++k) {
-          const double e = eps[k - 1], scale = range[k];
-          p.constraints.push_back(
-              [k, e, scale](const CostResult& r) { return r.failed ? 1.0 : (r.objective_terms[k] - e) / scale; });
-          label += " " + std::to_string(e);
-        }
-        interior_runs.push_back({label, p});
-      }
-      sub_runs(interior_runs);
-    } else {
-      std::vector<SubRun> interior_runs;
-      for (const std::vector<double>& w : WeightLattice(m, std::max(1, pareto.points - 1))) {
-        ScalarProblem p;
-        p.objective = [w, range, failure_cost](const CostResult& r) {
-          if (r.failed) return failure_cost;
-          double s = 0.0;
-          for (std::size_t k = 0; k < w.size(); ++k) s += w[k] * r.objective_terms[k] / range[k];
-          return s;
-        };
-        p.constraints = tuning_constraints;
-        std::string label = "weights";
-        for (double v : w) label += " " + std::to_string(v);
-        interior_runs.push_back({label, p});
-      }
-      sub_runs(interior_runs);
-    }
-  }
-
-  result.front = archive.front();
-  std::sort(result.front.begin(), result.front.end(), [](const EvaluationRecord& a, const EvaluationRecord& b) {
-    return a.result.objective_terms < b.result.objective_terms;
-  });
-  std::vector<std::vector<double>> f;
-  for (const EvaluationRecord& e : result.front) f.push_back(e.result.objective_terms);
-  // A failed baseline has no objectives; it then stands at the front's worst corner.
-  std::vector<double> base = result.baseline.result.objective_terms;
-  if (result.baseline.result.failed) {
-    for (std::size_t k = 0; k < m; ++k) {
-      base[k] = f.empty() ? 0.0 : f[0][k];
-      for (const auto& p : f) base[k] = std::max(base[k], p[k]);
-    }
-  }
-  if (pareto.reference_point) {
-    result.reference_point = *pareto.reference_point;
-    result.reference_given = true;
+  ParetoRun run(study, control);
+  run.Baseline();
+  if (run.population_method()) {
+    run.PopulationMethod();
+    run.Ranges();
   } else {
-    result.reference_point = DerivedReferencePoint(f, base);
+    run.Anchors();
+    run.Ranges();
+    run.Interior();
   }
-  result.hypervolume = Hypervolume(f, result.reference_point);
-  if (population_method) {
-    // The hypervolume of the archive after each generation, at the final reference point.
-    ParetoArchive so_far;
-    std::size_t next = 0;
-    json& generations = result.sub_runs[0]["details"]["generations"];
-    for (std::size_t g = 0; g < population_run.generation_ends.size() && g < generations.size(); ++g) {
-      for (; next < population_run.generation_ends[g]; ++next) so_far.Insert(records[next]);
-      std::vector<std::vector<double>> points;
-      for (const EvaluationRecord& e : so_far.front()) points.push_back(e.result.objective_terms);
-      generations[g]["hypervolume"] = Hypervolume(points, result.reference_point);
-      generations[g]["front_points"] = points.size();
-    }
-  }
-  result.knee = KneeIndex(f);
-  result.evaluations = static_cast<long>(records.size());
-  result.failures = CountFailures(records);
-  if (!result.baseline.result.failed) {
-    const BaselineComparison c = CompareWithFront(f, base, range);
-    result.baseline_dominated = c.dominated;
-    result.baseline_epsilon = c.epsilon;
-    result.dominating_point = c.dominating_point;
-    result.relative_improvement = c.relative_improvement;
-  }
-  if (interrupted()) result.status = "interrupted";
+  run.Front();
+  run.Hypervolume();
+  run.Knee();
+  run.CompareBaseline();
+  ParetoResult& result = run.result();
+  if (run.interrupted()) result.status = "interrupted";
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return result;
+  return std::move(result);
 }
 
 }  // namespace scaratune

@@ -313,6 +313,8 @@ void ReadPareto(const JsonReader& r, const json& j, const std::string& p, Study*
   study->pareto = o;
 }
 
+// Long: the tuning block's fields in document order, each with its pointer; the rules move to
+// TuningOptions::IsValid (issue 25 item 4), which shortens it, so it is not split here.
 void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study* study, bool objective_optional,
                 const std::string& pagmo_method) {
   r.CheckObject(j, p, {"parameters", "objective", "constraints", "optimizer", "threads", "failure_cost"});
