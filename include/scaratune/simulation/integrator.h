@@ -206,8 +206,8 @@ class Radau5Integrator {
     Newton newton;
   };
 
-  // One Radau step, in the order Advance() takes them (integrator_impl.h):
-  // the initial step size (first call only).
+  // The steps of Advance(), in the order it takes them (bodies and citations
+  // in integrator_impl.h). The first step size of a run (h_next_ unset):
   template <typename S, typename System>
   double InitialStepSize(const System& system, double t_a, double t_b, const StepState<S>& s,
                          SolverStats* stats) const;
