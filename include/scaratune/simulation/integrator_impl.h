@@ -61,6 +61,16 @@
 #include "scaratune/core/linear_solve.h"
 #include "scaratune/core/scalar.h"
 
+// The steps below were one body: forced inline, they compile back into one
+// (GCC's unit-growth limits would leave them out of line in a large
+// translation unit, ~12 % slower per double step). Cold paths and the
+// Newton iteration (SolveStages) stay calls, as they were.
+#if defined(__GNUC__)
+#define SCARATUNE_STEP_INLINE inline __attribute__((always_inline))
+#else
+#define SCARATUNE_STEP_INLINE inline
+#endif
+
 namespace scaratune {
 
 namespace internal {
@@ -131,7 +141,7 @@ inline AdvanceResult StepBudgetSpent(double t, long max_steps) {
 // False, with *result set for the step that started at t, if x_new is not
 // finite or leaves the divergence bound.
 template <typename T, int N>
-bool StateAcceptable(const Eigen::Matrix<T, N, 1>& x_new, double bound, double t, AdvanceResult* result) {
+SCARATUNE_STEP_INLINE bool StateAcceptable(const Eigen::Matrix<T, N, 1>& x_new, double bound, double t, AdvanceResult* result) {
   if (WithinBound<T, N>(x_new, bound)) return true;
   *result = AllFinite(x_new) ? Stopped(SolverStatus::kBoundExceeded, t, "state magnitude exceeded " + std::to_string(bound))
                              : Stopped(SolverStatus::kNonFiniteState, t, "non-finite state");
@@ -143,7 +153,7 @@ bool StateAcceptable(const Eigen::Matrix<T, N, 1>& x_new, double bound, double t
 // the segment is cut at the root (LocateRoot), *x is set there, result->event
 // and result->t say so, and it returns true. Else *g_old becomes g at its end.
 template <typename T, int N, typename Event>
-bool AppendSegment(Segment<T, N>* seg, const Eigen::Matrix<T, N, 1>& x_new, const Event& event, double* g_old,
+SCARATUNE_STEP_INLINE bool AppendSegment(Segment<T, N>* seg, const Eigen::Matrix<T, N, 1>& x_new, const Event& event, double* g_old,
                    Eigen::Matrix<T, N, 1>* x, DenseSolution<T, N>* solution, AdvanceResult* result) {
   const double g_new = event(seg->t_end, x_new);
   if (*g_old <= 0.0 && g_new > 0.0) {
@@ -218,7 +228,7 @@ void EvaluateValues(const System& system, double t, const Eigen::Matrix<double, 
 // f at (t, x) in the Newton iteration's scalar S: on values (S = double) the
 // system's ValueDerivative if it has one, else its Derivative in S.
 template <typename S, int N, typename System>
-void EvaluateIn(const System& system, double t, const Eigen::Matrix<S, N, 1>& x, Eigen::Matrix<S, N, 1>* dx) {
+SCARATUNE_STEP_INLINE void EvaluateIn(const System& system, double t, const Eigen::Matrix<S, N, 1>& x, Eigen::Matrix<S, N, 1>* dx) {
   if constexpr (std::is_same_v<S, double>) {
     EvaluateValues<System, N>(system, t, x, dx);
   } else {
@@ -228,7 +238,7 @@ void EvaluateIn(const System& system, double t, const Eigen::Matrix<S, N, 1>& x,
 
 // x in S: its values if S = double, else x itself.
 template <typename S, typename T, int N>
-Eigen::Matrix<S, N, 1> InScalar(const Eigen::Matrix<T, N, 1>& x) {
+SCARATUNE_STEP_INLINE Eigen::Matrix<S, N, 1> InScalar(const Eigen::Matrix<T, N, 1>& x) {
   Eigen::Matrix<S, N, 1> out;
   for (int i = 0; i < N; ++i) {
     if constexpr (std::is_same_v<S, double>) {
@@ -245,7 +255,7 @@ Eigen::Matrix<S, N, 1> InScalar(const Eigen::Matrix<T, N, 1>& x) {
 // (the value parts of X's derivatives), column j with
 // δ_j = √eps max(|x_j|, 1e3 scale_j).
 template <typename X, int N, typename System>
-void StateJacobian(const System& system, double t, const Eigen::Matrix<X, N, 1>& x, const Eigen::Matrix<X, N, 1>& fx,
+SCARATUNE_STEP_INLINE void StateJacobian(const System& system, double t, const Eigen::Matrix<X, N, 1>& x, const Eigen::Matrix<X, N, 1>& fx,
                    const Eigen::Matrix<double, N, 1>& scale, Eigen::Matrix<double, N, N>* jac, SolverStats* stats) {
   if constexpr (std::is_same_v<X, double> && HasValueJacobian<System, N>::value) {
     (void)fx;
@@ -284,7 +294,7 @@ void StageTerms(const System& system, double tj, const Eigen::Matrix<double, N, 
 
 // The error scale atol + rtol |x_i| of the values of x.
 template <typename S, int N>
-Eigen::Matrix<double, N, 1> ErrorScale(const Eigen::Matrix<S, N, 1>& x, double atol, double rtol) {
+SCARATUNE_STEP_INLINE Eigen::Matrix<double, N, 1> ErrorScale(const Eigen::Matrix<S, N, 1>& x, double atol, double rtol) {
   Eigen::Matrix<double, N, 1> scale;
   for (int i = 0; i < N; ++i) scale(i) = atol + rtol * std::abs(Value(x(i)));
   return scale;
@@ -416,7 +426,7 @@ AdvanceResult Radau5Integrator<T, N>::Advance(const System& system, double t_a, 
 // step to estimate |f'|, h1 from it; the smaller of 100 h0 and h1.
 template <typename T, int N>
 template <typename S, typename System>
-double Radau5Integrator<T, N>::InitialStepSize(const System& system, double t_a, double t_b, const StepState<S>& s,
+SCARATUNE_STEP_INLINE double Radau5Integrator<T, N>::InitialStepSize(const System& system, double t_a, double t_b, const StepState<S>& s,
                                                SolverStats* stats) const {
   using VecS = Eigen::Matrix<S, N, 1>;
   const VecD scale = internal::ErrorScale<S, N>(s.xs, options_.atol, options_.rtol);
@@ -439,7 +449,7 @@ double Radau5Integrator<T, N>::InitialStepSize(const System& system, double t_a,
 // of it and halved when it would leave a sliver of less than h; h below
 // 16 eps max(1, |t|) is an underflow (RADAU5 stops at 10 UROUND |t|).
 template <typename T, int N>
-bool Radau5Integrator<T, N>::ClampStep(double t, double t_b, double h, double* h_step, AdvanceResult* result) const {
+SCARATUNE_STEP_INLINE bool Radau5Integrator<T, N>::ClampStep(double t, double t_b, double h, double* h_step, AdvanceResult* result) const {
   const double remaining = t_b - t;
   *h_step = options_.radau_fixed_step > 0.0 ? options_.radau_fixed_step : h;
   if (options_.radau_fixed_step > 0.0) {
@@ -464,7 +474,7 @@ bool Radau5Integrator<T, N>::ClampStep(double t, double t_b, double h, double* h
 // try with a J from an earlier step (ControlStepSize, Retry).
 template <typename T, int N>
 template <typename S, typename System>
-void Radau5Integrator<T, N>::RefreshJacobian(const System& system, const VecD& scale, StepState<S>* s,
+SCARATUNE_STEP_INLINE void Radau5Integrator<T, N>::RefreshJacobian(const System& system, const VecD& scale, StepState<S>* s,
                                              SolverStats* stats) const {
   if (s->jac_valid) return;
   internal::StateJacobian<S, N>(system, s->t, s->xs, s->fx, scale, &s->jac, stats);
@@ -478,7 +488,7 @@ void Radau5Integrator<T, N>::RefreshJacobian(const System& system, const VecD& s
 // factorization. False if either is singular.
 template <typename T, int N>
 template <typename S>
-bool Radau5Integrator<T, N>::RefreshLu(double h_step, StepState<S>* s, SolverStats* stats) {
+SCARATUNE_STEP_INLINE bool Radau5Integrator<T, N>::RefreshLu(double h_step, StepState<S>* s, SolverStats* stats) {
   if (s->lu_valid && h_step == s->h_lu) return true;
   ++stats->lu_decompositions;
   MatD e1 = -s->jac;
@@ -495,7 +505,7 @@ bool Radau5Integrator<T, N>::RefreshLu(double h_step, StepState<S>* s, SolverSta
 // zero on the first step and after a Newton failure.
 template <typename T, int N>
 template <typename S>
-void Radau5Integrator<T, N>::PredictStages(const StepState<S>& s, double h_step, Eigen::Matrix<S, N, 3>* Z) const {
+SCARATUNE_STEP_INLINE void Radau5Integrator<T, N>::PredictStages(const StepState<S>& s, double h_step, Eigen::Matrix<S, N, 3>* Z) const {
   using VecS = Eigen::Matrix<S, N, 1>;
   if (!s.have_previous) {
     Z->setZero();
@@ -585,7 +595,7 @@ bool Radau5Integrator<T, N>::SolveStages(const Eval& eval, double t, const Eigen
 // error predicted after the remaining NIT − 1 − it iterations (DYTH) at or
 // above FNEWT, gives up now with a smaller step in newton->h_factor.
 template <typename T, int N>
-bool Radau5Integrator<T, N>::NewtonRateAcceptable(int it, double dyno, double fnewt, double dyno_old,
+SCARATUNE_STEP_INLINE bool Radau5Integrator<T, N>::NewtonRateAcceptable(int it, double dyno, double fnewt, double dyno_old,
                                                   double* thq_old, Newton* newton) const {
   const double thq = dyno / dyno_old;
   newton->theta = (it == 2) ? thq : std::sqrt(thq * *thq_old);
@@ -614,7 +624,7 @@ bool Radau5Integrator<T, N>::NewtonRateAcceptable(int it, double dyno, double fn
 // infinite.
 template <typename T, int N>
 template <typename S, typename System>
-double Radau5Integrator<T, N>::EstimateError(const System& system, const StepState<S>& s,
+SCARATUNE_STEP_INLINE double Radau5Integrator<T, N>::EstimateError(const System& system, const StepState<S>& s,
                                              const Eigen::Matrix<S, N, 3>& Z, double h_step,
                                              SolverStats* stats) const {
   using VecS = Eigen::Matrix<S, N, 1>;
@@ -651,7 +661,7 @@ double Radau5Integrator<T, N>::EstimateError(const System& system, const StepSta
 // RADAU5's safety factor, lower after more Newton iterations:
 // 0.9 (2 NIT + 1) / (2 NIT + iterations).
 template <typename T, int N>
-double Radau5Integrator<T, N>::NewtonSafety(int iterations) {
+SCARATUNE_STEP_INLINE double Radau5Integrator<T, N>::NewtonSafety(int iterations) {
   return 0.9 * (2 * kMaxNewton + 1) / (2 * kMaxNewton + iterations);
 }
 
@@ -659,7 +669,7 @@ double Radau5Integrator<T, N>::NewtonSafety(int iterations) {
 // step is dropped (a fresh one stays: the step size, not J, was at fault).
 template <typename T, int N>
 template <typename S>
-void Radau5Integrator<T, N>::Retry(double h, StepState<S>* s) const {
+SCARATUNE_STEP_INLINE void Radau5Integrator<T, N>::Retry(double h, StepState<S>* s) const {
   s->h = h;
   if (!s->jac_fresh) s->jac_valid = false;
   s->rejected = true;
@@ -676,7 +686,7 @@ void Radau5Integrator<T, N>::Retry(double h, StepState<S>* s) const {
 // False if the system's matrix is singular.
 template <typename T, int N>
 template <typename S, typename System>
-bool Radau5Integrator<T, N>::StageSensitivities(const System& system, const StepState<S>& s, double h_step,
+SCARATUNE_STEP_INLINE bool Radau5Integrator<T, N>::StageSensitivities(const System& system, const StepState<S>& s, double h_step,
                                                 const Vec& x0, const Eigen::Matrix<S, N, 3>& Zs, const VecD& scale,
                                                 Eigen::Matrix<T, N, 3>* Z, SolverStats* stats) {
   if constexpr (std::is_same_v<S, double> && !std::is_same_v<T, double>) {
@@ -701,7 +711,7 @@ bool Radau5Integrator<T, N>::StageSensitivities(const System& system, const Step
 // Step 6, the generic system: 3N×3N, one LU (sensitivity_lu_).
 template <typename T, int N>
 template <typename System>
-bool Radau5Integrator<T, N>::FullStageSensitivities(const System& system, double t, double h, const Vec& x0,
+SCARATUNE_STEP_INLINE bool Radau5Integrator<T, N>::FullStageSensitivities(const System& system, double t, double h, const Vec& x0,
                                                     const VecD& x0v, const Eigen::Matrix<double, N, 3>& Zs,
                                                     const VecD& scale, Eigen::Matrix<T, N, 3>* Z,
                                                     SolverStats* stats) {
@@ -739,7 +749,7 @@ bool Radau5Integrator<T, N>::FullStageSensitivities(const System& system, double
 // u(θ) = Σ_k p_k θ^k through the stages, p = V^{-1} Z (DenseOutputMatrix);
 // RADAU5's CONTR5 holds the same cubic in Newton form.
 template <typename T, int N>
-Segment<T, N> Radau5Integrator<T, N>::DenseSegment(double t, double h_step, double t_end, int mode, const Vec& x0,
+SCARATUNE_STEP_INLINE Segment<T, N> Radau5Integrator<T, N>::DenseSegment(double t, double h_step, double t_end, int mode, const Vec& x0,
                                                    const Eigen::Matrix<T, N, 3>& Z) const {
   static const Eigen::Matrix3d kDense = radau5::DenseOutputMatrix();
   Segment<T, N> seg;
@@ -766,7 +776,7 @@ Segment<T, N> Radau5Integrator<T, N>::DenseSegment(double t, double h_step, doub
 // while J is kept (RADAU5's QUOT1 = 1, QUOT2 = 1.2).
 template <typename T, int N>
 template <typename S>
-void Radau5Integrator<T, N>::ControlStepSize(double error_norm, double h_step, StepState<S>* s) const {
+SCARATUNE_STEP_INLINE void Radau5Integrator<T, N>::ControlStepSize(double error_norm, double h_step, StepState<S>* s) const {
   double multiplier = 1.0;
   if (s->h_old > 0.0 && s->err_old > 0.0 && error_norm > 0.0) {
     multiplier = h_step / s->h_old * std::sqrt(std::sqrt(s->err_old / error_norm));
