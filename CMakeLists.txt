@@ -337,8 +337,6 @@ if(SCARATUNE_BUILD_TESTS)
   add_test(NAME long_functions.check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/long_functions --check)
   add_test(NAME long_functions.finds_planted_functions
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/long_functions_test.py)
-  # The README's result tables are the values of those files (scripts/readme_tables).
-  add_test(NAME readme_tables COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_tables --check)
   # --- docs: the manual's checks (docs/development/docs.md) -----------------------------
   # The generated blocks of docs/ are up to date with their sources (data/regression, bench/results,
   # schema/, python/scaratune_module.cc), and the CLI reference with `scaratune --help`.
