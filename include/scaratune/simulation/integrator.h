@@ -225,10 +225,6 @@ class Radau5Integrator {
   template <typename S, typename Eval>
   bool SolveStages(const Eval& eval, double t, const Eigen::Matrix<S, N, 1>& x, double h, const VecD& scale,
                    Eigen::Matrix<S, N, 3>* Z, Newton* newton, SolverStats* stats) const;
-  // The Newton iterate after one more iteration: contraction rate and the
-  // prediction of its final error; false on divergence or a predicted failure.
-  bool NewtonRateAcceptable(int it, double dyno, double fnewt, double dyno_old, double* thq_old,
-                            Newton* newton) const;
   // The scaled error norm of the accepted stages Z (second estimate if > 1).
   template <typename S, typename System>
   double EstimateError(const System& system, const StepState<S>& s, const Eigen::Matrix<S, N, 3>& Z,

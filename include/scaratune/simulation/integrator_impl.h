@@ -13,8 +13,8 @@
 //                         collocation polynomial (HW "Starting values").
 //   4. SolveStages        simplified Newton (8.4) on the transformed system
 //                         W = (T^{-1} ⊗ I) Z, and its stopping criterion (8.10)
-//                         (NewtonRateAcceptable: the rate θ and the predicted
-//                         error after the remaining iterations).
+//                         (the rate θ and the error predicted after the
+//                         remaining iterations).
 //   5. EstimateError      the embedded estimate and, if it fails, the second
 //                         one that damps stiff components (HW "Step size
 //                         selection", RADAU5's ESTRAD).
@@ -527,8 +527,8 @@ SCARATUNE_STEP_INLINE void Radau5Integrator<T, N>::PredictStages(const StepState
 // W = (T^{-1} ⊗ I) Z, where it splits into one real system (E1) and one
 // complex one (E2) per iteration. Stops (true) by the criterion (8.10),
 // η ‖ΔW‖ ≤ FNEWT; fails (false, with the step factor in newton->h_factor) on a
-// non-finite f, divergence, a predicted miss (NewtonRateAcceptable) or after
-// NIT iterations.
+// non-finite f, divergence, a predicted miss (the rate test) or after NIT
+// iterations.
 template <typename T, int N>
 template <typename S, typename Eval>
 bool Radau5Integrator<T, N>::SolveStages(const Eval& eval, double t, const Eigen::Matrix<S, N, 1>& x, double h,
@@ -573,7 +573,27 @@ bool Radau5Integrator<T, N>::SolveStages(const Eval& eval, double t, const Eigen
     }
     const double dyno = std::sqrt(sum / (3 * N));
     if (!std::isfinite(dyno)) return false;
-    if (it >= 2 && !NewtonRateAcceptable(it, dyno, fnewt, dyno_old, &thq_old, newton)) return false;
+    if (it >= 2) {
+      // The rate test (HW "Stopping criterion"): θ ≥ 0.99 or DYTH ≥ 1 gives up now (in
+      // this body: as a function of its own it made double runs ~10 % slower).
+      const double thq = dyno / dyno_old;
+      newton->theta = (it == 2) ? thq : std::sqrt(thq * thq_old);
+      thq_old = thq;
+      if (newton->theta < 0.99) {
+        newton->faccon = newton->theta / (1.0 - newton->theta);
+        double power = 1.0;  // θ^(NIT − 1 − it)
+        for (int k = it; k < kMaxNewton - 1; ++k) power *= newton->theta;
+        const double dyth = newton->faccon * dyno * power / fnewt;
+        if (dyth >= 1.0) {
+          const double qnewt = std::max(1e-4, std::min(20.0, dyth));
+          newton->h_factor = 0.8 * std::pow(qnewt, -1.0 / (4.0 + kMaxNewton - 1 - it));
+          return false;
+        }
+      } else {
+        newton->h_factor = 0.5;
+        return false;
+      }
+    }
     dyno_old = std::max(dyno, eps);
     W.col(0) += r1;
     W.col(1) += r2;
@@ -588,32 +608,6 @@ bool Radau5Integrator<T, N>::SolveStages(const Eval& eval, double t, const Eigen
   }
   newton->h_factor = 0.5;
   return false;
-}
-
-// Step 4, the rate test after iteration it ≥ 2 (HW "Stopping criterion"): θ
-// from the last increments, η = θ/(1 − θ) for (8.10); a rate θ ≥ 0.99, or an
-// error predicted after the remaining NIT − 1 − it iterations (DYTH) at or
-// above FNEWT, gives up now with a smaller step in newton->h_factor.
-template <typename T, int N>
-SCARATUNE_STEP_INLINE bool Radau5Integrator<T, N>::NewtonRateAcceptable(int it, double dyno, double fnewt, double dyno_old,
-                                                  double* thq_old, Newton* newton) const {
-  const double thq = dyno / dyno_old;
-  newton->theta = (it == 2) ? thq : std::sqrt(thq * *thq_old);
-  *thq_old = thq;
-  if (!(newton->theta < 0.99)) {
-    newton->h_factor = 0.5;
-    return false;
-  }
-  newton->faccon = newton->theta / (1.0 - newton->theta);
-  double power = 1.0;  // θ^(NIT − 1 − it)
-  for (int k = it; k < kMaxNewton - 1; ++k) power *= newton->theta;
-  const double dyth = newton->faccon * dyno * power / fnewt;
-  if (dyth >= 1.0) {
-    const double qnewt = std::max(1e-4, std::min(20.0, dyth));
-    newton->h_factor = 0.8 * std::pow(qnewt, -1.0 / (4.0 + kMaxNewton - 1 - it));
-    return false;
-  }
-  return true;
 }
 
 // Step 5 (HW "Step size selection", RADAU5's ESTRAD), on values:
