@@ -19,7 +19,7 @@
 
 #include "scaratune/evaluation/journal.h"
 #include "scaratune/evaluation/record_codec.h"
-#include "scaratune/outputs/regress.h"
+#include "scaratune/evaluation/regress.h"
 #include "scaratune/outputs/robustness_report.h"
 #include "scaratune/study/spec.h"
 #include "scaratune/uncertainty/uncertainty.h"
