@@ -45,7 +45,7 @@ std::vector<double> UnitChain(const ParameterSpace& space, const std::vector<dou
 // *penalised if a null metric took its term's penalty.
 template <typename J>
 CostGradient GradientFromJets(const TuningOptions& tuning,
-                              const std::map<std::pair<std::size_t, std::size_t>, JetMetrics<J>>& jets, std::size_t n,
+                              const std::map<std::pair<std::size_t, std::size_t>, RunMetricsOf<J>>& jets, std::size_t n,
                               const std::vector<double>& chain, bool* penalised) {
   const auto term_jet = [&](const MetricTerm& term) {
     return *internal::ReduceTerm<J>(
