@@ -118,6 +118,32 @@ CostResult GradientEvaluator::Evaluate(const std::vector<double>& values, const 
   return values.size() <= 4 ? EvaluateOn<4>(values, on) : EvaluateOn<12>(values, on);
 }
 
+namespace {
+
+// A successful Jet run's metrics; *at_limit if a peak torque sits at its
+// limit (a kink: the gradient is then not exact).
+template <typename J>
+RunMetricsOf<J> JetRunMetrics(const Study& candidate, const ControllerParams<J>& params,
+                              const ScenarioOptions& scenario, const MetricSet& wanted,
+                              const SimulationResult<J>& run, bool* at_limit) {
+  RunMetricsOf<J> m;
+  m.computed = wanted;
+  m.has_disturbance = !scenario.disturbances.empty();
+  m.joints = ComputeErrorMetrics(run, scenario, candidate.metrics, wanted);
+  const ClosedLoop<J> loop(candidate.controller_model, params, scenario);
+  if (wanted.Has("control_energy")) m.control_energy = ControlEnergy(loop, run);
+  if (wanted.Has("peak_torque")) {
+    const std::array<J, 2> peak = PeakTorque(loop, run);
+    for (int j = 0; j < 2; ++j) m.joints[j].peak_torque = peak[j];
+    for (int j = 0; j < 2 && scenario.actuator.torque_limit; ++j) {
+      if (peak[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) *at_limit = true;
+    }
+  }
+  return m;
+}
+
+}  // namespace
+
 template <int N>
 CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, const RunExecutor& executor) const {
   using J = ceres::Jet<double, N>;
@@ -153,19 +179,9 @@ CostResult GradientEvaluator::EvaluateOn(const std::vector<double>& values, cons
       record.result.message = run.message;
       record.result.t_stop = run.t_stop;
       if (run.status == SolverStatus::kOk) {
-        RunMetricsOf<J> m;
-        m.computed = wanted;
-        m.has_disturbance = !scenario.disturbances.empty();
-        m.joints = ComputeErrorMetrics(run, scenario, candidate.metrics, wanted);
-        const ClosedLoop<J> loop(candidate.controller_model, params, scenario);
-        if (wanted.Has("control_energy")) m.control_energy = ControlEnergy(loop, run);
-        if (wanted.Has("peak_torque")) {
-          const std::array<J, 2> peak = PeakTorque(loop, run);
-          for (int j = 0; j < 2; ++j) m.joints[j].peak_torque = peak[j];
-          for (int j = 0; j < 2 && scenario.actuator.torque_limit; ++j) {
-            if (peak[j].a >= (*scenario.actuator.torque_limit)[j] * (1.0 - 1e-9)) at_limit_of[k] = 1;
-          }
-        }
+        bool at_limit = false;
+        RunMetricsOf<J> m = JetRunMetrics(candidate, params, scenario, wanted, run, &at_limit);
+        at_limit_of[k] = at_limit ? 1 : 0;
         record.metrics = ValuesOf(m);
         jet_runs[static_cast<std::size_t>(k)] = std::move(m);
       }

@@ -68,6 +68,32 @@ void ReadStatistic(const JsonReader& r, const json& j, const std::string& p, con
   }
 }
 
+// A step-only or disturbance-only metric on a scenario that lacks it.
+void CheckTermScenarios(const JsonReader& r, const std::string& p, const Study& study, const MetricTerm& t) {
+  const MetricField<double>* field = FindMetric(t.metric);
+  const bool step_metric = field && field->step_only();
+  const bool disturbance_metric = field && field->disturbance_only();
+  for (std::size_t s : t.scenarios) {
+    const ScenarioOptions& sc = study.scenarios[s];
+    if (step_metric) {
+      if (sc.reference.type != ReferenceType::kStep) {
+        r.Fail(p + "/metric", t.metric + " is defined for step references only; scenario \"" + sc.name + "\" is not one");
+      }
+      for (int jj = 0; jj < 2; ++jj) {
+        const bool used = t.joint == JointSelector::kMax || t.joint == JointSelector::kSum ||
+                          (t.joint == JointSelector::kJoint1 && jj == 0) || (t.joint == JointSelector::kJoint2 && jj == 1);
+        if (used && sc.reference.target[jj] == sc.initial_state[jj]) {
+          r.Fail(p + "/joint", t.metric + " is undefined for joint " + std::to_string(jj + 1) + " of scenario \"" +
+                                   sc.name + "\": its step size is 0");
+        }
+      }
+    }
+    if (disturbance_metric && sc.disturbances.empty()) {
+      r.Fail(p + "/metric", t.metric + " needs a disturbance; scenario \"" + sc.name + "\" has none");
+    }
+  }
+}
+
 }  // namespace
 
 MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, const Study& study, bool constraint) {
@@ -125,30 +151,7 @@ MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, co
     if (!t.max && !t.min) r.Fail(p, "a constraint needs \"max\" or \"min\"");
     if (t.max && t.min && *t.min > *t.max) r.Fail(p + "/min", "min " + Shown(*t.min) + " exceeds max " + Shown(*t.max));
   }
-  // Metrics that exist only for some scenarios.
-  if (t.statistic == SampleStatistic::kFailureRate) return t;
-  const MetricField<double>* field = FindMetric(t.metric);
-  const bool step_metric = field && field->step_only();
-  const bool disturbance_metric = field && field->disturbance_only();
-  for (std::size_t s : t.scenarios) {
-    const ScenarioOptions& sc = study.scenarios[s];
-    if (step_metric) {
-      if (sc.reference.type != ReferenceType::kStep) {
-        r.Fail(p + "/metric", t.metric + " is defined for step references only; scenario \"" + sc.name + "\" is not one");
-      }
-      for (int jj = 0; jj < 2; ++jj) {
-        const bool used = t.joint == JointSelector::kMax || t.joint == JointSelector::kSum ||
-                          (t.joint == JointSelector::kJoint1 && jj == 0) || (t.joint == JointSelector::kJoint2 && jj == 1);
-        if (used && sc.reference.target[jj] == sc.initial_state[jj]) {
-          r.Fail(p + "/joint", t.metric + " is undefined for joint " + std::to_string(jj + 1) + " of scenario \"" +
-                                   sc.name + "\": its step size is 0");
-        }
-      }
-    }
-    if (disturbance_metric && sc.disturbances.empty()) {
-      r.Fail(p + "/metric", t.metric + " needs a disturbance; scenario \"" + sc.name + "\" has none");
-    }
-  }
+  if (t.statistic != SampleStatistic::kFailureRate) CheckTermScenarios(r, p, study, t);
   return t;
 }
 
