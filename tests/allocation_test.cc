@@ -1,77 +1,23 @@
-// No heap allocation in the integrator's step loop: this binary replaces the
-// global operator new (all forms) with a counting one and counts while a
-// simulation runs. Radau's Advance on a solution with reserved capacity must
+// No heap allocation in the integrator's step loop: this binary counts every
+// heap allocation (tests/counting_allocator.h: operator new, and malloc where
+// it can) while a simulation runs. Radau's Advance on a solution with reserved capacity must
 // allocate nothing; a whole Simulate must allocate the same handful of blocks
 // (breakpoints, modes, the reserved segment vector) whatever its step count.
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <new>
 
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
 #include "scaratune/simulation/simulator.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-
-void* Allocate(std::size_t size, std::size_t alignment) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (size == 0) size = 1;
-  void* p = nullptr;
-  if (alignment <= alignof(std::max_align_t)) {
-    p = std::malloc(size);
-  } else if (posix_memalign(&p, alignment, size) != 0) {
-    p = nullptr;
-  }
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t size) { return Allocate(size, 0); }
-void* operator new[](std::size_t size) { return Allocate(size, 0); }
-void* operator new(std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#include "counting_allocator.h"
 
 namespace scaratune {
 namespace {
 
 using Jet12 = ceres::Jet<double, 12>;
 
-class Counting {
- public:
-  Counting() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~Counting() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
+using counting_allocator::Counting;
 
 TEST(AllocationTest, CounterSeesAllocations) {
   long n = 0;
@@ -83,6 +29,19 @@ TEST(AllocationTest, CounterSeesAllocations) {
     n = c.count();
   }
   EXPECT_EQ(n, 2);  // the vector object and its buffer
+}
+
+TEST(AllocationTest, CounterSeesEigenAllocations) {
+  if (!counting_allocator::kCountsMalloc) GTEST_SKIP() << "malloc belongs to the sanitizer in this build";
+  long n = 0;
+  {
+    Counting c;
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(100);  // std::malloc inside Eigen
+    v(0) = 1.0;
+    EXPECT_EQ(v.sum(), 1.0);
+    n = c.count();
+  }
+  EXPECT_EQ(n, 1);
 }
 
 // The paper's hybrid step through one Radau Advance per breakpoint interval,

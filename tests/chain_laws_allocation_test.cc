@@ -1,14 +1,9 @@
 // No heap allocation in the n-joint laws (chain_laws.h): this program counts
 // every heap allocation while the model terms and the three laws run on the
 // six-axis arm, in double, with Jet gains on a double state, and with a Jet
-// state. It replaces the global operator new (all forms), as
-// tests/rigid_body_dynamics_allocation_test.cc does, and also wraps malloc,
-// calloc and realloc around glibc's own (__libc_*): Eigen's dynamic-size
-// matrices allocate with std::malloc (Eigen/src/Core/util/Memory.h), which a
-// counting operator new alone does not see.
-#include <atomic>
+// state (tests/counting_allocator.h: operator new, and malloc where it can,
+// since Eigen's dynamic-size matrices allocate with std::malloc).
 #include <cstdlib>
-#include <new>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -18,88 +13,12 @@
 
 #include "scaratune/model/chain_laws.h"
 #include "scaratune/model/urdf.h"
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* __libc_memalign(std::size_t alignment, std::size_t size);
-}
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-
-void Count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-
-void* Allocate(std::size_t size, std::size_t alignment) {
-  Count();
-  if (size == 0) size = 1;
-  void* p = alignment <= alignof(std::max_align_t) ? __libc_malloc(size) : __libc_memalign(alignment, size);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-// glibc's free releases what these return.
-extern "C" void* malloc(std::size_t size) noexcept {
-  Count();
-  return __libc_malloc(size);
-}
-extern "C" void* calloc(std::size_t n, std::size_t size) noexcept {
-  Count();
-  return __libc_calloc(n, size);
-}
-extern "C" void* realloc(void* p, std::size_t size) noexcept {
-  Count();
-  return __libc_realloc(p, size);
-}
-
-void* operator new(std::size_t size) { return Allocate(size, 0); }
-void* operator new[](std::size_t size) { return Allocate(size, 0); }
-void* operator new(std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-// Every form of new above returns glibc memory, which free releases (GCC cannot see that).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "counting_allocator.h"
 
 namespace scaratune {
 namespace chain_laws_allocation_test {
 
-class Counting {
- public:
-  Counting() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~Counting() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
+using counting_allocator::Counting;
 
 const Eigen::Vector3d kGravity(0.0, 0.0, -9.81);
 
@@ -159,6 +78,7 @@ TEST(ChainLawsAllocation, CounterSeesAllocations) {
 }
 
 TEST(ChainLawsAllocation, CounterSeesEigenAllocations) {
+  if (!counting_allocator::kCountsMalloc) GTEST_SKIP() << "malloc belongs to the sanitizer in this build";
   long n = 0;
   {
     Counting c;

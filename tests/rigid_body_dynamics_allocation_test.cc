@@ -1,75 +1,21 @@
 // No heap allocation in the fixed-size dynamics (rigid_body_dynamics.h): this
-// program replaces the global operator new (all forms) with a counting one,
-// as tests/allocation_test.cc does, and counts while the algorithms run on
+// program counts every heap allocation (tests/counting_allocator.h: operator
+// new, and malloc where it can) while the algorithms run on
 // the six-axis arm, in double and in Jets. The dynamic-size path must show up
 // in the count, or the counter sees nothing.
-#include <atomic>
 #include <cstdlib>
-#include <new>
 
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
 #include "scaratune/model/rigid_body_dynamics.h"
 #include "scaratune/model/urdf.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-
-void* Allocate(std::size_t size, std::size_t alignment) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (size == 0) size = 1;
-  void* p = nullptr;
-  if (alignment <= alignof(std::max_align_t)) {
-    p = std::malloc(size);
-  } else if (posix_memalign(&p, alignment, size) != 0) {
-    p = nullptr;
-  }
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t size) { return Allocate(size, 0); }
-void* operator new[](std::size_t size) { return Allocate(size, 0); }
-void* operator new(std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#include "counting_allocator.h"
 
 namespace scaratune {
 namespace rigid_body_dynamics_allocation_test {
 
-class Counting {
- public:
-  Counting() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~Counting() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
+using counting_allocator::Counting;
 
 const Eigen::Vector3d kGravity(0.0, 0.0, -9.81);
 
@@ -103,6 +49,19 @@ TEST(RigidBodyDynamicsAllocation, CounterSeesAllocations) {
     // Through a volatile pointer, or the compiler may elide the pair.
     int* volatile p = new int(3);
     delete p;
+    n = c.count();
+  }
+  EXPECT_EQ(n, 1);
+}
+
+TEST(RigidBodyDynamicsAllocation, CounterSeesEigenAllocations) {
+  if (!counting_allocator::kCountsMalloc) GTEST_SKIP() << "malloc belongs to the sanitizer in this build";
+  long n = 0;
+  {
+    Counting c;
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(100);  // std::malloc inside Eigen
+    v(0) = 1.0;
+    EXPECT_EQ(v.sum(), 1.0);
     n = c.count();
   }
   EXPECT_EQ(n, 1);
