@@ -159,34 +159,35 @@ def test_evaluate_terms_constraints_and_failure():
 
 
 def test_cost_batch_releases_the_gil():
-    # While a batch runs in another thread, this thread keeps running Python:
-    # with the GIL held it would stall for the whole batch.
+    # While a batch runs in another thread, this thread keeps running Python.
+    # It counts its own 1 ms sleeps while the batch runs: with the GIL held
+    # for the batch it would wake at most once or twice before the batch ends
+    # (its wake-up waits for the GIL). Counted, not timed: a loaded machine
+    # slows both threads alike.
     spec = backstepping_study(threads=1)
     spec["simulation"]["rtol"], spec["simulation"]["atol"] = 1e-6, 1e-9
     study = scaratune.load_study(spec)
-    # A batch long enough to tell on any machine: about 0.2 s, sized from a timed one.
+    # A batch long enough for many wake-ups: about 0.2 s, sized from a timed one.
     start = time.perf_counter()
     study.cost_batch(np.tile([[1000.0, 1000.0]], (20, 1)))
     per_candidate = (time.perf_counter() - start) / 20
     batch = np.tile([[1000.0, 1000.0]], (max(100, int(0.2 / per_candidate)), 1))
-    elapsed = []
+    in_batch = threading.Event()
 
     def run():
-        start = time.perf_counter()
+        in_batch.set()
         study.cost_batch(batch)
-        elapsed.append(time.perf_counter() - start)
+        in_batch.clear()
 
     worker = threading.Thread(target=run)
-    stamps = [time.perf_counter()]
     worker.start()
+    wakeups = 0
     while worker.is_alive():
         time.sleep(0.001)  # returns only once this thread holds the GIL again
-        stamps.append(time.perf_counter())
+        if in_batch.is_set():
+            wakeups += 1
     worker.join()
-    stamps.append(time.perf_counter())
-    assert elapsed[0] > 0.02, "batch too short to tell"
-    assert len(stamps) > 3
-    assert np.max(np.diff(stamps)) < 0.5 * elapsed[0]
+    assert wakeups > 10, f"{wakeups} wake-ups while the batch ran"
 
 
 def test_tune_reaches_the_bound_and_writes_the_returned_document(tmp_path):
