@@ -107,7 +107,7 @@ void BM_OverheadInterleaved(benchmark::State& state) {
 }
 
 // Per-candidate compute time and its spread, the inputs of the scaling model
-// (README "Running on a cluster"): 64 candidates drawn uniformly in the unit
+// (docs/how-to/cluster.md): 64 candidates drawn uniformly in the unit
 // cube of bench/mpi_pop64.json's space, each evaluated alone on one thread;
 // counters: mean, coefficient of variation, min and max of the per-candidate
 // wall times.

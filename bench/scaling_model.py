@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Scaling model of a study under mpirun (README "Running on a cluster").
+"""Scaling model of a study under mpirun (docs/how-to/cluster.md).
 
 A batch of R runs (population x scenarios, or samples x runs) on P ranks x t
 threads (W = P t workers), cut into chunks of c = clamp(R / (4 P), 1, 8) runs:

@@ -10,7 +10,7 @@
 // parameters are unchanged.
 //
 // Built by -DSCARATUNE_BUILD_FUZZERS=ON with clang; run by scripts/test on a
-// seed corpus of the project's study files (README "Testing").
+// seed corpus of the project's study files (docs/development/testing.md).
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>

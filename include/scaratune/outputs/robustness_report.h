@@ -1,4 +1,4 @@
-// Result files of `scaratune robustness` (README "Robustness"):
+// Result files of `scaratune robustness` (docs/reference/output-files.md):
 //   robustness.json  per scenario × controller: failures by kind, failure rate,
 //                    constraint yield, statistics of every metric over the
 //                    samples that did not fail, and sensitivities (Spearman's

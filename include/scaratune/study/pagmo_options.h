@@ -57,7 +57,7 @@ struct PagmoOptions {
   }
 };
 
-// The numeric options of `algorithm` (for the spec reader and the README).
+// The numeric options of `algorithm` (for the spec reader, the backend and the docs).
 struct PagmoOptionInfo {
   const char* name;
   bool integer;
