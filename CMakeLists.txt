@@ -83,6 +83,7 @@ add_library(scaratune
   src/core/files.cc
   src/core/host.cc
   src/core/json_reader.cc
+  src/core/options_check.cc
   src/core/spec_error.cc
   src/core/version.cc
   # model/
@@ -105,6 +106,7 @@ add_library(scaratune
   src/study/spec_sensor.cc
   src/study/spec_term.cc
   src/study/spec_uncertainty.cc
+  src/study/study_rules.cc
   src/study/tuning_options.cc
   src/study/uncertainty_options.cc
   # uncertainty/

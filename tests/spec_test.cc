@@ -873,10 +873,15 @@ TEST(SpecOptions, ReaderAppliesTheLibrarysIsValidAtThePointer) {
       } else {
         ++rejected;
         EXPECT_TRUE(FailsAt(doc, pointer, json(v).dump()));
+        // IsValid's "<field>: <rule>, got <value>": the reader gives the rule (and the value as written).
+        std::string rule = error.substr(0, error.rfind(", got "));
+        const std::size_t colon = rule.find(": ");
+        if (colon != std::string::npos && rule.substr(0, colon).find(' ') == std::string::npos) rule = rule.substr(colon + 2);
         try {
           ParseStudy(doc, kFile);
         } catch (const SpecError& e) {
-          EXPECT_NE(std::string(e.what()).find(error), std::string::npos) << e.what() << " vs IsValid: " << error;
+          EXPECT_NE(std::string(e.what()).find(": " + pointer + ": " + rule), std::string::npos)
+              << e.what() << " vs IsValid: " << error;
         }
       }
     }

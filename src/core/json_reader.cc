@@ -182,15 +182,19 @@ std::string JsonReader::String(const json& j, const std::string& pointer) const 
   return j.get<std::string>();
 }
 
+const char* const kNameRule =
+    "a name of 1-64 letters, digits, '_', '-' or '.', not starting with '.' and without \"__\" (the CSV file "
+    "separator)";
+
+bool IsValidName(const std::string& s) {
+  bool ok = !s.empty() && s.size() <= 64 && s.find("__") == std::string::npos && s[0] != '.';
+  for (char c : s) ok = ok && IsNameChar(c);
+  return ok;
+}
+
 std::string JsonReader::Name(const json& j, const std::string& pointer) const {
   const std::string s = String(j, pointer);
-  bool ok = !s.empty() && s.size() <= 64 && s.find("__") == std::string::npos;
-  for (char c : s) ok = ok && IsNameChar(c);
-  if (!ok || s[0] == '.') {
-    Expected(pointer, j,
-             "a name of 1-64 letters, digits, '_', '-' or '.', not starting with '.' and without \"__\" (the CSV file "
-             "separator)");
-  }
+  if (!IsValidName(s)) Expected(pointer, j, kNameRule);
   return s;
 }
 

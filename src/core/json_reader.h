@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scaratune/core/integer_range.h"
 #include "scaratune/core/spec_error.h"
 
 namespace scaratune {
@@ -27,6 +28,12 @@ std::string PointerToken(const std::string& key);
 inline bool IsNameChar(char c) {
   return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
 }
+
+// A name usable in file names (JsonReader::Name): 1-64 of A-Za-z0-9_-.
+// without a leading '.' or "__" (the CSV file separator); kNameRule says so
+// in messages ("expected " + kNameRule + ", got ...").
+bool IsValidName(const std::string& name);
+extern const char* const kNameRule;
 
 // A value as shown in a message: its JSON text, cut to 60 characters.
 std::string Shown(const nlohmann::json& value);
@@ -64,6 +71,10 @@ class JsonReader {
   double NonNegative(const nlohmann::json& j, const std::string& pointer) const;
   // An integral number in [lo, hi]; 10.5, -1 or "100" are errors, never truncated.
   long Integer(const nlohmann::json& j, const std::string& pointer, long lo, long hi) const;
+  // The same in an option's range (integer_range.h).
+  long Integer(const nlohmann::json& j, const std::string& pointer, IntegerRange range) const {
+    return Integer(j, pointer, range.lo, range.hi);
+  }
   std::string String(const nlohmann::json& j, const std::string& pointer) const;
   // A name usable in file names: 1-64 of A-Za-z0-9_-. without a leading '.' or "__".
   std::string Name(const nlohmann::json& j, const std::string& pointer) const;

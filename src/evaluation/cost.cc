@@ -271,8 +271,20 @@ MetricSet MetricsOfTerms(const TuningOptions& tuning) {
 
 }  // namespace
 
+namespace {
+
+// The study an Evaluator takes: one with a tuning block, keeping every rule
+// (a study built or changed in code gets the reader's message at its pointer).
+const Study& TunableStudy(const Study& study) {
+  if (!study.tuning) throw SpecError(study.file, "/tuning", "missing; an evaluator needs a \"tuning\" block");
+  CheckStudy(study);
+  return study;
+}
+
+}  // namespace
+
 Evaluator::Evaluator(const Study& study, std::shared_ptr<const RunExecutor> executor)
-    : study_(study),
+    : study_(TunableStudy(study)),
       tuning_(*study.tuning),
       space_(study.tuning->parameters),
       resolved_(ResolvedJson(study)),

@@ -5,6 +5,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "core/options_check.h"
 #include "scaratune/evaluation/runs.h"
 
 namespace scaratune {
@@ -44,7 +45,17 @@ void SampleTask::Run(const std::vector<double>&, const RunRequest& request, RunR
   SimulateRun(sampled, out);
 }
 
+bool RobustnessOptions::IsValid(std::string* error, std::string* field) const {
+  const OptionsCheck check(error, field);
+  if (threads < 0) return check.FailInteger("threads", "threads must be >= 0 (0: all cores)", threads);
+  return true;
+}
+
 RobustnessResult RunRobustness(const Study& study, const SampleSet& samples, const RobustnessOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("RunRobustness: robustness options: " + error);
+  if (!study.uncertainty) throw SpecError(study.file, "/uncertainty", "missing; robustness needs an \"uncertainty\" block");
+  CheckStudy(study);
   const auto start = std::chrono::steady_clock::now();
   RobustnessResult out;
   const std::size_t n = samples.size();

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "core/options_check.h"
+
 namespace scaratune {
 namespace {
 
@@ -429,14 +431,13 @@ void TorqueActivity::Sign(double v) {
 }  // namespace internal
 
 bool MetricsOptions::IsValid(std::string* error, std::string* field) const {
-  const auto fail = [&](const char* name, const char* rule) {
-    *error = rule;
-    if (field) *field = name;
-    return false;
-  };
-  if (!(settling_band > 0.0 && settling_band < 1.0)) return fail("settling_band", "settling_band must be a fraction in (0, 1)");
+  const OptionsCheck check(error, field);
+  const auto fail = [&](const char* name, const char* rule, double value) { return check.Fail(name, rule, value); };
+  if (!(settling_band > 0.0 && settling_band < 1.0)) {
+    return fail("settling_band", "settling_band must be a fraction in (0, 1)", settling_band);
+  }
   if (!(disturbance_band > 0.0) || !std::isfinite(disturbance_band)) {
-    return fail("disturbance_band", "disturbance_band must be a positive finite number");
+    return fail("disturbance_band", "disturbance_band must be a positive finite number", disturbance_band);
   }
   return true;
 }

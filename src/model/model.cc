@@ -1,6 +1,9 @@
 #include "scaratune/model/model.h"
 
 #include <cmath>
+#include <string>
+
+#include "core/options_check.h"
 
 #include "scaratune/model/actuator.h"
 #include "scaratune/model/controllers.h"
@@ -59,45 +62,53 @@ bool FromString(const std::string& name, ReferenceType* type) {
   return true;
 }
 
-bool PlantOptions::IsValid(std::string* error, std::string* field) const {
-  const auto fail = [&](const std::string& name, const char* rule) {
-    *error = rule;
-    if (field) *field = name;
-    return false;
+bool ReferenceOptions::IsValid(std::string* error, std::string* field) const {
+  const OptionsCheck check(error, field);
+  const auto finite = [&](const char* name, const std::array<double, 2>& v) {
+    for (int j = 0; j < 2; ++j) {
+      if (!std::isfinite(v[j])) return check.Expected(name + ("/" + std::to_string(j)), "a finite number", v[j]);
+    }
+    return true;
   };
+  if (type == ReferenceType::kStep) return finite("target", target);
+  if (!finite("offset", offset) || !finite("amplitude", amplitude)) return false;
+  if (!(omega > 0.0) || !std::isfinite(omega)) return check.Expected("omega", "a positive number", omega);
+  return true;
+}
+
+bool PlantOptions::IsValid(std::string* error, std::string* field) const {
+  const OptionsCheck check(error, field);
   if (!(inertia_scale > 0.0) || !std::isfinite(inertia_scale)) {
-    return fail("inertia_scale", "inertia_scale must be a positive finite number");
+    return check.Fail("inertia_scale", "inertia_scale must be a positive finite number", inertia_scale);
   }
   for (int j = 0; j < 2; ++j) {
     if (!(viscous_friction[j] >= 0.0) || !std::isfinite(viscous_friction[j])) {
-      return fail("viscous_friction/" + std::to_string(j), "friction coefficients must be non-negative and finite");
+      return check.Fail("viscous_friction/" + std::to_string(j), "friction coefficients must be non-negative and finite",
+                        viscous_friction[j]);
     }
     if (!(coulomb_friction[j] >= 0.0) || !std::isfinite(coulomb_friction[j])) {
-      return fail("coulomb_friction/" + std::to_string(j), "friction coefficients must be non-negative and finite");
+      return check.Fail("coulomb_friction/" + std::to_string(j), "friction coefficients must be non-negative and finite",
+                        coulomb_friction[j]);
     }
   }
   if (!(coulomb_velocity > 0.0) || !std::isfinite(coulomb_velocity)) {
-    return fail("coulomb_velocity", "coulomb_velocity must be a positive finite number");
+    return check.Fail("coulomb_velocity", "coulomb_velocity must be a positive finite number", coulomb_velocity);
   }
   return true;
 }
 
 bool ActuatorOptions::IsValid(std::string* error, std::string* field) const {
-  const auto fail = [&](const std::string& name, const char* rule) {
-    *error = rule;
-    if (field) *field = name;
-    return false;
-  };
+  const OptionsCheck check(error, field);
   if (torque_limit) {
     for (int j = 0; j < 2; ++j) {
       const double limit = (*torque_limit)[j];
       if (!(limit > 0.0) || !std::isfinite(limit)) {
-        return fail("torque_limit/" + std::to_string(j), "torque_limit must be positive and finite");
+        return check.Fail("torque_limit/" + std::to_string(j), "torque_limit must be positive and finite", limit);
       }
     }
   }
   if (sample_time && (!(*sample_time > 0.0) || !std::isfinite(*sample_time))) {
-    return fail("sample_time", "sample_time must be positive and finite");
+    return check.Fail("sample_time", "sample_time must be positive and finite", *sample_time);
   }
   return true;
 }

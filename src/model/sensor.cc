@@ -1,5 +1,9 @@
 #include "scaratune/model/sensor.h"
 
+#include <cmath>
+
+#include "core/options_check.h"
+
 namespace scaratune {
 
 const char* ToString(VelocitySource source) {
@@ -18,20 +22,25 @@ bool FromString(const std::string& name, VelocitySource* source) {
 }
 
 bool SensorOptions::IsValid(std::string* error, std::string* field) const {
-  const auto fail = [&](const std::string& member, const std::string& why) {
-    *error = member + " " + why;
-    if (field) *field = member;
-    return false;
+  const OptionsCheck check(error, field);
+  const auto rule = [&](const char* name, int j, double v) {
+    if (v >= 0.0 && std::isfinite(v)) return true;
+    const std::string member = name + ("/" + std::to_string(j));
+    return check.Fail(member, member + " must be finite and >= 0", v);
   };
   for (int j = 0; j < 2; ++j) {
-    const std::string joint = "/" + std::to_string(j);
-    if (!(noise_std[j] >= 0.0) || !std::isfinite(noise_std[j])) return fail("noise_std" + joint, "must be finite and >= 0");
-    if (!(velocity_noise_std[j] >= 0.0) || !std::isfinite(velocity_noise_std[j])) {
-      return fail("velocity_noise_std" + joint, "must be finite and >= 0");
+    if (!rule("noise_std", j, noise_std[j]) || !rule("velocity_noise_std", j, velocity_noise_std[j]) ||
+        !rule("resolution", j, resolution[j])) {
+      return false;
     }
-    if (!(resolution[j] >= 0.0) || !std::isfinite(resolution[j])) return fail("resolution" + joint, "must be finite and >= 0");
   }
-  if (delay < 0) return fail("delay", "must be >= 0 samples");
+  if (delay < 0) return check.FailInteger("delay", "delay must be >= 0 samples", delay);
+  if (!kSensorDelayRange.Contains(delay)) {
+    return check.ExpectedInteger("delay", kSensorDelayRange.lo, kSensorDelayRange.hi, delay);
+  }
+  if (seed > static_cast<std::uint64_t>(kSeedRange.hi)) {
+    return check.ExpectedInteger("seed", kSeedRange.lo, kSeedRange.hi, static_cast<long long>(seed));
+  }
   return true;
 }
 

@@ -508,6 +508,8 @@ void ParetoRun::CompareBaseline() {
 }  // namespace
 
 ParetoResult RunPareto(const Study& study, const TuneControl& control) {
+  CheckParetoStudy(study);
+  CheckStudy(study);
   CheckSearch(study, study.file);
   const auto start = std::chrono::steady_clock::now();
   ParetoRun run(study, control);

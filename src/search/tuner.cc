@@ -81,6 +81,8 @@ void CheckTunable(const Study& study) {
 }
 
 TuningResult Tune(const Study& study, const TuneControl& control) {
+  CheckTunable(study);
+  CheckStudy(study);
   CheckSearch(study, study.file);
   const auto start = std::chrono::steady_clock::now();
   const TuningOptions& tuning = *study.tuning;

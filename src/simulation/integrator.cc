@@ -1,6 +1,10 @@
 #include "scaratune/simulation/integrator.h"
 
+#include <cmath>
+
 #include <Eigen/Dense>
+
+#include "core/options_check.h"
 
 namespace scaratune {
 
@@ -48,23 +52,22 @@ const char* ToString(SolverStatus status) {
 }
 
 bool IntegratorOptions::IsValid(std::string* error, std::string* field) const {
-  const auto fail = [&](const char* name, const char* rule) {
-    *error = rule;
-    if (field) *field = name;
-    return false;
-  };
+  const OptionsCheck check(error, field);
   // Below 1e-13 the error test asks for less than ~500 ulp per step: the step
   // size collapses into round-off instead of meeting it.
-  if (!(rtol >= 1e-13 && rtol < 1.0)) return fail("rtol", "rtol must be a number in [1e-13, 1)");
-  if (!(atol > 0.0) || !std::isfinite(atol)) return fail("atol", "atol must be a positive finite number");
+  if (!(rtol >= 1e-13 && rtol < 1.0)) return check.Fail("rtol", "rtol must be a number in [1e-13, 1)", rtol);
+  if (!(atol > 0.0) || !std::isfinite(atol)) return check.Fail("atol", "atol must be a positive finite number", atol);
   if (type == IntegratorType::kRk4 && (!(rk4_step > 0.0) || !std::isfinite(rk4_step))) {
-    return fail("rk4_step", "the rk4 step must be a positive finite number");
+    return check.Fail("rk4_step", "the rk4 step must be a positive finite number", rk4_step);
   }
   if (!(radau_fixed_step >= 0.0) || !std::isfinite(radau_fixed_step)) {
-    return fail("radau_fixed_step", "radau_fixed_step must be 0 (adaptive) or a positive finite step");
+    return check.Fail("radau_fixed_step", "radau_fixed_step must be 0 (adaptive) or a positive finite step",
+                      radau_fixed_step);
   }
-  if (max_steps < 1 || max_steps > 1000000000L) return fail("max_steps", "max_steps must be an integer in [1, 1e9]");
-  if (!(divergence_bound > 0.0)) return fail("divergence_bound", "divergence_bound must be positive");
+  if (max_steps < 1 || max_steps > 1000000000L) {
+    return check.FailInteger("max_steps", "max_steps must be an integer in [1, 1e9]", max_steps);
+  }
+  if (!(divergence_bound > 0.0)) return check.Fail("divergence_bound", "divergence_bound must be positive", divergence_bound);
   return true;
 }
 

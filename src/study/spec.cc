@@ -5,6 +5,7 @@
 #include "study/spec_blocks.h"
 #include "study/spec_optimizer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -14,6 +15,44 @@
 namespace scaratune {
 
 using nlohmann::json;
+
+void ReportRule(const JsonReader& r, const std::string& error, const std::string& field, const json& j,
+                const std::string& p) {
+  std::string rule = OptionsRule(error, field);
+  if (field.empty()) r.Fail(p, rule);
+  // The field's pointer, cut where the block holds a number or a string
+  // ("torque_limit/1" of "torque_limit": 0, a pair given as one number).
+  std::string at;
+  for (std::size_t begin = 0; begin <= field.size();) {
+    const std::size_t end = std::min(field.find('/', begin), field.size());
+    if (!at.empty() && j.is_structured() && j.contains(json::json_pointer(at)) && j.at(json::json_pointer(at)).is_primitive() &&
+        !j.at(json::json_pointer(at)).is_null()) {
+      break;
+    }
+    at += "/" + field.substr(begin, end - begin);
+    begin = end + 1;
+  }
+  const json::json_pointer pointer(at);
+  if (j.is_structured() && j.contains(pointer)) {
+    // The value as the options hold it: a double's text, or an integer field's ("5" of 5.0).
+    const json& v = j.at(pointer);
+    std::vector<std::string> held;
+    if (v.is_string()) held.push_back(Shown(v));
+    if (v.is_number()) {
+      const double d = v.get<double>();
+      held.push_back(ShownNumber(d));
+      if (std::floor(d) == d && std::fabs(d) < 9.2e18) held.push_back(std::to_string(static_cast<long long>(d)));
+    }
+    for (const std::string& h : held) {
+      const std::string suffix = ", got " + h;
+      if (rule.size() >= suffix.size() && rule.compare(rule.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        rule = rule.substr(0, rule.size() - suffix.size()) + ", got " + Shown(v);
+        break;
+      }
+    }
+  }
+  r.Fail(p + at, rule);
+}
 
 namespace {
 
@@ -32,14 +71,9 @@ void ReadPlant(const JsonReader& r, const json& j, const std::string& p, PlantOp
 
 void ReadSimulation(const JsonReader& r, const json& j, const std::string& p, SimulationOptions* sim) {
   r.CheckObject(j, p, {"duration", "output_step", "rtol", "atol", "integrator", "step", "max_steps"});
-  if (JsonReader::Has(j, "duration")) sim->duration = r.Positive(j["duration"], p + "/duration");
-  if (JsonReader::Has(j, "output_step")) sim->output_step = r.Positive(j["output_step"], p + "/output_step");
-  if (sim->output_step > sim->duration) {
-    r.Fail(p + "/output_step", "output_step " + Shown(sim->output_step) + " exceeds the duration " + Shown(sim->duration));
-  }
-  if (sim->duration / sim->output_step > 1e7) {
-    r.Fail(p + "/output_step", "output_step " + Shown(sim->output_step) + " gives more than 1e7 output rows");
-  }
+  // Numbers here; their rules are SimulationOptions::IsValid's and the study's limits (study_rules.h).
+  if (JsonReader::Has(j, "duration")) sim->duration = r.Number(j["duration"], p + "/duration");
+  if (JsonReader::Has(j, "output_step")) sim->output_step = r.Number(j["output_step"], p + "/output_step");
   IntegratorOptions& in = sim->integrator;
   if (JsonReader::Has(j, "rtol")) in.rtol = r.Number(j["rtol"], p + "/rtol");
   if (JsonReader::Has(j, "atol")) in.atol = r.Number(j["atol"], p + "/atol");
@@ -54,10 +88,8 @@ void ReadSimulation(const JsonReader& r, const json& j, const std::string& p, Si
   // Any integer a double holds exactly; the range is IntegratorOptions::IsValid's.
   constexpr long kExact = 1L << 53;
   if (JsonReader::Has(j, "max_steps")) in.max_steps = r.Integer(j["max_steps"], p + "/max_steps", -kExact, kExact);
-  CheckOptions(r, in, j, p, {{"rk4_step", "step"}});
-  if (in.type == IntegratorType::kRk4 && sim->duration / in.rk4_step > 1e8) {
-    r.Fail(p + "/step", "step " + Shown(in.rk4_step) + " gives more than 1e8 steps");
-  }
+  CheckOptions(r, *sim, j, p);
+  CheckRules(r, [&](const OptionsCheck& c) { return SimulationLimitRules(*sim, c); }, j, p);
   if (in.type == IntegratorType::kRk4) {
     in.max_steps = std::max<long>(in.max_steps, static_cast<long>(std::ceil(sim->duration / in.rk4_step)) + 16);
   }
@@ -82,8 +114,9 @@ void ReadReference(const JsonReader& r, const json& j, const std::string& p, Ref
     r.CheckObject(j, p, {"type", "offset", "amplitude", "omega"});
     if (JsonReader::Has(j, "offset")) ref->offset = r.Array<2>(j["offset"], p + "/offset", number);
     if (JsonReader::Has(j, "amplitude")) ref->amplitude = r.Array<2>(j["amplitude"], p + "/amplitude", number);
-    if (JsonReader::Has(j, "omega")) ref->omega = r.Positive(j["omega"], p + "/omega");
+    if (JsonReader::Has(j, "omega")) ref->omega = r.Number(j["omega"], p + "/omega");
   }
+  CheckOptions(r, *ref, j, p);
 }
 
 void ReadScenario(const JsonReader& r, const json& j, const std::string& p, const Study& study, ScenarioOptions* s) {
@@ -109,17 +142,11 @@ void ReadScenario(const JsonReader& r, const json& j, const std::string& p, cons
       if (!JsonReader::Has(d, "joint")) r.Fail(dp + "/joint", "missing; expected 1 or 2");
       dist.joint = static_cast<int>(r.Integer(d["joint"], dp + "/joint", 1, 2)) - 1;
       if (!JsonReader::Has(d, "start")) r.Fail(dp + "/start", "missing; expected a start time in seconds");
-      dist.start = r.NonNegative(d["start"], dp + "/start");
-      if (JsonReader::Has(d, "end")) {
-        dist.end = r.Number(d["end"], dp + "/end");
-        if (!(*dist.end > dist.start)) r.Expected(dp + "/end", d["end"], "an end time after start " + Shown(dist.start));
-      }
+      dist.start = r.Number(d["start"], dp + "/start");
+      if (JsonReader::Has(d, "end")) dist.end = r.Number(d["end"], dp + "/end");
       if (!JsonReader::Has(d, "torque")) r.Fail(dp + "/torque", "missing; expected a torque in N·m");
       dist.torque = r.Number(d["torque"], dp + "/torque");
-      if (dist.start >= study.simulation.duration) {
-        r.Fail(dp + "/start", "start " + Shown(dist.start) + " is not before the end of the run " +
-                                  Shown(study.simulation.duration));
-      }
+      CheckOptions(r, dist, d, dp);
       s->disturbances.push_back(dist);
     }
   }
@@ -131,15 +158,15 @@ void ReadScenario(const JsonReader& r, const json& j, const std::string& p, cons
   }
   if (JsonReader::Has(j, "sample_time")) s->actuator.sample_time = r.Number(j["sample_time"], p + "/sample_time");
   CheckOptions(r, s->actuator, j, p);
-  if (s->actuator.sample_time && study.simulation.duration / *s->actuator.sample_time > 1e7) {
-    r.Fail(p + "/sample_time", "sample_time " + Shown(*s->actuator.sample_time) + " gives more than 1e7 samples");
-  }
   if (JsonReader::Has(j, "sensor")) {
     s->sensor.emplace();
-    ReadSensor(r, j["sensor"], p + "/sensor", s->actuator.sample_time, &*s->sensor);
+    ReadSensor(r, j["sensor"], p + "/sensor", &*s->sensor);
   }
   s->plant = study.plant;
   if (JsonReader::Has(j, "plant")) ReadPlant(r, j["plant"], p + "/plant", &s->plant);
+  CheckOptions(r, *s, j, p);
+  CheckRules(r, [&](const OptionsCheck& c) { return ScenarioRules(*s, study.scenarios, study.scenarios.size(), study.simulation, c); },
+             j, p);
 }
 
 void ReadBackstepping(const JsonReader& r, const json& j, const std::string& p, BacksteppingGains<double>* g) {
@@ -251,13 +278,14 @@ void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, con
       o->algorithm = r.String(j["algorithm"], p + "/algorithm");
     }
     if (JsonReader::Has(j, "max_evaluations"))
-      o->max_evaluations = r.Integer(j["max_evaluations"], p + "/max_evaluations", 1, 100000000L);
+      o->max_evaluations = r.Integer(j["max_evaluations"], p + "/max_evaluations", kMaxEvaluationsRange);
+    // 0 stands for "not given" (OptimizerOptions::IsValid takes it): a key given is positive.
     if (JsonReader::Has(j, "max_time")) o->max_time_s = r.Positive(j["max_time"], p + "/max_time");
     if (JsonReader::Has(j, "xtol_rel")) o->xtol_rel = r.Positive(j["xtol_rel"], p + "/xtol_rel");
     if (JsonReader::Has(j, "ftol_rel")) o->ftol_rel = r.Positive(j["ftol_rel"], p + "/ftol_rel");
     if (JsonReader::Has(j, "ftol_abs")) o->ftol_abs = r.Positive(j["ftol_abs"], p + "/ftol_abs");
-    if (JsonReader::Has(j, "seed")) o->seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", 0, 4294967295L));
-    if (JsonReader::Has(j, "restarts")) o->restarts = static_cast<int>(r.Integer(j["restarts"], p + "/restarts", 1, 1024));
+    if (JsonReader::Has(j, "seed")) o->seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", kSeedRange));
+    if (JsonReader::Has(j, "restarts")) o->restarts = static_cast<int>(r.Integer(j["restarts"], p + "/restarts", kRestartsRange));
     if (JsonReader::Has(j, "local")) {
       const json& l = j["local"];
       const std::string lp = p + "/local";
@@ -267,12 +295,13 @@ void ReadOptimizer(const JsonReader& r, const json& j, const std::string& p, con
         local.algorithm = r.String(l["algorithm"], lp + "/algorithm");
       }
       if (JsonReader::Has(l, "max_evaluations"))
-        local.max_evaluations = r.Integer(l["max_evaluations"], lp + "/max_evaluations", 1, 100000000L);
+        local.max_evaluations = r.Integer(l["max_evaluations"], lp + "/max_evaluations", kMaxEvaluationsRange);
       o->local = local;
     }
   } else {
     ReadCeresOptimizer(r, j, p, study, o);
   }
+  CheckOptions(r, *o, j, p);
 }
 
 void ReadPareto(const JsonReader& r, const json& j, const std::string& p, Study* study) {
@@ -289,7 +318,7 @@ void ReadPareto(const JsonReader& r, const json& j, const std::string& p, Study*
     o.method = r.Choice<ParetoMethod>(j["method"], p + "/method",
                                       "\"epsilon_constraint\", \"weighted_sum\", " + PagmoAlgorithmList(true));
   }
-  if (JsonReader::Has(j, "points")) o.points = static_cast<int>(r.Integer(j["points"], p + "/points", 2, 1000));
+  if (JsonReader::Has(j, "points")) o.points = static_cast<int>(r.Integer(j["points"], p + "/points", kParetoPointsRange));
   if (JsonReader::Has(j, "reference_point")) {
     const json& rp = j["reference_point"];
     if (!rp.is_array() || rp.size() != o.objectives.size()) {
@@ -299,17 +328,8 @@ void ReadPareto(const JsonReader& r, const json& j, const std::string& p, Study*
     for (std::size_t i = 0; i < rp.size(); ++i) ref.push_back(r.Number(rp[i], p + "/reference_point/" + std::to_string(i)));
     o.reference_point = ref;
   }
-  if (!study->tuning) r.Fail("/tuning", "missing; a pareto study takes its parameters and optimizer from \"tuning\"");
-  const bool population_method = o.method != ParetoMethod::kEpsilonConstraint && o.method != ParetoMethod::kWeightedSum;
-  const OptimizerLibrary library = study->tuning->optimizer.library;
-  if (population_method && library != OptimizerLibrary::kPagmo) {
-    r.Fail("/tuning/optimizer/library", std::string("the pareto method \"") + ToString(o.method) +
-                                            "\" needs \"library\": \"pagmo\" (population, generations, seed)");
-  }
-  if (!population_method && library != OptimizerLibrary::kNlopt) {
-    r.Fail("/tuning/optimizer/library", std::string("the pareto method \"") + ToString(o.method) +
-                                            "\" uses the NLopt backend");
-  }
+  CheckOptions(r, o, j, p);
+  CheckRules(r, [&](const OptionsCheck& c) { return ParetoRules(o, *study, c); }, study->source, "");
   study->pareto = o;
 }
 
@@ -323,7 +343,6 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
   if (!JsonReader::Has(j, "parameters") || !j["parameters"].is_array() || j["parameters"].empty()) {
     r.Expected(p + "/parameters", j.value("parameters", json()), "a non-empty array of parameters");
   }
-  std::set<std::string> paths;
   for (std::size_t i = 0; i < j["parameters"].size(); ++i) {
     const json& pj = j["parameters"][i];
     const std::string pp = p + "/parameters/" + std::to_string(i);
@@ -331,47 +350,14 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
     ParameterOptions par;
     if (!JsonReader::Has(pj, "path")) r.Fail(pp + "/path", "missing; expected a JSON pointer such as \"/controllers/0/T_C\"");
     par.path = r.String(pj["path"], pp + "/path");
-    json::json_pointer ptr;
-    try {
-      ptr = json::json_pointer(par.path);
-    } catch (const json::exception&) {
-      r.Expected(pp + "/path", pj["path"], "a JSON pointer (RFC 6901) such as \"/controllers/0/T_C\"");
-    }
-    const json* target = nullptr;
-    try {
-      if (!par.path.empty() && resolved.contains(ptr)) target = &resolved.at(ptr);
-    } catch (const json::exception&) {
-      // An array index beyond the range of std::size_t ("/scenarios/99999999999999999999").
-    }
-    if (target == nullptr || !target->is_number()) {
-      const std::string near = NearestNumericPointer(resolved, par.path);
-      r.Expected(pp + "/path", pj["path"],
-                 "a pointer to a numeric field of the study (with defaults filled in; `scaratune resolve` prints it)" +
-                     (near.empty() ? std::string() : "; did you mean \"" + near + "\"?"));
-    }
-    if (!paths.insert(par.path).second) r.Fail(pp + "/path", "parameter \"" + par.path + "\" is listed twice");
-    for (std::size_t k = 0; study->uncertainty && k < study->uncertainty->parameters.size(); ++k) {
-      if (study->uncertainty->parameters[k].path == par.path) {
-        r.Fail(pp + "/path", "\"" + par.path + "\" is uncertain (/uncertainty/parameters/" + std::to_string(k) +
-                                 "); a tuned parameter cannot be");
-      }
-    }
-    par.initial = target->get<double>();
+    CheckRules(r, [&](const OptionsCheck& c) { return ParameterPathRules(par, resolved, *study, c); }, pj, pp);
+    par.initial = ParameterTarget(resolved, par.path)->get<double>();
     if (!JsonReader::Has(pj, "lower")) r.Fail(pp + "/lower", "missing; expected the lower bound");
     if (!JsonReader::Has(pj, "upper")) r.Fail(pp + "/upper", "missing; expected the upper bound");
     par.lower = r.Number(pj["lower"], pp + "/lower");
     par.upper = r.Number(pj["upper"], pp + "/upper");
-    if (!(par.upper > par.lower)) {
-      r.Fail(pp + "/upper", "upper " + Shown(par.upper) + " must exceed lower " + Shown(par.lower) + " (empty or inverted bounds)");
-    }
     if (JsonReader::Has(pj, "scale")) par.scale = r.Choice<ParameterScale>(pj["scale"], pp + "/scale", "\"linear\", \"log\"");
-    if (par.scale == ParameterScale::kLog && !(par.lower > 0.0)) {
-      r.Fail(pp + "/lower", "a log-scale parameter needs lower > 0, got " + Shown(par.lower));
-    }
-    if (par.initial < par.lower || par.initial > par.upper) {
-      r.Fail(pp + "/path", "initial value " + Shown(par.initial) + " at \"" + par.path + "\" is outside [" +
-                               Shown(par.lower) + ", " + Shown(par.upper) + "]");
-    }
+    CheckOptions(r, par, pj, pp);
     t.parameters.push_back(par);
   }
   if (!(objective_optional && !JsonReader::Has(j, "objective")) &&
@@ -388,31 +374,13 @@ void ReadTuning(const JsonReader& r, const json& j, const std::string& p, Study*
     }
   }
   if (JsonReader::Has(j, "optimizer")) ReadOptimizer(r, j["optimizer"], p + "/optimizer", *study, pagmo_method, &t.optimizer);
-  if (t.optimizer.library == OptimizerLibrary::kCeres) {
-    if (!t.constraints.empty()) r.Fail(p + "/constraints", "the Ceres backend takes bounds only, no constraints");
-    for (std::size_t i = 0; i < t.objective.size(); ++i) {
-      if (t.objective[i].over_uncertainty) {
-        r.Fail(p + "/objective/" + std::to_string(i) + "/over",
-               "the Ceres backend fits residuals of the nominal plant; a term over the uncertainty set needs "
-               "\"library\": \"nlopt\" or \"pagmo\"");
-      }
-    }
-    if (t.optimizer.residual_scenarios.empty()) {
-      for (std::size_t i = 0; i < study->scenarios.size(); ++i) t.optimizer.residual_scenarios.push_back(i);
-    }
-    const std::string prefix = "/controllers/" + std::to_string(t.optimizer.residual_controller) + "/";
-    for (std::size_t i = 0; i < t.parameters.size(); ++i) {
-      const std::string& path = t.parameters[i].path;
-      ControllerParams<double> probe = study->controllers[t.optimizer.residual_controller].params;
-      if (path.rfind(prefix, 0) != 0 || !SetControllerGain(path.substr(prefix.size() - 1), 1.0, &probe)) {
-        r.Fail(p + "/parameters/" + std::to_string(i) + "/path",
-               "the Ceres backend differentiates controller gains only (k1, k2, KP, KD, a, T_C): expected a gain "
-               "under \"" + prefix + "\", got \"" + path + "\"");
-      }
-    }
+  if (t.optimizer.library == OptimizerLibrary::kCeres && t.optimizer.residual_scenarios.empty()) {
+    for (std::size_t i = 0; i < study->scenarios.size(); ++i) t.optimizer.residual_scenarios.push_back(i);
   }
-  if (JsonReader::Has(j, "threads")) t.threads = static_cast<int>(r.Integer(j["threads"], p + "/threads", 0, 256));
-  if (JsonReader::Has(j, "failure_cost")) t.failure_cost = r.Positive(j["failure_cost"], p + "/failure_cost");
+  CheckRules(r, [&](const OptionsCheck& c) { return TuningRules(t, *study, objective_optional, c); }, j, p);
+  if (JsonReader::Has(j, "threads")) t.threads = static_cast<int>(r.Integer(j["threads"], p + "/threads", kTuningThreadsRange));
+  if (JsonReader::Has(j, "failure_cost")) t.failure_cost = r.Number(j["failure_cost"], p + "/failure_cost");
+  CheckOptions(r, t, j, p);
   study->tuning = t;
 }
 
@@ -460,13 +428,10 @@ Study ParseStudy(const json& doc, const std::string& file) {
   if (!JsonReader::Has(doc, "scenarios")) r.Fail("/scenarios", "missing; expected a non-empty array of scenarios");
   const json& scenarios = doc["scenarios"];
   if (!scenarios.is_array() || scenarios.empty()) r.Expected("/scenarios", scenarios, "a non-empty array of scenarios");
-  std::set<std::string> scenario_names;
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     ScenarioOptions s;
-    const std::string p = "/scenarios/" + std::to_string(i);
-    ReadScenario(r, scenarios[i], p, study, &s);
+    ReadScenario(r, scenarios[i], "/scenarios/" + std::to_string(i), study, &s);
     if (s.sensor) s.sensor->scenario_index = i;
-    if (!scenario_names.insert(s.name).second) r.Fail(p + "/name", "duplicate scenario name \"" + s.name + "\"");
     study.scenarios.push_back(s);
   }
 
@@ -474,14 +439,12 @@ Study ParseStudy(const json& doc, const std::string& file) {
   const json& controllers = doc["controllers"];
   if (!controllers.is_array() || controllers.empty())
     r.Expected("/controllers", controllers, "a non-empty array of controllers");
-  std::set<std::string> controller_names;
   for (std::size_t i = 0; i < controllers.size(); ++i) {
     ControllerSpec c;
     const std::string p = "/controllers/" + std::to_string(i);
     ReadController(r, controllers[i], p, &c);
-    if (!controller_names.insert(c.name).second) {
-      r.Fail(p + "/name", "duplicate controller name \"" + c.name + "\" (give each controller a \"name\")");
-    }
+    CheckRules(r, [&](const OptionsCheck& check) { return ControllerRules(c, study.controllers, i, check); },
+               controllers[i], p);
     study.controllers.push_back(c);
   }
   if (JsonReader::Has(doc, "uncertainty")) ReadUncertainty(r, doc["uncertainty"], "/uncertainty", &study);

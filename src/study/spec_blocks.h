@@ -11,29 +11,33 @@
 #include <nlohmann/json.hpp>
 
 #include "core/json_reader.h"
+#include "core/options_check.h"
 #include "scaratune/study/spec.h"
+#include "study/study_rules.h"
 
 namespace scaratune {
 
-// Reports the library's own rule for an options struct (its IsValid, which the
-// library also checks on entry) at the pointer of the field it names, with the
-// value found there. `keys` maps a member name to its JSON key where they differ.
+// Reports a rule broken (IsValid's `error` and `field`, the field's path
+// below the block `j` read at pointer `p`) as a SpecError at the field's
+// pointer, in the rule's words: "torque_limit/1" addresses an element only
+// where the JSON holds an array there, and a rule that ends ", got <value>"
+// with the value as the options hold it shows it as the file gives it.
+[[noreturn]] void ReportRule(const JsonReader& r, const std::string& error, const std::string& field,
+                             const nlohmann::json& j, const std::string& p);
+
+// The library's own rules for an options struct (its IsValid, which the
+// library also checks on entry), reported at the pointer of the field they name.
 template <typename Options>
-inline void CheckOptions(const JsonReader& r, const Options& options, const nlohmann::json& j, const std::string& p,
-                         const std::map<std::string, std::string>& keys = {}) {
+inline void CheckOptions(const JsonReader& r, const Options& options, const nlohmann::json& j, const std::string& p) {
   std::string error, field;
-  if (options.IsValid(&error, &field)) return;
-  const std::size_t slash = field.find('/');
-  const std::string member = field.substr(0, slash);
-  const auto key = keys.find(member);
-  std::string token = key == keys.end() ? member : key->second;
-  if (slash != std::string::npos) {
-    // "torque_limit/1" addresses an element only where the JSON holds an array.
-    const nlohmann::json::json_pointer element("/" + token + field.substr(slash));
-    if (j.is_object() && j.contains(element)) token += field.substr(slash);
-  }
-  const nlohmann::json::json_pointer at("/" + token);
-  r.Fail(p + "/" + token, error + (j.is_object() && j.contains(at) ? ", got " + Shown(j[at]) : std::string()));
+  if (!options.IsValid(&error, &field)) ReportRule(r, error, field, j, p);
+}
+
+// The same for a rule across blocks (study_rules.h), a function of an OptionsCheck.
+template <typename Rule>
+inline void CheckRules(const JsonReader& r, const Rule& rule, const nlohmann::json& j, const std::string& p) {
+  std::string error, field;
+  if (!rule(OptionsCheck(&error, &field))) ReportRule(r, error, field, j, p);
 }
 
 // A per-joint pair of finite numbers ([j1, j2] or one for both); their range is the options' IsValid.
@@ -49,10 +53,8 @@ inline std::array<double, 2> NumberPair(const JsonReader& r, const nlohmann::jso
 // The plant block as written in resolved documents.
 nlohmann::json PlantJson(const PlantOptions& plant);
 
-// scenarios[i].sensor at pointer `p`; `sample_time` is the scenario's (a
-// sensor belongs to a sampled controller).
-void ReadSensor(const JsonReader& r, const nlohmann::json& j, const std::string& p,
-                const std::optional<double>& sample_time, SensorOptions* sensor);
+// scenarios[i].sensor at pointer `p`.
+void ReadSensor(const JsonReader& r, const nlohmann::json& j, const std::string& p, SensorOptions* sensor);
 nlohmann::json SensorJson(const SensorOptions& sensor);
 
 // tuning.optimizer with `"library": "ceres"`, at pointer `p` (spec_ceres.cc).

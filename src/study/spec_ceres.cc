@@ -17,12 +17,10 @@ void ReadCeresOptimizer(const JsonReader& r, const json& j, const std::string& p
     o->quadrature_residuals = kind == "quadrature";
   }
   if (JsonReader::Has(j, "max_iterations"))
-    o->max_iterations = r.Integer(j["max_iterations"], p + "/max_iterations", 1, 100000L);
-  if (JsonReader::Has(j, "sample_step")) o->sample_step = r.Positive(j["sample_step"], p + "/sample_step");
-  if (study.simulation.duration / o->sample_step > 1e6) {
-    r.Fail(p + "/sample_step", "sample_step " + Shown(o->sample_step) + " gives more than 1e6 residual samples");
-  }
-  if (JsonReader::Has(j, "torque_weight")) o->torque_weight = r.NonNegative(j["torque_weight"], p + "/torque_weight");
+    o->max_iterations = r.Integer(j["max_iterations"], p + "/max_iterations", kMaxIterationsRange);
+  // Numbers here; their rules are OptimizerOptions::IsValid's, the residuals' count TuningRules' (study_rules.h).
+  if (JsonReader::Has(j, "sample_step")) o->sample_step = r.Number(j["sample_step"], p + "/sample_step");
+  if (JsonReader::Has(j, "torque_weight")) o->torque_weight = r.Number(j["torque_weight"], p + "/torque_weight");
   if (JsonReader::Has(j, "scenario")) {
     o->residual_scenarios = ReadScenarioSelection(r, j["scenario"], p + "/scenario", study);
   } else {
@@ -33,11 +31,10 @@ void ReadCeresOptimizer(const JsonReader& r, const json& j, const std::string& p
     if (c < 0) r.Expected(p + "/controller", j["controller"], "the name of a controller of this study");
     o->residual_controller = static_cast<std::size_t>(c);
   }
-  // ceres::Solver::Options::IsValid: each at least 0 (0 turns the test off).
   for (const auto& [key, value] : {std::pair<const char*, double*>{"function_tolerance", &o->function_tolerance},
                                    {"gradient_tolerance", &o->gradient_tolerance},
                                    {"parameter_tolerance", &o->parameter_tolerance}}) {
-    if (JsonReader::Has(j, key)) *value = r.NonNegative(j[key], p + "/" + key);
+    if (JsonReader::Has(j, key)) *value = r.Number(j[key], p + "/" + key);
   }
 }
 

@@ -21,9 +21,10 @@ std::string PagmoParetoMethod(const nlohmann::json& doc);
 void ReadPagmoOptimizer(const JsonReader& r, const nlohmann::json& j, const std::string& p,
                         const std::string& default_algorithm, PagmoOptions* o);
 
-// Rules across blocks: a single-objective algorithm for tune, the pareto
-// method's algorithm for pareto, and pagmo's own checks of the options on
-// the study's dimension, objectives and constraints (nothing is evaluated).
+// Rules across blocks (PagmoStudyRules, study_rules.h): a single-objective
+// algorithm for tune, the pareto method's algorithm for pareto. pagmo's own
+// checks of the options on the study's dimension, objectives and constraints
+// are the backend's (search/study_check.h).
 void CheckPagmoStudy(const JsonReader& r, const nlohmann::json& doc, const Study& study);
 
 }  // namespace scaratune

@@ -41,14 +41,12 @@ std::vector<std::size_t> ReadScenarioSelection(const JsonReader& r, const json& 
 
 namespace {
 
-// "over", "statistic" and "q" (tuning_options.h).
-void ReadStatistic(const JsonReader& r, const json& j, const std::string& p, const Study& study, MetricTerm* t) {
+// "over", "statistic" and "q" (tuning_options.h): which of them a term may
+// give; their values' rules are MetricTerm::IsValid's.
+void ReadStatistic(const JsonReader& r, const json& j, const std::string& p, MetricTerm* t) {
   if (JsonReader::Has(j, "over")) {
     const json& over = j["over"];
     if (!over.is_string() || over.get<std::string>() != "uncertainty") r.Expected(p + "/over", over, "\"uncertainty\"");
-    if (!study.uncertainty) {
-      r.Fail(p + "/over", "a term over the uncertainty set needs the study's \"uncertainty\" block");
-    }
     t->over_uncertainty = true;
   }
   if (JsonReader::Has(j, "statistic")) {
@@ -60,37 +58,6 @@ void ReadStatistic(const JsonReader& r, const json& j, const std::string& p, con
   if (JsonReader::Has(j, "q")) {
     if (!level) r.Fail(p + "/q", "q is the level of a \"quantile\" or \"cvar\" statistic");
     t->q = r.Number(j["q"], p + "/q");
-    // CVaR at q = 1 has no tail left to average.
-    const bool ok = t->statistic == SampleStatistic::kQuantile ? t->q >= 0.0 && t->q <= 1.0 : t->q >= 0.0 && t->q < 1.0;
-    if (!ok) {
-      r.Expected(p + "/q", j["q"], t->statistic == SampleStatistic::kQuantile ? "a level in [0, 1]" : "a level in [0, 1)");
-    }
-  }
-}
-
-// A step-only or disturbance-only metric on a scenario that lacks it.
-void CheckTermScenarios(const JsonReader& r, const std::string& p, const Study& study, const MetricTerm& t) {
-  const MetricField<double>* field = FindMetric(t.metric);
-  const bool step_metric = field && field->step_only();
-  const bool disturbance_metric = field && field->disturbance_only();
-  for (std::size_t s : t.scenarios) {
-    const ScenarioOptions& sc = study.scenarios[s];
-    if (step_metric) {
-      if (sc.reference.type != ReferenceType::kStep) {
-        r.Fail(p + "/metric", t.metric + " is defined for step references only; scenario \"" + sc.name + "\" is not one");
-      }
-      for (int jj = 0; jj < 2; ++jj) {
-        const bool used = t.joint == JointSelector::kMax || t.joint == JointSelector::kSum ||
-                          (t.joint == JointSelector::kJoint1 && jj == 0) || (t.joint == JointSelector::kJoint2 && jj == 1);
-        if (used && sc.reference.target[jj] == sc.initial_state[jj]) {
-          r.Fail(p + "/joint", t.metric + " is undefined for joint " + std::to_string(jj + 1) + " of scenario \"" +
-                                   sc.name + "\": its step size is 0");
-        }
-      }
-    }
-    if (disturbance_metric && sc.disturbances.empty()) {
-      r.Fail(p + "/metric", t.metric + " needs a disturbance; scenario \"" + sc.name + "\" has none");
-    }
   }
 }
 
@@ -106,7 +73,8 @@ MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, co
   }
   r.CheckObject(j, p, keys);
   MetricTerm t;
-  ReadStatistic(r, j, p, study, &t);
+  ReadStatistic(r, j, p, &t);
+  // Which keys a term has; the metric's name is MetricTerm::IsValid's.
   if (t.statistic == SampleStatistic::kFailureRate) {
     if (JsonReader::Has(j, "metric")) {
       r.Fail(p + "/metric", "a failure_rate term counts the samples whose runs fail; it takes no metric");
@@ -114,7 +82,6 @@ MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, co
   } else {
     if (!JsonReader::Has(j, "metric")) r.Fail(p + "/metric", "missing; expected one of " + MetricNameList());
     t.metric = r.String(j["metric"], p + "/metric");
-    if (!IsMetricName(t.metric)) r.Expected(p + "/metric", j["metric"], "one of " + MetricNameList());
   }
   if (JsonReader::Has(j, "scenario")) {
     t.scenarios = ReadScenarioSelection(r, j["scenario"], p + "/scenario", study);
@@ -141,17 +108,16 @@ MetricTerm ReadTerm(const JsonReader& r, const json& j, const std::string& p, co
     }
   }
   if (JsonReader::Has(j, "aggregate")) t.aggregate = r.Choice<Aggregate>(j["aggregate"], p + "/aggregate", "\"mean\", \"worst\"");
-  if (JsonReader::Has(j, "weight")) t.weight = r.NonNegative(j["weight"], p + "/weight");
-  if (JsonReader::Has(j, "scale")) t.scale = r.Positive(j["scale"], p + "/scale");
+  if (JsonReader::Has(j, "weight")) t.weight = r.Number(j["weight"], p + "/weight");
+  if (JsonReader::Has(j, "scale")) t.scale = r.Number(j["scale"], p + "/scale");
   t.penalty = IsTimeMetric(t.metric) ? 2.0 * study.simulation.duration : 0.0;
-  if (JsonReader::Has(j, "penalty")) t.penalty = r.NonNegative(j["penalty"], p + "/penalty");
+  if (JsonReader::Has(j, "penalty")) t.penalty = r.Number(j["penalty"], p + "/penalty");
   if (constraint) {
     if (JsonReader::Has(j, "max")) t.max = r.Number(j["max"], p + "/max");
     if (JsonReader::Has(j, "min")) t.min = r.Number(j["min"], p + "/min");
-    if (!t.max && !t.min) r.Fail(p, "a constraint needs \"max\" or \"min\"");
-    if (t.max && t.min && *t.min > *t.max) r.Fail(p + "/min", "min " + Shown(*t.min) + " exceeds max " + Shown(*t.max));
   }
-  if (t.statistic != SampleStatistic::kFailureRate) CheckTermScenarios(r, p, study, t);
+  CheckOptions(r, t, j, p);
+  CheckRules(r, [&](const OptionsCheck& c) { return TermRules(t, study, c); }, j, p);
   return t;
 }
 

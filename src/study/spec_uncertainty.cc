@@ -1,5 +1,3 @@
-#include <set>
-
 #include "scaratune/study/distributions.h"
 #include "study/spec_blocks.h"
 
@@ -8,18 +6,6 @@ namespace scaratune {
 using nlohmann::json;
 
 namespace {
-
-// The nominal value at `path`: the resolved document's, or for a field of a
-// scenario's plant that the scenario does not override, the study plant's.
-const json* Nominal(const json& resolved, const json& plants, const json::json_pointer& ptr) {
-  try {
-    if (resolved.contains(ptr)) return &resolved.at(ptr);
-    if (plants.contains(ptr)) return &plants.at(ptr);
-  } catch (const json::exception&) {
-    // An array index beyond the range of std::size_t.
-  }
-  return nullptr;
-}
 
 UncertainParameter ReadParameter(const JsonReader& r, const json& j, const std::string& p, const json& resolved,
                                  const json& plants) {
@@ -37,46 +23,19 @@ UncertainParameter ReadParameter(const JsonReader& r, const json& j, const std::
 
   if (!JsonReader::Has(j, "path")) r.Fail(p + "/path", "missing; expected a JSON pointer such as \"/plant/inertia_scale\"");
   u.path = r.String(j["path"], p + "/path");
-  json::json_pointer ptr;
-  try {
-    ptr = json::json_pointer(u.path);
-  } catch (const json::exception&) {
-    r.Expected(p + "/path", j["path"], "a JSON pointer (RFC 6901) such as \"/plant/inertia_scale\"");
-  }
-  const std::string top = u.path.empty() ? std::string() : u.path.substr(1, u.path.find('/', 1) - 1);
-  if (top == "controllers") {
-    r.Fail(p + "/path", "\"" + u.path + "\" points into the controllers: gains cannot be uncertain (they are what is tuned)");
-  }
-  const json* target = (top == "plant" || top == "scenarios") ? Nominal(resolved, plants, ptr) : nullptr;
-  if (target == nullptr || !target->is_number()) {
-    r.Expected(p + "/path", j["path"], "a pointer to a numeric plant, scenario or sensor field of the study");
-  }
-  const std::string last = u.path.substr(u.path.find_last_of('/') + 1);
-  if (last == "joint" || last == "delay" || last == "seed") {
-    r.Fail(p + "/path", "\"" + u.path + "\" is an integer field; only real-valued fields can be uncertain");
-  }
-  u.nominal = target->get<double>();
+  CheckRules(r, [&](const OptionsCheck& c) { return UncertainPathRules(u, resolved, plants, c); }, j, p);
+  u.nominal = UncertainTarget(resolved, plants, u.path)->get<double>();
 
   if (!JsonReader::Has(j, first)) r.Fail(p + "/" + first, std::string("missing; the ") + ToString(u.distribution) +
                                                           " distribution needs \"" + first + "\" and \"" + second + "\"");
   if (!JsonReader::Has(j, second)) r.Fail(p + "/" + second, std::string("missing; the ") + ToString(u.distribution) +
                                                             " distribution needs \"" + first + "\" and \"" + second + "\"");
+  // Numbers here; their rules are UncertainParameter::IsValid's.
   u.a = r.Number(j[first], p + "/" + first);
-  if (u.distribution == Distribution::kUniform) {
-    u.b = r.Number(j[second], p + "/" + second);
-    if (!(u.b > u.a)) r.Fail(p + "/max", "max " + Shown(u.b) + " must exceed min " + Shown(u.a));
-  } else {
-    u.b = r.Number(j[second], p + "/" + second);
-    if (u.b < 0.0) r.Expected(p + "/" + second, j[second], "a standard deviation >= 0");
-  }
+  u.b = r.Number(j[second], p + "/" + second);
   if (JsonReader::Has(j, "lower")) u.lower = r.Number(j["lower"], p + "/lower");
   if (JsonReader::Has(j, "upper")) u.upper = r.Number(j["upper"], p + "/upper");
-  if (u.lower && u.upper && !(*u.upper > *u.lower)) {
-    r.Fail(p + "/upper", "upper " + Shown(*u.upper) + " must exceed lower " + Shown(*u.lower) + " (empty truncation)");
-  }
-  if (!(TruncationMass(u) > 0.0)) {
-    r.Fail(p + (u.lower ? "/lower" : "/upper"), "the truncation interval holds no probability of the distribution");
-  }
+  CheckOptions(r, u, j, p);
   return u;
 }
 
@@ -85,28 +44,19 @@ UncertainParameter ReadParameter(const JsonReader& r, const json& j, const std::
 void ReadUncertainty(const JsonReader& r, const json& j, const std::string& p, Study* study) {
   r.CheckObject(j, p, {"samples", "sampling", "seed", "parameters"});
   UncertaintyOptions u;
-  if (JsonReader::Has(j, "samples")) u.samples = r.Integer(j["samples"], p + "/samples", 1, 1000000L);
+  if (JsonReader::Has(j, "samples")) u.samples = r.Integer(j["samples"], p + "/samples", kUncertaintySamplesRange);
   if (JsonReader::Has(j, "sampling")) u.sampling = r.Choice<Sampling>(j["sampling"], p + "/sampling", "\"lhs\", \"random\", \"sobol\"");
-  if (JsonReader::Has(j, "seed")) u.seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", 0, 4294967295L));
+  if (JsonReader::Has(j, "seed")) u.seed = static_cast<std::uint64_t>(r.Integer(j["seed"], p + "/seed", kSeedRange));
   if (!JsonReader::Has(j, "parameters") || !j["parameters"].is_array() || j["parameters"].empty()) {
     r.Expected(p + "/parameters", j.value("parameters", json()), "a non-empty array of uncertain parameters");
   }
   const json resolved = ResolvedJson(*study);
-  json plants = json::object();
-  for (std::size_t i = 0; i < study->scenarios.size(); ++i) plants["scenarios"][i]["plant"] = PlantJson(study->scenarios[i].plant);
-  std::set<std::string> paths;
+  const json plants = ScenarioPlants(*study);
   const json& list = j["parameters"];
   for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string pp = p + "/parameters/" + std::to_string(i);
-    u.parameters.push_back(ReadParameter(r, list[i], pp, resolved, plants));
-    if (!paths.insert(u.parameters.back().path).second) {
-      r.Fail(pp + "/path", "parameter \"" + u.parameters.back().path + "\" is listed twice");
-    }
+    u.parameters.push_back(ReadParameter(r, list[i], p + "/parameters/" + std::to_string(i), resolved, plants));
   }
-  if (u.sampling == Sampling::kSobol && u.parameters.size() > kSobolMaxDimensions) {
-    r.Fail(p + "/parameters", "sobol sampling takes at most " + std::to_string(kSobolMaxDimensions) + " parameters, got " +
-                                  std::to_string(u.parameters.size()));
-  }
+  CheckOptions(r, u, j, p);
   study->uncertainty = u;
 }
 

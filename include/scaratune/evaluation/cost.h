@@ -124,6 +124,8 @@ std::optional<double> TermValue(const MetricTerm& term, const std::vector<RunRec
 class Evaluator {
  public:
   // `executor`: where batches run; null: ThreadExecutor(tuning.threads).
+  // Throws SpecError unless the study has a tuning block and keeps every
+  // rule (CheckStudy, spec.h).
   explicit Evaluator(const Study& study, std::shared_ptr<const RunExecutor> executor = nullptr);
 
   const Study& study() const { return study_; }

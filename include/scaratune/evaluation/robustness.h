@@ -40,6 +40,9 @@ struct RobustnessOptions {
   std::shared_ptr<const RunExecutor> executor;  // null: ThreadExecutor(threads)
   // Called after each batch of samples with (simulations done, total).
   std::function<void(long, long)> progress;
+
+  // *field "threads" (at least 0); *error as every IsValid of the library's.
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 struct RobustnessResult {
@@ -66,7 +69,9 @@ class SampleTask : public RunTask {
   nlohmann::json base_;  // ResolvedJson(study_)
 };
 
-// `study.uncertainty` must be set; `samples` = SampleSet(study).
+// `study.uncertainty` must be set; `samples` = SampleSet(study). Throws
+// std::invalid_argument for options that fail their IsValid and SpecError for
+// a study without an uncertainty block or one that breaks a rule (CheckStudy).
 RobustnessResult RunRobustness(const Study& study, const SampleSet& samples, const RobustnessOptions& options);
 
 }  // namespace scaratune

@@ -16,7 +16,9 @@ struct ActuatorOptions {
   std::optional<double> sample_time;                  // s, > 0
 
   // The one rule (Simulate checks it, the spec reader reports it); *field
-  // "torque_limit/<j>" or "sample_time".
+  // "torque_limit/<j>" or "sample_time", *error "<field>: <rule>, got <value>"
+  // (every IsValid of the library reports so: the field's path below the
+  // struct, in the study file's keys, and the rule in the reader's words).
   bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 

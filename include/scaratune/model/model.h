@@ -100,8 +100,8 @@ struct PlantOptions {
   std::array<double, 2> coulomb_friction{0, 0};  // N·m per joint
   double coulomb_velocity = 0.01;               // rad/s, tanh smoothing v_s
 
-  // The one rule (Simulate checks it, the spec reader reports it); *field as
-  // in IntegratorOptions::IsValid ("inertia_scale", "viscous_friction/1", ...).
+  // The one rule (Simulate checks it, the spec reader reports it); *field
+  // "inertia_scale", "viscous_friction/1", ...; *error as ActuatorOptions::IsValid's.
   bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 

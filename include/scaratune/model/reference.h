@@ -22,6 +22,10 @@ struct ReferenceOptions {
   std::array<double, 2> offset{1.0, 0.5};     // rad, cosine
   std::array<double, 2> amplitude{1.0, 0.5};  // rad, cosine
   double omega = M_PI;                        // rad/s, cosine
+
+  // The rules of the type's fields (finite angles, ω > 0); *field "omega",
+  // "target/1", ... as the library's IsValid report (Simulate checks it).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 struct ReferenceSample {

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "scaratune/core/integer_range.h"
 #include "scaratune/core/scalar.h"
 
 namespace scaratune {
@@ -31,6 +32,8 @@ namespace scaratune {
 enum class VelocitySource { kMeasured, kDifference };
 const char* ToString(VelocitySource source);
 bool FromString(const std::string& name, VelocitySource* source);
+
+inline constexpr IntegerRange kSensorDelayRange{0, 100000L};  // samples
 
 struct SensorOptions {
   std::array<double, 2> noise_std{0.0, 0.0};           // rad, per joint, ≥ 0
@@ -44,7 +47,8 @@ struct SensorOptions {
   std::uint64_t scenario_index = 0;
   std::uint64_t sample_index = 0;
 
-  // `field` (if given) names the failing member ("noise_std/1", "delay").
+  // `field` (if given) names the failing member ("noise_std/1", "delay");
+  // *error as ActuatorOptions::IsValid's.
   bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 

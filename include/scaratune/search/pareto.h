@@ -84,6 +84,8 @@ struct BaselineComparison {
 BaselineComparison CompareWithFront(const std::vector<std::vector<double>>& front, const std::vector<double>& baseline,
                                     const std::vector<double>& range);
 
+// Throws SpecError for a study without a pareto block (CheckParetoStudy), one
+// that breaks a rule (CheckStudy, spec.h) or one the backends reject (CheckSearch).
 ParetoResult RunPareto(const Study& study, const TuneControl& control = TuneControl());
 
 // Throws SpecError at /pareto unless the study has a "pareto" block.

@@ -75,6 +75,9 @@ struct TuneControl {
   std::shared_ptr<const RunExecutor> executor;
 };
 
+// Throws SpecError for a study without tuning objectives (CheckTunable), one
+// that breaks a rule (CheckStudy, spec.h) or one the backends reject
+// (CheckSearch, study_check.h).
 TuningResult Tune(const Study& study, const TuneControl& control = TuneControl());
 
 // Throws SpecError (at /tuning or /tuning/objective) unless the study has a

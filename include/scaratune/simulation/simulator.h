@@ -27,6 +27,11 @@ struct Disturbance {
   double start = 0.0;
   std::optional<double> end;
   double torque = 0.0;  // N·m
+
+  // joint 0 or 1, start ≥ 0, end after start, finite torque; *field "joint",
+  // "start", "end", "torque" (*error as ActuatorOptions::IsValid's; the joint
+  // shown 1-based, as study files give it).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 struct ScenarioOptions {
@@ -37,12 +42,25 @@ struct ScenarioOptions {
   ActuatorOptions actuator;
   std::optional<SensorOptions> sensor;  // needs actuator.sample_time
   PlantOptions plant;  // with the scenario's overrides applied
+
+  // Every rule of the scenario's options, as its block of a study file names
+  // them: "reference/omega", "initial_state/2", "disturbances/1/end",
+  // "torque_limit/0" and "sample_time" (the actuator's fields sit in the
+  // scenario's own block), "sensor/delay", "sensor" (a sensor needs a
+  // sample_time), "plant/inertia_scale". The name's rules are the study's
+  // (Study::IsValid): names become parts of output file names.
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 struct SimulationOptions {
   double duration = 2.0;      // s
   double output_step = 1e-4;  // s, CSV grid only; metrics use the dense solution
   IntegratorOptions integrator;
+
+  // duration and output_step positive, output_step ≤ duration, and the
+  // integrator's rules; *field "duration", "output_step" or the integrator's
+  // (its fields sit in the simulation block; rk4_step is the file's "step").
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 // State of the hybrid system that is constant between events.
@@ -330,8 +348,10 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
   result->t_stop = options.duration;
 }
 
-// Throws std::invalid_argument if the integrator, plant or actuator options
-// fail their IsValid (the spec reader rejects such input first, at its pointer).
+// Throws std::invalid_argument if the simulation or scenario options fail
+// their IsValid (the spec reader rejects such input first, at its pointer),
+// with IsValid's message: "Simulate: scenario options: sample_time must be
+// positive and finite, got -0.01".
 void CheckSimulationOptions(const ScenarioOptions& scenario, const SimulationOptions& options);
 
 template <typename T>

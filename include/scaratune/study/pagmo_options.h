@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "scaratune/core/integer_range.h"
+
 namespace scaratune {
 
 enum class PagmoAlgorithm { kSade, kDe1220, kPsoGen, kGaco, kCmaes, kXnes, kNsga2, kMoead, kNspso };
@@ -36,6 +38,9 @@ struct PagmoOption {
   double value = 0.0;
 };
 
+inline constexpr IntegerRange kPagmoPopulationRange{1, 1000};
+inline constexpr IntegerRange kPagmoGenerationsRange{1, 1000000L};
+
 struct PagmoOptions {
   PagmoAlgorithm algorithm = PagmoAlgorithm::kSade;
   long population = 20;   // individuals; nsga2: a multiple of 4, at least 8
@@ -55,6 +60,15 @@ struct PagmoOptions {
     }
     return fallback;
   }
+
+  // The rules of the options, by their keys in the optimizer block:
+  // "population" (its range, the algorithm's minimum, nsga2's multiple of 4),
+  // "generations", "seed", each option of `options` by its name (one of the
+  // algorithm's, in its range; gaco's "ker" at most the population, moead's
+  // "neighbours" below it) and the string-valued ones of the algorithm
+  // ("weight_generation", ...). pagmo's own verdict (a dry run) is the
+  // backend's (search/study_check.h).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 // The numeric options of `algorithm` (for the spec reader, the backend and the docs).
@@ -64,5 +78,16 @@ struct PagmoOptionInfo {
   double lower, upper;  // inclusive range accepted
 };
 std::vector<PagmoOptionInfo> PagmoAlgorithmOptions(PagmoAlgorithm algorithm);
+
+// The string-valued options of `algorithm` (moead's weight_generation and
+// decomposition, nspso's diversity_mechanism) with the values each takes.
+struct PagmoChoiceInfo {
+  const char* name;
+  std::vector<std::string> values;  // sorted
+};
+std::vector<PagmoChoiceInfo> PagmoAlgorithmChoices(PagmoAlgorithm algorithm);
+
+// "sade, de1220": the algorithms that have option `name` (numeric or string-valued).
+std::string PagmoOptionOwners(const std::string& name);
 
 }  // namespace scaratune

@@ -39,7 +39,24 @@ struct Study {
   std::optional<ParetoOptions> pareto;  // needs `tuning` for parameters and optimizer
   std::optional<UncertaintyOptions> uncertainty;
   nlohmann::json source;  // the document as read
+
+  // Every rule of every block, as the study reader applies them: each
+  // options struct's IsValid at its block ("scenarios/1/sensor/noise_std/0",
+  // "tuning/optimizer/population") and the rules across blocks (parameter
+  // paths into the study, the scenarios a term needs, the library a pareto
+  // method needs, names usable in file names and unique, ...). *field is the
+  // JSON pointer of the field without its leading '/'; *error "<field>:
+  // <rule>" in the reader's words. Controller gains are the reader's
+  // (ParseController) and the optimizer libraries' verdicts CheckSearch's
+  // (search/study_check.h). A study ParseStudy returns keeps them all.
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
+
+// Throws SpecError(study.file, "/<field>", rule) unless study.IsValid: the
+// check on entry of the library's functions that take a study (Evaluator,
+// Tune, RunPareto, RunRobustness), so that a study built or changed in code
+// gets the message the reader gives at that pointer.
+void CheckStudy(const Study& study);
 
 // The study with every default written out, in the layout of the input
 // (scenario plant overrides stay partial), without "tuning", "pareto" and

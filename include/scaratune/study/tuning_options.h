@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "scaratune/core/integer_range.h"
 #include "scaratune/study/pagmo_options.h"
 
 namespace scaratune {
@@ -29,6 +30,12 @@ struct ParameterOptions {
   double upper = 0.0;
   ParameterScale scale = ParameterScale::kLinear;
   double initial = 0.0;  // the value in the spec
+
+  // Finite bounds, upper > lower, lower > 0 on a log scale, the initial value
+  // within the bounds; *field "lower", "upper" or "path" (the initial value is
+  // the one at the path). Whether the path points to a numeric field of the
+  // study is the study's rule (Study::IsValid), which has the document.
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 enum class JointSelector { kJoint1, kJoint2, kMax, kSum };
@@ -54,13 +61,29 @@ struct MetricTerm {
   bool over_uncertainty = false;
   SampleStatistic statistic = SampleStatistic::kMean;  // if over_uncertainty
   double q = 0.95;  // level of kQuantile and kCvar
+
+  // The term's own rules, in the study file's keys: "metric" (a metric name,
+  // none for failure_rate), "scenario" (at least one), "weight", "scale",
+  // "penalty", "statistic" (needs over_uncertainty), "q" (a level), "min" (not
+  // above max). Which scenarios and controller exist, and which metrics a
+  // scenario has, are the study's rules (Study::IsValid).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 enum class OptimizerLibrary { kNlopt, kCeres, kPagmo };
 
+// Evaluation budgets of NLopt (main and local) and iterations of Ceres.
+inline constexpr IntegerRange kMaxEvaluationsRange{1, 100000000L};
+inline constexpr IntegerRange kRestartsRange{1, 1024};
+inline constexpr IntegerRange kMaxIterationsRange{1, 100000L};
+
 struct NloptLocalOptions {
   std::string algorithm = "LN_BOBYQA";
   long max_evaluations = 300;
+
+  // *field "max_evaluations" (whether NLopt has the algorithm is the NLopt
+  // backend's rule: search/study_check.h).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 struct OptimizerOptions {
@@ -93,6 +116,16 @@ struct OptimizerOptions {
   double parameter_tolerance = 1e-8;
   // pagmo (pagmo_options.h)
   PagmoOptions pagmo;
+
+  // The rules of the library's own fields, in the optimizer block's keys:
+  // NLopt "max_evaluations", "max_time", "xtol_rel", "ftol_rel", "ftol_abs",
+  // "seed", "restarts", "local/max_evaluations"; Ceres "max_iterations",
+  // "sample_step", "torque_weight", the three tolerances; pagmo
+  // PagmoOptions::IsValid's (its fields sit in the same block). The NLopt
+  // algorithm names and pagmo's own verdict are the backends'
+  // (search/study_check.h); the residuals' scenarios and controller, the
+  // study's (Study::IsValid).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 // kNsga2, kMoead, kNspso: one pagmo population run (pagmo_backend.h) with the
@@ -103,12 +136,21 @@ bool FromString(const std::string& name, ParetoMethod* method);
 
 // The "pareto" block: 2 or 3 objectives (same form as tuning objectives);
 // parameters, constraints and optimizer come from the tuning block.
+inline constexpr IntegerRange kParetoPointsRange{2, 1000};
+
 struct ParetoOptions {
   std::vector<MetricTerm> objectives;
   ParetoMethod method = ParetoMethod::kEpsilonConstraint;
   int points = 8;  // ε levels per secondary objective, or weight vectors
   std::optional<std::vector<double>> reference_point;
+
+  // 2 or 3 objectives, each a valid term ("objectives/1/scale"), "points",
+  // "reference_point" (one finite number per objective). The method's
+  // library is the study's rule (it lives in the tuning block).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
+
+inline constexpr IntegerRange kTuningThreadsRange{0, 256};  // 0 = all cores
 
 struct TuningOptions {
   std::vector<ParameterOptions> parameters;
@@ -117,6 +159,13 @@ struct TuningOptions {
   OptimizerOptions optimizer;
   int threads = 0;              // 0 = all cores
   double failure_cost = 1e6;    // cost of a candidate whose simulation fails or that is infeasible (Md)
+
+  // Every rule of the tuning block's own values, by its keys:
+  // "parameters/0/upper", "parameters/1/path" (listed twice), "objective/0/weight",
+  // "constraints/0" (a constraint needs max or min), "optimizer/population",
+  // "threads", "failure_cost". The rules across blocks (parameter paths into
+  // the study, terms' scenarios, the Ceres backend's needs) are Study::IsValid's.
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
 }  // namespace scaratune
