@@ -9,9 +9,11 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <ostream>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -107,6 +109,9 @@ struct Case {
   Entry entry = Entry::kEvaluator;
   std::size_t scenario = 0;  // for Entry::kSimulate
 };
+
+// In gtest's messages, a case by its name.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 template <typename Get>
 OwnCheck Own(Get get) {
@@ -348,6 +353,30 @@ TEST(OptionsValidCxx, NonFiniteValuesAreRefusedByName) {
   expect_fault([](Study* s) { s->tuning->optimizer.seed = 1ULL << 33; }, "tuning/optimizer/seed");
   expect_fault([](Study* s) { s->uncertainty->parameters[0].lower = kNaN; }, "uncertainty/parameters/0/lower");
   expect_fault([](Study* s) { s->name = "a b"; }, "name");
+}
+
+// The reader shows a rule's value as the file gives it ("got -1" of an integer
+// literal, where IsValid on the struct shows the double it holds, "got -1.0").
+TEST(OptionsValidCxx, ReaderShowsTheValueAsWritten) {
+  // torque_limit 0: one number for both joints, so the pointer is the number's, not "/torque_limit/0".
+  for (const auto& [pointer, value, message] :
+       {std::tuple<std::string, json, std::string>{"/simulation/duration", -1, "expected a positive number, got -1"},
+        {"/scenarios/0/torque_limit", 0, "torque_limit must be positive and finite, got 0"},
+        {"/tuning/optimizer/max_time", 0, "expected a positive number, got 0"}}) {
+    json bad = NloptStudy();
+    bad[json::json_pointer(pointer)] = value;
+    try {
+      ParseStudy(bad, kFile);
+      ADD_FAILURE() << "the reader takes " << pointer;
+    } catch (const SpecError& e) {
+      EXPECT_EQ(e.what(), std::string(kFile) + ": " + pointer + ": " + message);
+    }
+  }
+  SimulationOptions simulation;
+  simulation.duration = -1;
+  std::string error;
+  EXPECT_FALSE(simulation.IsValid(&error));
+  EXPECT_EQ(error, "duration: expected a positive number, got -1.0");
 }
 
 TEST(OptionsValidCxx, RobustnessOptionsAreCheckedOnEntry) {
