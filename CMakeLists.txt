@@ -88,6 +88,7 @@ add_library(scaratune
   src/core/version.cc
   # model/
   src/model/chain.cc
+  src/model/chain_laws.cc
   src/model/model.cc
   src/model/sensor.cc
   src/model/urdf_chain.cc

@@ -15,6 +15,7 @@
 //    and IsValid's rules.
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <string>
 #include <type_traits>
@@ -219,6 +220,47 @@ TEST(ChainLaws, IsValidNamesTheFirstBrokenRule) {
   EXPECT_EQ(c.dof(), 3);
   // The paper's gains are valid for n = 2.
   EXPECT_TRUE(ToChainParams(ControllerParams<double>()).IsValid(&error, &field)) << error;
+}
+
+// The message as every IsValid of the library's gives it (options_check.h):
+// "<field>: <rule>", a rule about the field's value ending ", got <value>";
+// Jet gains give their values' message.
+TEST(ChainLaws, IsValidMessageIsTheLibrarys) {
+  Sampler s(9);
+  const ChainControllerParams<double> good = RandomChainGains(s, 3, ControllerType::kHybrid);
+  const auto message = [](const auto& c, const std::string& expected_field) {
+    std::string error, field;
+    EXPECT_FALSE(c.IsValid(&error, &field));
+    EXPECT_EQ(field, expected_field);
+    return error;
+  };
+  using J = ceres::Jet<double, 3>;
+  ChainControllerParams<double> c = good;
+  c.backstepping.k1(1) = -1.0;
+  EXPECT_EQ(message(c, "backstepping/k1/1"), "backstepping/k1/1: backstepping/k1 must be positive and finite, got -1.0");
+  EXPECT_EQ(message(CastGains<J>(c), "backstepping/k1/1"), message(c, "backstepping/k1/1"));
+  c = good;
+  c.pch.KD(2) = -0.5;
+  EXPECT_EQ(message(c, "pch/KD/2"), "pch/KD/2: pch/KD must be non-negative and finite, got -0.5");
+  c = good;
+  c.pch.a(4) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(message(c, "pch/a/4").rfind("pch/a/4: pch/a must be finite, got ", 0), 0u) << message(c, "pch/a/4");
+  c = good;
+  c.pch.a << 1, 2, 0, 1, 0, 1;  // Md12 = 2 > 1: indefinite
+  EXPECT_EQ(message(c, "pch/a"), "pch/a = [1.0, 2.0, 0.0, 1.0, 0.0, 1.0] (Md's upper triangle, row by row) is not positive definite");
+  c = good;
+  c.T_C = 0.0;
+  EXPECT_EQ(message(c, "T_C"), "T_C must be positive and finite, got 0.0");
+  EXPECT_EQ(message(CastGains<J>(c), "T_C"), "T_C must be positive and finite, got 0.0");
+  c = good;
+  c.t1 = -0.25;
+  EXPECT_EQ(message(c, "t1"), "t1 must be non-negative and finite, got -0.25");
+  c = good;
+  c.beta = 0.0;
+  EXPECT_EQ(message(c, "beta"), "beta must be positive and finite, got 0.0");
+  c = good;
+  c.backstepping.k2.resize(2);
+  EXPECT_EQ(message(c, "backstepping/k2"), "backstepping/k2 has 2 entries for 3 joints");
 }
 
 TEST(ChainLaws, WrongLengthsThrow) {

@@ -35,6 +35,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -95,8 +96,11 @@ struct ChainControllerParams {
   // n(n+1)/2; k1, k2, KP positive and KD non-negative (as the 2-joint reader
   // takes them; the paper's K_D2 is 1), all finite; Md symmetric positive
   // definite; for the hybrid T_C positive, t1 non-negative, β positive when
-  // set. Values only (Jet derivative parts are not looked at). Whether n is
-  // the chain's the laws check (std::invalid_argument).
+  // set. Values only (Jet derivative parts are not looked at). *error as
+  // every IsValid of the library's: "<field>: <rule>", a rule about the
+  // field's value ending ", got <value>". Whether n is the chain's the laws
+  // check (std::invalid_argument); they are per-step and do not call this:
+  // a caller that runs them calls it once, on entry.
   bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
@@ -108,6 +112,15 @@ ChainControllerParams<T> ToChainParams(const ControllerParams<T>& c);
 // The same controller with gains of another scalar type (derivative parts zero).
 template <typename T>
 ChainControllerParams<T> CastGains(const ChainControllerParams<double>& c);
+
+// The gains' values (Jet derivative parts dropped).
+template <typename T>
+ChainControllerParams<double> GainValues(const ChainControllerParams<T>& c);
+
+// ChainControllerParams<T>::IsValid on the values (src/model/chain_laws.cc):
+// *error as every IsValid of the library's ("pch/KP/2: pch/KP must be
+// positive and finite, got 0.0").
+bool ChainControllerParamsValid(const ChainControllerParams<double>& c, std::string* error, std::string* field);
 
 // qd(t), q̇d(t), q̈d(t): rad (m for a prismatic joint), per joint.
 struct ChainReferenceSample {
@@ -286,62 +299,32 @@ bool IsMdPositiveDefinite(const ChainPchGains<T>& pch) {
 
 template <typename T>
 bool ChainControllerParams<T>::IsValid(std::string* error, std::string* field) const {
-  const auto fail = [&](const std::string& name, const std::string& rule) {
-    *error = rule;
-    if (field) *field = name;
-    return false;
+  if constexpr (std::is_same_v<T, double>) {
+    return ChainControllerParamsValid(*this, error, field);
+  } else {
+    return ChainControllerParamsValid(GainValues(*this), error, field);
+  }
+}
+
+template <typename T>
+ChainControllerParams<double> GainValues(const ChainControllerParams<T>& c) {
+  const auto values = [](const auto& v) {
+    JointVector<double> out(v.size());
+    for (Eigen::Index i = 0; i < v.size(); ++i) out(i) = Value(v(i));
+    return out;
   };
-  const bool uses_bs = type != ControllerType::kPch;
-  const bool uses_pch = type != ControllerType::kBackstepping;
-  const int n = dof();
-  const std::string first = uses_bs ? "backstepping/k1" : "pch/KP";
-  if (n < 1 || n > kMaxFixedDof) {
-    return fail(first, first + " has " + std::to_string(n) + " entries; expected one per joint, 1 to " +
-                           std::to_string(kMaxFixedDof) + " joints");
-  }
-  // One gain per joint, finite, positive (or non-negative).
-  const auto check_gains = [&](const JointVector<T>& v, const std::string& name, bool positive) {
-    if (v.size() != n) {
-      return fail(name, name + " has " + std::to_string(v.size()) + " entries for " + std::to_string(n) + " joints");
-    }
-    for (int i = 0; i < n; ++i) {
-      const double x = Value(v(i));
-      if (!std::isfinite(x) || !(positive ? x > 0.0 : x >= 0.0)) {
-        return fail(name + "/" + std::to_string(i),
-                    name + " must be " + (positive ? "positive" : "non-negative") + " and finite");
-      }
-    }
-    return true;
-  };
-  if (uses_bs) {
-    if (!check_gains(backstepping.k1, "backstepping/k1", true)) return false;
-    if (!check_gains(backstepping.k2, "backstepping/k2", true)) return false;
-  }
-  if (uses_pch) {
-    if (!check_gains(pch.KP, "pch/KP", true)) return false;
-    if (!check_gains(pch.KD, "pch/KD", false)) return false;
-    if (pch.a.size() != MdEntryCount(n)) {
-      return fail("pch/a", "pch/a has " + std::to_string(pch.a.size()) + " entries; Md's upper triangle for " +
-                               std::to_string(n) + " joints has n(n+1)/2 = " + std::to_string(MdEntryCount(n)));
-    }
-    for (int k = 0; k < pch.a.size(); ++k) {
-      if (!std::isfinite(Value(pch.a(k)))) return fail("pch/a/" + std::to_string(k), "pch/a must be finite");
-    }
-    if (!IsMdPositiveDefinite(pch)) {
-      std::ostringstream msg;
-      msg << "Md of pch/a = [";
-      for (int k = 0; k < pch.a.size(); ++k) msg << (k ? ", " : "") << Value(pch.a(k));
-      msg << "] (its upper triangle row by row) is not positive definite";
-      return fail("pch/a", msg.str());
-    }
-  }
-  if (type == ControllerType::kHybrid) {
-    const double tc = Value(T_C);
-    if (!(tc > 0.0) || !std::isfinite(tc)) return fail("T_C", "T_C must be positive and finite");
-    if (!(t1 >= 0.0) || !std::isfinite(t1)) return fail("t1", "t1 must be non-negative and finite");
-    if (beta && (!(*beta > 0.0) || !std::isfinite(*beta))) return fail("beta", "beta must be positive and finite");
-  }
-  return true;
+  ChainControllerParams<double> out;
+  out.type = c.type;
+  out.backstepping.k1 = values(c.backstepping.k1);
+  out.backstepping.k2 = values(c.backstepping.k2);
+  out.pch.KP = values(c.pch.KP);
+  out.pch.KD = values(c.pch.KD);
+  out.pch.a.resize(c.pch.a.size());
+  for (Eigen::Index k = 0; k < c.pch.a.size(); ++k) out.pch.a(k) = Value(c.pch.a(k));
+  out.T_C = Value(c.T_C);
+  out.t1 = c.t1;
+  out.beta = c.beta;
+  return out;
 }
 
 template <typename T>
