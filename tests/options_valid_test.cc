@@ -216,6 +216,22 @@ std::vector<Case> Cases() {
        [](Study* s) { s->tuning->parameters[1].path = "/controllers/0/backstepping/k9/0"; }, "", nullptr, ""});
   add({"TermOverNoUncertainty", NloptStudy, "/uncertainty", nullptr, [](Study* s) { s->uncertainty.reset(); },
        "/tuning/objective/1/over", nullptr, ""});
+  // The metric table's step-only and disturbance-only flags (metrics.h).
+  add({"TermStepMetricOnTracking", NloptStudy, "/tuning/objective/0",
+       json{{"metric", "settling_time"}, {"scenario", "track"}, {"scale", 1.0}},
+       [](Study* s) {
+         s->tuning->objective[0].metric = "settling_time";
+         s->tuning->objective[0].scenarios = {1};
+         s->tuning->objective[0].penalty = 2.0 * s->simulation.duration;  // a time's default
+       },
+       "/tuning/objective/0/metric", nullptr, ""});
+  add({"TermDisturbanceMetricWithoutOne", NloptStudy, "/tuning/objective/0",
+       json{{"metric", "peak_deviation"}, {"scenario", "track"}, {"scale", 1.0}},
+       [](Study* s) {
+         s->tuning->objective[0].metric = "peak_deviation";
+         s->tuning->objective[0].scenarios = {1};
+       },
+       "/tuning/objective/0/metric", nullptr, ""});
   add({"CeresConstraints", CeresStudy, "/tuning/constraints", json::array({{{"metric", "iae"}, {"scenario", "track"}, {"max", 1.0}}}),
        [](Study* s) {
          MetricTerm c = s->tuning->objective[0];
