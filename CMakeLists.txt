@@ -90,6 +90,7 @@ add_library(scaratune
   src/model/chain.cc
   src/model/chain_laws.cc
   src/model/model.cc
+  src/model/regressor.cc
   src/model/sensor.cc
   src/model/urdf_chain.cc
   # simulation/
@@ -124,6 +125,11 @@ add_library(scaratune
   src/evaluation/regress.cc
   src/evaluation/robustness.cc
   src/evaluation/runs.cc
+  # identification/
+  src/identification/base_parameters.cc
+  src/identification/filter.cc
+  src/identification/least_squares.cc
+  src/identification/physical_consistency.cc
   # search/
   src/search/ceres_backend.cc
   src/search/gradient.cc
@@ -238,6 +244,10 @@ if(SCARATUNE_BUILD_BENCH)
   target_link_libraries(scaratune_dynamics_bench PRIVATE scaratune::scaratune ${orocos_kdl_LIBRARIES}
                         urdfdom::urdfdom_model benchmark::benchmark)
   target_compile_definitions(scaratune_dynamics_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # Inverse-dynamics identification (regressor + QR + WLS) of the six-axis arm, issue 29.
+  add_executable(scaratune_identification_bench bench/identification_bench.cc)
+  target_link_libraries(scaratune_identification_bench PRIVATE scaratune::scaratune benchmark::benchmark)
+  target_compile_definitions(scaratune_identification_bench PRIVATE SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   # SUNDIALS CVODE, benchmark-only: the reference the benchmark compares with.
   # Without it the benchmark builds without its CVODE cases.
   find_package(SUNDIALS 6 QUIET COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
