@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 namespace scaratune {
 
@@ -87,26 +88,53 @@ void SampleRegressor(const Chain& chain, const Eigen::Vector3d& gravity, const R
   }
 }
 
-// W_b (N n × r, rows sample by sample) and y = τ − (the known parameters' torque).
-void StackedProblem(const Chain& chain, const Eigen::Vector3d& gravity, const RegressorOptions& regressor,
-                    const BaseParameters& base, const IdentificationSamples& samples, Eigen::MatrixXd* Wb,
-                    Eigen::VectorXd* y) {
+// Joint j's equations, QR-compressed: W_j = Q_j [R_j; 0] (W_j: N × r, the base
+// regressor's row j at every sample), c_j = (Q_jᵀ y_j)(0:k), and the part of y_j
+// no β reaches, |(Q_jᵀ y_j)(k:N)|². Weights are per joint, so every weighted
+// problem is the small stack [R_j / σ_j] β ≈ [c_j / σ_j] (n k × r rows, the same
+// β, covariance and singular values as the N n rows), and joint j's residual is
+// |c_j − R_j β|² + outside_j.
+struct JointEquations {
+  Eigen::MatrixXd R;  // k × r, k = min(N, r)
+  Eigen::VectorXd c;  // k
+  double outside = 0.0;
+};
+
+// The compressed equations of every joint, y = τ − (the known parameters' torque).
+std::vector<JointEquations> CompressedProblem(const Chain& chain, const Eigen::Vector3d& gravity,
+                                              const RegressorOptions& regressor, const BaseParameters& base,
+                                              const IdentificationSamples& samples) {
   const int n = chain.dof();
   const int p = StandardParameterCount(n, regressor);
   const Eigen::Index N = samples.q.rows();
   const int r = base.rank();
-  // The known parameters: every standard parameter not requested, at the chain's value.
+  // Step 1: per joint, W_j and y_j; the known parameters at the chain's values.
   Eigen::VectorXd known = ChainParameters(chain, regressor);
   for (int k : base.unknowns) known(k) = 0.0;
-  Wb->resize(N * n, r);
-  y->resize(N * n);
+  std::vector<Eigen::MatrixXd> W(static_cast<std::size_t>(n), Eigen::MatrixXd(N, r));
+  Eigen::MatrixXd y(N, n);
   Eigen::MatrixXd Y(n, p);
   for (Eigen::Index s = 0; s < N; ++s) {
     SampleRegressor(chain, gravity, regressor, samples.q.row(s).transpose(), samples.dq.row(s).transpose(),
                     samples.ddq.row(s).transpose(), &Y);
-    for (int k = 0; k < r; ++k) Wb->block(s * n, k, n, 1) = Y.col(base.independent[static_cast<std::size_t>(k)]);
-    y->segment(s * n, n) = samples.tau.row(s).transpose() - Y * known;
+    for (int j = 0; j < n; ++j) {
+      for (int k = 0; k < r; ++k)
+        W[static_cast<std::size_t>(j)](s, k) = Y(j, base.independent[static_cast<std::size_t>(k)]);
+    }
+    y.row(s) = samples.tau.row(s) - (Y * known).transpose();
   }
+  // Step 2: each joint's QR.
+  const Eigen::Index k = std::min<Eigen::Index>(N, r);
+  std::vector<JointEquations> out(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(W[static_cast<std::size_t>(j)]);
+    const Eigen::VectorXd Qty = qr.householderQ().transpose() * y.col(j);
+    JointEquations& e = out[static_cast<std::size_t>(j)];
+    e.R = qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
+    e.c = Qty.head(k);
+    e.outside = Qty.tail(N - k).squaredNorm();
+  }
+  return out;
 }
 
 struct WeightedFit {
@@ -114,26 +142,25 @@ struct WeightedFit {
   Eigen::MatrixXd R;  // r × r, of the weighted regressor
 };
 
-// β minimising Σ ((y − W β) / σ_j)², by Householder QR; throws on a zero pivot.
-WeightedFit SolveWeighted(const Eigen::MatrixXd& Wb, const Eigen::VectorXd& y, const Eigen::VectorXd& sigma,
+// β minimising Σ_j |(c_j − R_j β) / σ_j|², by Householder QR; throws on a zero pivot.
+WeightedFit SolveWeighted(const std::vector<JointEquations>& joints, const Eigen::VectorXd& sigma,
                           const BaseParameters& base) {
-  const int n = static_cast<int>(sigma.size());
-  Eigen::MatrixXd A = Wb;
-  Eigen::VectorXd b = y;
-  for (Eigen::Index row = 0; row < A.rows(); ++row) {
-    const double w = 1.0 / sigma(row % n);
-    A.row(row) *= w;
-    b(row) *= w;
+  const Eigen::Index k = joints[0].R.rows(), r = joints[0].R.cols();
+  const Eigen::Index n = static_cast<Eigen::Index>(joints.size());
+  Eigen::MatrixXd A(n * k, r);
+  Eigen::VectorXd b(n * k);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    A.middleRows(j * k, k) = joints[static_cast<std::size_t>(j)].R / sigma(j);
+    b.segment(j * k, k) = joints[static_cast<std::size_t>(j)].c / sigma(j);
   }
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
-  const int r = static_cast<int>(A.cols());
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
   WeightedFit fit;
   fit.R = qr.matrixQR().topLeftCorner(r, r).triangularView<Eigen::Upper>();
   const double largest = fit.R.diagonal().cwiseAbs().maxCoeff();
-  for (int k = 0; k < r; ++k) {
-    if (!(std::abs(fit.R(k, k)) > 1e-13 * largest)) {
+  for (Eigen::Index c = 0; c < r; ++c) {
+    if (!(std::abs(fit.R(c, c)) > 1e-13 * largest)) {
       throw std::invalid_argument("FitBaseParameters: the log does not excite the base parameter '" +
-                                  base.names[static_cast<std::size_t>(k)] +
+                                  base.names[static_cast<std::size_t>(c)] +
                                   "' apart from the others (a zero pivot of the weighted regressor)");
     }
   }
@@ -142,15 +169,21 @@ WeightedFit SolveWeighted(const Eigen::MatrixXd& Wb, const Eigen::VectorXd& y, c
   return fit;
 }
 
-// σ_j² = ‖ρ_j‖² / (N − r / n), see the header.
-Eigen::VectorXd NoiseFromResiduals(const Eigen::VectorXd& residual, int n, int r) {
-  const Eigen::Index N = residual.size() / n;
-  Eigen::VectorXd sigma(n);
-  for (int j = 0; j < n; ++j) {
-    double sum = 0.0;
-    for (Eigen::Index s = 0; s < N; ++s) sum += residual(s * n + j) * residual(s * n + j);
-    sigma(j) = std::sqrt(sum / (static_cast<double>(N) - static_cast<double>(r) / n));
-    // A joint fitted exactly (noise-free synthetic data) keeps a tiny positive weight.
+// |ρ_j|² per joint at β.
+Eigen::VectorXd ResidualSquares(const std::vector<JointEquations>& joints, const Eigen::VectorXd& beta) {
+  Eigen::VectorXd out(static_cast<Eigen::Index>(joints.size()));
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    out(static_cast<Eigen::Index>(j)) = (joints[j].c - joints[j].R * beta).squaredNorm() + joints[j].outside;
+  }
+  return out;
+}
+
+// σ_j² = |ρ_j|² / (N − r / n), see the header.
+Eigen::VectorXd NoiseFromResiduals(const Eigen::VectorXd& squares, Eigen::Index N, int r) {
+  const double n = static_cast<double>(squares.size());
+  Eigen::VectorXd sigma = (squares / (static_cast<double>(N) - r / n)).cwiseSqrt();
+  // A joint fitted exactly (noise-free synthetic data) keeps a tiny positive weight.
+  for (Eigen::Index j = 0; j < sigma.size(); ++j) {
     if (!(sigma(j) > 0.0)) sigma(j) = std::numeric_limits<double>::min();
   }
   return sigma;
@@ -189,18 +222,17 @@ LeastSquaresResult FitBaseParameters(const Chain& chain, const Eigen::Vector3d& 
                                 " joints for " + std::to_string(r) + " base parameters (at least " +
                                 std::to_string(static_cast<long>(std::ceil(needed))) + " samples)");
   }
-  // Step 2: the stacked base regressor.
-  Eigen::MatrixXd Wb;
-  Eigen::VectorXd y;
-  least_squares_internal::StackedProblem(chain, gravity, regressor, base, samples, &Wb, &y);
+  // Step 2: the base regressor, joint by joint, QR-compressed.
+  const std::vector<least_squares_internal::JointEquations> joints =
+      least_squares_internal::CompressedProblem(chain, gravity, regressor, base, samples);
   // Step 3: the weighted fit, with σ given or re-estimated between passes.
   Eigen::VectorXd sigma = options.noise == NoiseModel::kGiven
                               ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(options.sigma.data(), n))
                               : Eigen::VectorXd::Ones(n);
-  least_squares_internal::WeightedFit fit = least_squares_internal::SolveWeighted(Wb, y, sigma, base);
+  least_squares_internal::WeightedFit fit = least_squares_internal::SolveWeighted(joints, sigma, base);
   for (int pass = 1; options.noise == NoiseModel::kEstimated && pass < options.noise_passes; ++pass) {
-    sigma = least_squares_internal::NoiseFromResiduals(y - Wb * fit.beta, n, r);
-    fit = least_squares_internal::SolveWeighted(Wb, y, sigma, base);
+    sigma = least_squares_internal::NoiseFromResiduals(least_squares_internal::ResidualSquares(joints, fit.beta), N, r);
+    fit = least_squares_internal::SolveWeighted(joints, sigma, base);
   }
   // Step 4: the statistics of the estimate.
   LeastSquaresResult out;
@@ -215,13 +247,7 @@ LeastSquaresResult FitBaseParameters(const Chain& chain, const Eigen::Vector3d& 
   out.correlation = out.covariance.array() / (out.standard_error * out.standard_error.transpose()).array();
   const Eigen::VectorXd singular = Eigen::JacobiSVD<Eigen::MatrixXd>(fit.R).singularValues();
   out.condition_number = singular(0) / singular(r - 1);
-  const Eigen::VectorXd residual = y - Wb * fit.beta;
-  out.residual_rms.resize(n);
-  for (int j = 0; j < n; ++j) {
-    double sum = 0.0;
-    for (Eigen::Index s = 0; s < N; ++s) sum += residual(s * n + j) * residual(s * n + j);
-    out.residual_rms(j) = std::sqrt(sum / static_cast<double>(N));
-  }
+  out.residual_rms = (least_squares_internal::ResidualSquares(joints, fit.beta) / static_cast<double>(N)).cwiseSqrt();
   // Step 5: warnings.
   out.warnings = base.Warnings();
   if (out.condition_number > options.condition_warning) {

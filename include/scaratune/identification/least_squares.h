@@ -9,8 +9,10 @@
 // (not requested) standard parameter, at its value in the given chain, is
 // subtracted from τ first. Rows are weighted by 1/σ_j:
 //     β̂ = argmin Σ_s Σ_j ((τ_sj − Y_b,sj β) / σ_j)²,   Cov β̂ = (W_bᵀ Σ⁻¹ W_b)⁻¹,
-// solved by a Householder QR of the weighted regressor (no normal equations),
-// Cov = R⁻¹ R⁻ᵀ.
+// solved by Householder QR, not normal equations: each joint's N rows are
+// compressed once, W_j = Q_j [R_j; 0], and every weighted fit is the QR of
+// the small stack [R_j / σ_j] (n r rows, the same β, covariance and singular
+// values as the N n rows); Cov = R⁻¹ R⁻ᵀ with R that stack's factor.
 //
 // Noise: NoiseModel::kGiven uses LeastSquaresOptions::sigma as the truth.
 // kEstimated first fits with unit weights, then sets
