@@ -13,7 +13,16 @@
 //  - BM_DifferentiateLog: the zero-phase Butterworth (order 4, 10 Hz) and
 //    differences over the log's 10,000 × 6 positions.
 //  - BM_ProjectToPhysical: the log-Cholesky projection of the estimate.
-// Times are wall-clock per iteration (the fit is single-threaded).
+// Times are wall-clock per iteration (the fit is single-threaded); the CPU
+// column is the one to compare on a shared machine.
+//
+// First figures (Release, `build/scaratune_identification_bench
+// --benchmark_repetitions=5 --benchmark_report_aggregates_only=true`, a
+// 2-core machine shared at load 11-12, so wall ≈ 2.8 × CPU), means:
+//   BM_IdentifyInverseDynamics  138 ms CPU, 392 ms wall (48 base parameters,
+//                               condition number 655): the bar is 1 s
+//   BM_FindBaseParameters       0.61 ms CPU     BM_FitBaseParameters  138 ms CPU
+//   BM_DifferentiateLog         0.91 ms CPU     BM_ProjectToPhysical  24 ms CPU
 #include <benchmark/benchmark.h>
 
 #include <cmath>
