@@ -11,7 +11,9 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -485,6 +487,90 @@ TEST(JournalVersion, AnOlderJournalIsRefusedWithWhatChanged) {
                                          std::to_string(JournalFormatVersion())),
               std::string::npos)
         << e.what();
+  }
+}
+
+
+// The hand-written schemas and metrics reference name what the table names:
+// a row added to kMetricTable fails here until schema/ and
+// docs/reference/metrics.md describe it, with the table's unit.
+json ReadSchema(const std::string& name) {
+  std::ifstream in(std::string(SCARATUNE_SOURCE_DIR) + "/schema/" + name);
+  EXPECT_TRUE(in) << name;
+  return json::parse(in);
+}
+
+std::set<std::string> TableNames(bool per_joint) {
+  std::set<std::string> names;
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    if (f.per_joint() == per_joint) names.insert(f.name);
+  }
+  return names;
+}
+
+TEST(MetricTable, TheStudySchemaNamesEveryMetric) {
+  const json schema = ReadSchema("study.schema.json");
+  std::set<std::string> names;
+  for (const json& n : schema.at("$defs").at("metric_name").at("enum")) names.insert(n.get<std::string>());
+  std::set<std::string> all = TableNames(true);
+  all.merge(TableNames(false));
+  EXPECT_EQ(names, all);
+}
+
+TEST(MetricTable, TheOutputSchemasDescribeEveryMetricWithItsUnit) {
+  for (const char* file : {"summary.schema.json", "result.schema.json", "pareto.schema.json"}) {
+    const json schema = ReadSchema(file);
+    const json& joint = schema.at("$defs").at("joint_metrics").at("properties");
+    std::set<std::string> names;
+    for (const auto& [name, property] : joint.items()) names.insert(name);
+    EXPECT_EQ(names, TableNames(true)) << file;
+    for (const MetricField<double>& f : kMetricTable<double>) {
+      if (!f.per_joint() || !joint.contains(f.name)) continue;
+      const std::string unit = joint.at(f.name).value("x-unit", std::string());
+      EXPECT_TRUE(unit == f.unit || (std::string(f.unit).empty() && unit == "1"))  // "1": a fraction
+          << file << ": " << f.name << " has x-unit '" << unit << "', the table '" << f.unit << "'";
+    }
+    // The run's own metrics sit beside "joints" in some object of the schema.
+    std::set<std::string> run_names;
+    std::function<void(const json&)> find = [&](const json& node) {
+      if (node.is_object()) {
+        if (node.contains("properties") && node["properties"].contains("joints") &&
+            node["properties"]["joints"].contains("items") &&
+            node["properties"]["joints"]["items"].value("$ref", std::string()) == "#/$defs/joint_metrics") {
+          for (const auto& [name, property] : node["properties"].items()) {
+            if (name != "joints") run_names.insert(name);
+          }
+        }
+        for (const auto& [key, child] : node.items()) find(child);
+      } else if (node.is_array()) {
+        for (const json& child : node) find(child);
+      }
+    };
+    find(schema);
+    EXPECT_EQ(run_names, TableNames(false)) << file;
+  }
+}
+
+TEST(MetricTable, TheMetricsReferenceHasARowPerMetric) {
+  std::ifstream in(std::string(SCARATUNE_SOURCE_DIR) + "/docs/reference/metrics.md");
+  ASSERT_TRUE(in);
+  std::map<std::string, std::string> units;  // from rows "| `name` | unit | ..."
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("| `", 0) != 0) continue;
+    const std::size_t end = line.find('`', 3);
+    const std::size_t bar = line.find('|', end);
+    const std::size_t next = line.find('|', bar + 1);
+    if (end == std::string::npos || bar == std::string::npos || next == std::string::npos) continue;
+    std::string unit = line.substr(bar + 1, next - bar - 1);
+    unit.erase(0, unit.find_first_not_of(' '));
+    unit.erase(unit.find_last_not_of(' ') + 1);
+    units[line.substr(3, end - 3)] = unit;
+  }
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    ASSERT_TRUE(units.count(f.name)) << "docs/reference/metrics.md has no row for " << f.name;
+    const std::string unit = units[f.name];
+    EXPECT_TRUE(unit == f.unit || (std::string(f.unit).empty() && (unit == "—" || unit == "-" || unit == "1")))
+        << f.name << ": '" << unit << "' in the reference, '" << f.unit << "' in the table";
   }
 }
 
