@@ -146,8 +146,8 @@ add_library(scaratune
   src/outputs/robustness_report.cc
   src/outputs/tuning_report.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
-# Batches of 9 sources (53 in 6). Larger batches split pagmo_options.cc from spec_optimizer.cc, which uses its table (compiles only beside it; IsValid work moves it).
-set_target_properties(scaratune PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 9)
+# 56 sources in 4 batches, so that 2 or 4 cores stay busy.
+set_target_properties(scaratune PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 14)
 target_include_directories(scaratune PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The modules' private headers (src/<module>/*.h), included as "<module>/name.h".
