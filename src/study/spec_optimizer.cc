@@ -50,8 +50,9 @@ void ReadPagmoOptimizer(const JsonReader& r, const json& j, const std::string& p
       continue;
     }
     const std::string kp = p + "/" + PointerToken(key);
-    const auto info = std::find_if(own.begin(), own.end(), [&](const PagmoOptionInfo& i) { return key == i.name; });
-    const bool choice = std::any_of(choices.begin(), choices.end(), [&](const PagmoChoiceInfo& c) { return key == c.name; });
+    const std::string& name = key;  // C++17 lambdas cannot capture a structured binding (clang refuses)
+    const auto info = std::find_if(own.begin(), own.end(), [&](const PagmoOptionInfo& i) { return name == i.name; });
+    const bool choice = std::any_of(choices.begin(), choices.end(), [&](const PagmoChoiceInfo& c) { return name == c.name; });
     if (info == own.end() && !choice) {
       r.Fail(kp, "\"" + key + "\" is an option of " + PagmoOptionOwners(key) + ", not of " + ToString(o->algorithm));
     }
