@@ -351,6 +351,75 @@ TEST(MetricsTorqueActivity, ClampedSineMatchesTheHandCount) {
   EXPECT_EQ(unlimited.sign_changes(), 2 * n);
 }
 
+// The band of torque_reversals, by hand on [0, 2] with a cosine of peak ~1 (zeros at
+// 0.25, 0.75, 1.25, 1.75: four crossings of ±δ for any δ < 1):
+//  - 1 + cos(2πt) − 0.002 dips to −0.002 at t = 0.5 and 1.5: four sign changes,
+//    no reversal for δ = 0.01;
+//  - cos(2πt) + 0.004 sin(2π·500 t) chatters across zero around each zero of the
+//    cosine (slope 2π there against the ripple's 0.004·2π·500 = 4π): more sign
+//    changes than four; four reversals for δ = 0.01 (the ripple's swing, 0.008,
+//    is less than the band's width 2δ);
+//  - a ripple of amplitude 0.5 around zero, sin(2π·25 t + 0.3)/2: each of its 100
+//    zeros in (0, 2), at t = (k − 0.3/π)/50, is a reversal for δ = 0.01 as for δ = 0.
+TEST(MetricsTorqueActivity, ReversalsCountCrossingsOfTheBandNotGrazesOfZero) {
+  const double T = 2.0, h = 1.0 / 731.0;  // steps not aligned with any period
+  const auto count = [&](const std::function<double(double)>& tau, double band) {
+    internal::TorqueActivity activity(std::nullopt, band);
+    for (double a = 0.0; a < T; a += h) activity.AddStep(tau, a, std::min(a + h, T));
+    return activity.sign_changes();
+  };
+  const auto dip = [](double t) { return 1.0 + std::cos(2.0 * M_PI * t) - 0.002; };
+  const auto chatter = [](double t) { return std::cos(2.0 * M_PI * t) + 0.004 * std::sin(2.0 * M_PI * 500.0 * t); };
+  const auto ripple = [](double t) { return 0.5 * std::sin(2.0 * M_PI * 25.0 * t + 0.3); };
+  EXPECT_EQ(count(dip, 0.0), 4);
+  EXPECT_EQ(count(dip, 0.01), 0);
+  EXPECT_GT(count(chatter, 0.0), 4);
+  EXPECT_EQ(count(chatter, 0.01), 4);
+  EXPECT_EQ(count(ripple, 0.0), 100);
+  EXPECT_EQ(count(ripple, 0.01), 100);
+}
+
+// The band is a fraction of the run's own peak torque (metrics block, default 0.01):
+// a lightly damped PCH step whose torque settles to zero through ever smaller
+// oscillations counts, with the band 0, the sign changes of every one of them, and
+// with the default band only those of more than 1 % of the peak.
+TEST(MetricsTorqueActivity, BandIsAFractionOfThePeakTorque) {
+  ScenarioOptions s = StepScenario({1.0, 1.0}, {0, 0, 0, 0});
+  ControllerParams<double> c;
+  c.type = ControllerType::kPch;
+  c.pch.KP = {2.0, 2.0};
+  c.pch.KD = {0.05, 0.05};
+  MetricsOptions zero, fraction;
+  zero.torque_reversal_band = 0.0;
+  ASSERT_EQ(fraction.torque_reversal_band, 0.01) << "the documented default";
+  const Outcome o = RunExact(s, c, TightOptions(10.0));
+  const ClosedLoop<double> loop(s.plant.model, c, s);
+  const RunMetrics every = ComputeMetrics(loop, o.result, zero);
+  const RunMetrics banded = ComputeMetrics(loop, o.result, fraction);
+  EXPECT_EQ(banded.joints[0].torque_reversals, o.metrics.joints[0].torque_reversals) << "the default";
+  for (int j = 0; j < 2; ++j) {
+    SCOPED_TRACE("joint " + std::to_string(j + 1));
+    EXPECT_GT(every.joints[j].torque_reversals, banded.joints[j].torque_reversals);
+    EXPECT_GT(banded.joints[j].torque_reversals, 0.0);
+    // By hand on the sampled torque: the same count from the dense solution.
+    long expected = 0;
+    int side = 0;
+    const double delta = 0.01 * banded.joints[j].peak_torque;
+    for (const Segment<double, 4>& seg : o.result.solution.segments) {
+      for (int i = 0; i <= internal::TorqueActivity::kSamples; ++i) {
+        const double t = i == internal::TorqueActivity::kSamples
+                             ? seg.t_end
+                             : seg.t0 + (seg.t_end - seg.t0) * i / internal::TorqueActivity::kSamples;
+        const double tau = loop.AppliedTorque(t, seg.Evaluate(t), o.result.modes[seg.mode])(j);
+        const int now = tau > delta ? 1 : tau < -delta ? -1 : 0;
+        if (now != 0 && side != 0 && now != side) ++expected;
+        if (now != 0) side = now;
+      }
+    }
+    EXPECT_EQ(banded.joints[j].torque_reversals, static_cast<double>(expected) / 10.0);
+  }
+}
+
 // Smooth case, closed loop: exact backstepping on the cosine of joint 1
 // (q2 ≡ 0, so C(q, dq) dq = 0), started on the reference, tracks it exactly;
 // tau = M(:, 1)(0) · ω² cos(ω t), both joints. With ω = π: no sign change

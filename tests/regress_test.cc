@@ -10,6 +10,7 @@
 #include <string>
 
 #include "scaratune/evaluation/regress.h"
+#include "scaratune/study/spec.h"
 
 namespace scaratune {
 namespace regress_test {
@@ -137,6 +138,29 @@ TEST_F(RegressTest, DriftSetsEachEntrysAbsoluteTolerance) {
   const std::string path = dir_ + "/drift.json";
   std::ofstream(path) << doc.dump(2);
   EXPECT_EQ(Misses(RunRegression(LoadRegressionFile(path))), 0);
+}
+
+// torque_reversals counts reversals of more than the metric's band (metrics.h), a
+// number a tolerance-sized change of the solution does not move: every shipped
+// entry's atol is at most one count over its run, 1/T, and with its rtol part
+// (1e-6 of the value) the tolerance admits a change of one count, never two.
+TEST(RegressionFiles, TorqueReversalTolerancesAreAtMostOneCount) {
+  int entries = 0;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(SCARATUNE_SOURCE_DIR) + "/data/regression")) {
+    if (f.path().extension() != ".json") continue;
+    const RegressionFile file = LoadRegressionFile(f.path().string());
+    for (const RegressionCase& c : file.cases) {
+      const double duration = LoadStudy(c.spec_path).simulation.duration;
+      for (const RegressionExpectation& e : c.expect) {
+        if (e.metric != "torque_reversals" || !e.value) continue;
+        ++entries;
+        EXPECT_LE(e.atol, 1.0 / duration * (1 + 1e-12))
+            << f.path().filename() << ": " << e.scenario << " x " << e.controller << " joint " << e.joint;
+        EXPECT_LT(e.atol + e.rtol * *e.value, 2.0 / duration) << f.path().filename() << ": " << e.scenario;
+      }
+    }
+  }
+  EXPECT_EQ(entries, 46);
 }
 
 TEST_F(RegressTest, BadFilesAreSpecErrorsWithPointers) {

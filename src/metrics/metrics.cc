@@ -422,7 +422,7 @@ void TorqueActivity::AddStep(const std::function<double(double)>& tau, double a,
 }
 
 void TorqueActivity::Sign(double v) {
-  if (v == 0.0) return;
+  if (!(std::abs(v) > band_)) return;  // inside the band: the side stays the last one left
   const int s = v > 0.0 ? 1 : -1;
   if (last_sign_ != 0 && s != last_sign_) ++sign_changes_;
   last_sign_ = s;
@@ -438,6 +438,9 @@ bool MetricsOptions::IsValid(std::string* error, std::string* field) const {
   }
   if (!(disturbance_band > 0.0) || !std::isfinite(disturbance_band)) {
     return fail("disturbance_band", "disturbance_band must be a positive finite number", disturbance_band);
+  }
+  if (!(torque_reversal_band >= 0.0 && torque_reversal_band < 1.0)) {
+    return fail("torque_reversal_band", "torque_reversal_band must be a fraction in [0, 1)");
   }
   return true;
 }
@@ -516,15 +519,18 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
   // gradient evaluation's values are these bit for bit.
   m.joints = ComputeErrorMetrics(result, scenario, options, wanted);
   if (want(kControlEnergy)) m.control_energy = ControlEnergy(loop, result);
+  // The peak torque is also the scale of torque_reversals' band.
+  std::array<double, 2> peak{0.0, 0.0};
+  if (want(kPeakTorque) || want(kTorqueReversals)) peak = PeakTorque(loop, result);
   if (want(kPeakTorque)) {
-    const std::array<double, 2> peak = PeakTorque(loop, result);
     for (int j = 0; j < 2; ++j) m.joints[j].peak_torque = peak[j];
   }
   for (int j = 0; j < 2; ++j) {
     JointMetrics& jm = m.joints[j];
     if (want(kSaturationFraction) || want(kTorqueReversals)) {
       const auto& limit = scenario.actuator.torque_limit;
-      internal::TorqueActivity activity(limit ? std::optional<double>((*limit)[j]) : std::nullopt);
+      internal::TorqueActivity activity(limit ? std::optional<double>((*limit)[j]) : std::nullopt,
+                                        options.torque_reversal_band * peak[j]);
       for (const Seg& s : segs) activity.AddStep([&](double t) { return probe.Torque(s, t)(j); }, s.t0, s.t_end);
       const double horizon = segs.back().t_end - segs.front().t0;
       if (horizon > 0.0) {

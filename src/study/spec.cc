@@ -96,9 +96,12 @@ void ReadSimulation(const JsonReader& r, const json& j, const std::string& p, Si
 }
 
 void ReadMetrics(const JsonReader& r, const json& j, const std::string& p, MetricsOptions* m) {
-  r.CheckObject(j, p, {"settling_band", "disturbance_band"});
+  r.CheckObject(j, p, {"settling_band", "disturbance_band", "torque_reversal_band"});
   if (JsonReader::Has(j, "settling_band")) m->settling_band = r.Number(j["settling_band"], p + "/settling_band");
   if (JsonReader::Has(j, "disturbance_band")) m->disturbance_band = r.Number(j["disturbance_band"], p + "/disturbance_band");
+  if (JsonReader::Has(j, "torque_reversal_band")) {
+    m->torque_reversal_band = r.Number(j["torque_reversal_band"], p + "/torque_reversal_band");
+  }
   CheckOptions(r, *m, j, p);
 }
 
@@ -482,7 +485,8 @@ json ResolvedJson(const Study& study) {
   if (in.type == IntegratorType::kRk4) sim["step"] = in.rk4_step;
   doc["simulation"] = sim;
   doc["metrics"] = {{"settling_band", study.metrics.settling_band},
-                    {"disturbance_band", study.metrics.disturbance_band}};
+                    {"disturbance_band", study.metrics.disturbance_band},
+                    {"torque_reversal_band", study.metrics.torque_reversal_band}};
   json scenarios = json::array();
   for (std::size_t i = 0; i < study.scenarios.size(); ++i) {
     const ScenarioOptions& s = study.scenarios[i];

@@ -13,8 +13,11 @@
 //                      hold, without disturbances); control_energy ∫ tauᵀtau dt
 //   saturation_fraction share of [0, T] with |tau_j| at the torque limit (within
 //                      1e-9 relative; entry and exit located by bisection); 0 without a limit
-//   torque_reversals   sign changes of tau_j per second of the horizon (sampled at
-//                      9 points per step, zeros skipped)
+//   torque_reversals   reversals of tau_j per second of the horizon: crossings from
+//                      above +δ_j to below −δ_j or back, δ_j = torque_reversal_band ·
+//                      peak_torque_j (sampled at 9 points per step). A torque that
+//                      grazes zero, as a settled loop's does at the solver's noise, is
+//                      no reversal; with band 0 every sign change counts (zeros skipped)
 //   with disturbances, from the first disturbance start t_d:
 //   peak_deviation     max_{t ≥ t_d} |e_j|
 //   recovery_time      from t_d until |e_j| ≤ disturbance_band holds to the end (null if never)
@@ -39,6 +42,8 @@ namespace scaratune {
 struct MetricsOptions {
   double settling_band = 0.02;     // fraction of |S_j|
   double disturbance_band = 1e-3;  // rad
+  // δ_j of torque_reversals as a fraction of the run's peak |tau_j|, in [0, 1).
+  double torque_reversal_band = 0.01;
 
   // The one rule (ComputeMetrics checks it, the spec reader reports it).
   bool IsValid(std::string* error, std::string* field = nullptr) const;
@@ -303,13 +308,14 @@ constexpr double kGaussNode[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
 constexpr double kGaussWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
                                     0.4786286704993665, 0.2369268850561891};
 
-// Time at the torque limit and sign changes of one torque signal, fed one
-// integration step at a time (the signal is smooth within a step).
+// Time at the torque limit and reversals of one torque signal, fed one
+// integration step at a time (the signal is smooth within a step): a reversal
+// is a crossing from above +band to below −band or back (band 0: every sign change).
 class TorqueActivity {
  public:
   static constexpr int kSamples = 8;  // sub-intervals per step
 
-  explicit TorqueActivity(std::optional<double> limit) : limit_(limit) {}
+  explicit TorqueActivity(std::optional<double> limit, double band = 0.0) : limit_(limit), band_(band) {}
 
   // tau on the step [a, b], sampled at kSamples + 1 points.
   void AddStep(const std::function<double(double)>& tau, double a, double b);
@@ -320,6 +326,7 @@ class TorqueActivity {
   void Sign(double v);
 
   std::optional<double> limit_;
+  double band_;
   double time_at_limit_ = 0.0;
   long sign_changes_ = 0;
   int last_sign_ = 0;
