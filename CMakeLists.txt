@@ -351,6 +351,11 @@ if(SCARATUNE_BUILD_TESTS)
   add_test(NAME long_functions.check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/long_functions --check)
   add_test(NAME long_functions.finds_planted_functions
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/long_functions_test.py)
+  # The stochastic goldens (data/regression/stochastic/) against their independent
+  # computation (tests/stochastic_goldens.py; the C++ side is in the unit tests).
+  add_test(NAME stochastic_goldens.check
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/stochastic_goldens.py --check
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data/regression/stochastic/streams.json)
   # --- docs: the manual's checks (docs/development/docs.md) -----------------------------
   # The generated blocks of docs/ are up to date with their sources (data/regression, bench/results,
   # schema/, python/scaratune_module.cc), and the CLI reference with `scaratune --help`.

@@ -6,6 +6,7 @@
 // statistic of the same samples, on one and two threads.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -231,6 +232,19 @@ TEST(RobustCost, EveryBadFieldNamesItsPointer) {
   expect_error(doc, "/tuning/parameters/0/path");
 }
 
+// CVaR_q (statistics.h's definition) written out here: the type-7 quantile
+// Q = x_(⌊h⌋) + (h − ⌊h⌋)(x_(⌊h⌋+1) − x_(⌊h⌋)), h = (n − 1) q, plus the mean excess
+// over it, Σ max(0, x − Q)/((1 − q) n).
+double HandCvar(std::vector<double> x, double q) {
+  std::sort(x.begin(), x.end());
+  const double h = (static_cast<double>(x.size()) - 1.0) * q;
+  const std::size_t k = static_cast<std::size_t>(h);
+  const double quantile = k + 1 < x.size() ? x[k] + (h - k) * (x[k + 1] - x[k]) : x.back();
+  double excess = 0.0;
+  for (double v : x) excess += v > quantile ? v - quantile : 0.0;
+  return quantile + excess / ((1.0 - q) * static_cast<double>(x.size()));
+}
+
 // Joint 1's settled error at q_d = (1, 1) (settled_error.h).
 double SettledError1(double d, double k1k2) {
   return std::abs(scaratune_test::SettledError(d, k1k2, Eigen::Vector2d(1.0, 1.0))(0));
@@ -256,12 +270,17 @@ TEST(RobustCostEvaluator, QuantileOfAnErrorAffineInTheLoadAndInverseInTheGain) {
   const Study study = ParseStudy(LoadStudy("quantile"), "robust_load.json");
   const Evaluator evaluator(study);
   const double n = 50.0;
-  // e is monotone in d ~ U(0.5, 1.5), so Q(0.95) of e is e at d = 1.45 to within the
-  // LHS strata: 2/N of the range of e (robustness_test argues the bound).
-  const double slope = SettledError1(1.5, 1e5) - SettledError1(0.5, 1e5);
+  // e rises with d = 0.5 + u, u the unit value; LHS puts the k-th smallest u in
+  // [k/N, (k+1)/N), so the type-7 Q(0.95) (h = 49·0.95 = 46.55) has u in
+  // [h/N, (h+1)/N) = [0.931, 0.951), d in [1.431, 1.451), and the worst value
+  // has d in [1.48, 1.5): apart, so a quantile that returns the worst fails.
+  const double h = (n - 1.0) * 0.95;
+  const double lo = SettledError1(0.5 + h / n, 1e5), hi = SettledError1(0.5 + (h + 1.0) / n, 1e5);
+  ASSERT_LT(hi, SettledError1(1.48, 1e5));
   const CostResult at100 = evaluator.Evaluate({100.0});
   ASSERT_FALSE(at100.failed) << at100.failure;
-  EXPECT_NEAR(at100.cost, SettledError1(1.45, 1e5), 2.0 / n * slope + 1e-12);
+  EXPECT_GE(at100.cost, lo * (1 - 1e-9));  // the solver's share: rtol 1e-10
+  EXPECT_LE(at100.cost, hi * (1 + 1e-9));
   // The tuned gain reaches every sample's run: k1 = 400 divides the error by 4.
   const CostResult at400 = evaluator.Evaluate({400.0});
   ASSERT_FALSE(at400.failed) << at400.failure;
@@ -312,11 +331,35 @@ TEST(RobustCostEvaluator, SameCostsOnOneAndTwoThreadsWithSensorNoiseKeyedBySampl
   EXPECT_NE(one[0].cost, one[1].cost);
 }
 
+// The noise is keyed by the sample: the uncertain inertia is a second scenario's,
+// so one candidate's runs of the noisy scenario differ only in their sample
+// index, and still their IAE differ: the worst over the samples exceeds the mean.
+TEST(RobustCostEvaluator, NoiseKeyedByTheSampleSpreadsOneCandidatesValues) {
+  json doc = json::parse(R"({
+    "name": "robust_keyed",
+    "simulation": {"duration": 0.3},
+    "scenarios": [{"name": "s", "reference": {"type": "step"}, "sample_time": 0.001, "torque_limit": 20,
+                   "sensor": {"noise_std": [2e-5, 2e-5], "resolution": [4.8e-5, 4.8e-5], "velocity": "difference",
+                              "seed": 5}},
+                  {"name": "quiet", "reference": {"type": "step"}}],
+    "controllers": [{"name": "bs", "type": "backstepping", "k1": [20, 20], "k2": [50, 50]}],
+    "uncertainty": {"samples": 4, "seed": 9, "parameters": [
+      {"path": "/scenarios/1/plant/inertia_scale", "distribution": "uniform", "min": 0.8, "max": 1.2}]},
+    "tuning": {"parameters": [{"path": "/controllers/0/k1/0", "lower": 10, "upper": 100, "scale": "log"}],
+               "objective": [{"metric": "iae", "joint": "sum", "scenario": "s", "over": "uncertainty",
+                              "statistic": "worst"}]}})");
+  const CostResult worst = Evaluator(ParseStudy(doc, "robust_keyed.json")).Evaluate({20.0});
+  doc["tuning"]["objective"][0]["statistic"] = "mean";
+  const CostResult mean = Evaluator(ParseStudy(doc, "robust_keyed.json")).Evaluate({20.0});
+  ASSERT_FALSE(worst.failed || mean.failed) << worst.failure << mean.failure;
+  EXPECT_GT(worst.cost, mean.cost * (1 + 1e-9));
+}
+
 // Pareto objectives over the uncertainty set: the baseline's worst peak torque
 // over the samples is robustness.json's maximum for the same samples, and
 // every front point's objectives are its statistics.
 TEST(RobustCostPareto, ObjectivesAreTheStatisticsOverTheSamples) {
-  const Study study = ParseStudy(json::parse(R"({
+  const json spec = json::parse(R"({
     "name": "robust_pareto",
     "simulation": {"duration": 0.5, "output_step": 0.01, "rtol": 1e-8, "atol": 1e-11},
     "scenarios": [{"name": "a", "reference": {"type": "step", "target": [0, 1]}}],
@@ -327,7 +370,8 @@ TEST(RobustCostPareto, ObjectivesAreTheStatisticsOverTheSamples) {
                "optimizer": {"algorithm": "LN_COBYLA", "max_evaluations": 10, "seed": 7}},
     "pareto": {"objectives": [{"metric": "ise", "joint": 2, "over": "uncertainty", "statistic": "cvar", "q": 0.75},
                               {"metric": "peak_torque", "joint": 2, "over": "uncertainty", "statistic": "worst"}],
-               "points": 2}})"), "robust_pareto.json");
+               "points": 2}})");
+  const Study study = ParseStudy(spec, "robust_pareto.json");
   const ParetoResult result = RunPareto(study);
   ASSERT_FALSE(result.baseline.result.failed) << result.baseline.result.failure;
   const SampleSet samples(study);
@@ -335,17 +379,26 @@ TEST(RobustCostPareto, ObjectivesAreTheStatisticsOverTheSamples) {
   const json report = RobustnessJson(study, samples, robustness);
   EXPECT_EQ(result.baseline.result.objective_terms[1],
             report["runs"][0]["statistics"]["peak_torque"][1]["max"].get<double>());
-  // The ISE of joint 2 depends on the sampled inertia: CVaR_0.75 of the eight values.
-  std::vector<double> ise;
-  for (const SampleOutcome& o : robustness.runs[0].samples) ise.push_back(o.metrics->joints[1].ise);
-  EXPECT_EQ(result.baseline.result.objective_terms[0], ConditionalValueAtRisk(ise, 0.75));
+  // The ISE of joint 2 depends on the sampled inertia: CVaR_0.75 of the eight values,
+  // by hand (HandCvar), and the worst peak is their maximum.
+  const auto per_sample = [](const RobustnessResult& rr, bool peak) {
+    std::vector<double> v;
+    for (const SampleOutcome& o : rr.runs[0].samples) v.push_back(peak ? o.metrics->joints[1].peak_torque : o.metrics->joints[1].ise);
+    return v;
+  };
+  const std::vector<double> ise = per_sample(robustness, false);
+  EXPECT_NEAR(result.baseline.result.objective_terms[0], HandCvar(ise, 0.75), 1e-12 * HandCvar(ise, 0.75));
   EXPECT_NE(ise.front(), ise.back());
   ASSERT_GT(result.front.size(), 2u);
-  for (const EvaluationRecord& e : result.front) {
-    ASSERT_EQ(e.result.uncertain_values.size(), 2u);
-    EXPECT_EQ(e.result.objective_terms[0], *e.result.uncertain_values[0]);
-    EXPECT_EQ(e.result.objective_terms[1], *e.result.uncertain_values[1]);
-  }
+  // A front point's objectives, from the robustness runs of its own gains.
+  const EvaluationRecord& point = result.front[result.front.size() / 2];
+  json doc = spec;
+  doc["controllers"][0]["k1"][1] = point.values[0];
+  const Study at_point = ParseStudy(doc, "robust_pareto.json");
+  const RobustnessResult there = RunRobustness(at_point, SampleSet(at_point), RobustnessOptions{});
+  const std::vector<double> ise_there = per_sample(there, false), peak_there = per_sample(there, true);
+  EXPECT_NEAR(point.result.objective_terms[0], HandCvar(ise_there, 0.75), 1e-12 * HandCvar(ise_there, 0.75));
+  EXPECT_EQ(point.result.objective_terms[1], *std::max_element(peak_there.begin(), peak_there.end()));
 }
 
 }  // namespace robust_cost_test

@@ -6,13 +6,19 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "scaratune/evaluation/runs.h"
 #include "scaratune/outputs/robustness_report.h"
 #include "scaratune/uncertainty/statistics.h"
 #include "settled_error.h"
@@ -38,29 +44,68 @@ json LoadStudy(long samples, const char* sampling) {
   return doc;
 }
 
-TEST(Robustness, SteadyStateErrorUnderAUniformLoadHasTheMappedQuantiles) {
+// The load d ~ lognormal(0, 0.5) truncated to [0.5, 3]: skewed, so the mean of
+// the error (near e at d = 1.1) is far from its median (e at d = 1) and the worst
+// (d near 3) far from p95 (d near 2.1). Its inverse CDF, written here with
+// std::erfc and bisection (not distributions.h): d(u) = exp(0.5 z),
+// Φ(z) = Φ(z_lo) + u (Φ(z_hi) − Φ(z_lo)), z_lo = ln(0.5)/0.5, z_hi = ln(3)/0.5.
+double SkewedLoad(double u) {
+  const auto cdf = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+  const double lo = cdf(std::log(0.5) / 0.5), hi = cdf(std::log(3.0) / 0.5);
+  const double target = lo + u * (hi - lo);
+  double a = std::log(0.5) / 0.5, b = std::log(3.0) / 0.5;
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (a + b);
+    (cdf(m) < target ? a : b) = m;
+  }
+  return std::exp(0.5 * 0.5 * (a + b));
+}
+
+TEST(Robustness, SteadyStateErrorUnderASkewedLoadHasTheMappedOrderStatistics) {
   const long n = 100;
-  const Study study = ParseStudy(LoadStudy(n, "lhs"), "load.json");
+  json doc = LoadStudy(n, "lhs");
+  doc["uncertainty"]["parameters"][0] = {{"path", "/scenarios/0/disturbances/0/torque"}, {"distribution", "lognormal"},
+                                         {"mu", 0.0}, {"sigma", 0.5}, {"lower", 0.5}, {"upper", 3.0}};
+  const Study study = ParseStudy(doc, "load.json");
   const SampleSet samples(study);
   const RobustnessResult result = RunRobustness(study, samples, RobustnessOptions{});
-  const json doc = RobustnessJson(study, samples, result);
-  ASSERT_EQ(doc["runs"].size(), 1u);
-  const json& run = doc["runs"][0];
+  const json report = RobustnessJson(study, samples, result);
+  ASSERT_EQ(report["runs"].size(), 1u);
+  const json& run = report["runs"][0];
   EXPECT_EQ(run["failures"]["total"], 0);
   const Eigen::Vector2d qd(1.0, 1.0);
   for (int j = 0; j < 2; ++j) {
+    SCOPED_TRACE("joint " + std::to_string(j + 1));
+    const auto error = [&](double u) { return std::abs(SettledError(SkewedLoad(u), 1e5, qd)(j)); };
     const json& s = run["statistics"]["steady_state_error"][j];
     ASSERT_EQ(s["count"], n);
-    // The error is monotone in d, so its p-quantile is the error at d's p-quantile
-    // 0.5 + p. LHS puts the i-th smallest unit value in [i/N, (i+1)/N), so a
-    // type-7 sample quantile is within 2/N of p: 2/N · |de/dd| in the metric.
-    const double slope = std::abs(SettledError(1.5, 1e5, qd)(j) - SettledError(0.5, 1e5, qd)(j));
-    const double tol = 2.0 / n * slope + 1e-9;
+    // LHS puts exactly one unit value in each [k/N, (k+1)/N), so the k-th smallest
+    // lies there; the error rises with the load, so every order statistic of the
+    // error lies in [error(k/N), error((k+1)/N)], a type-7 quantile at h = (N − 1)p
+    // in [error(h/N), error((h + 1)/N)], and the mean between the means of the
+    // strata's ends. The rest (1e-9 relative) is the solver's (rtol 1e-10).
+    const auto bounds = [&](double u_lo, double u_hi) { return std::make_pair(error(u_lo), error(u_hi)); };
+    std::map<std::string, std::pair<double, double>> expected;
     for (const auto& [key, p] : {std::pair<const char*, double>{"p5", 0.05}, {"p50", 0.5}, {"p95", 0.95}}) {
-      EXPECT_NEAR(s[key].get<double>(), std::abs(SettledError(0.5 + p, 1e5, qd)(j)), tol) << key << " joint " << j + 1;
+      const double h = (n - 1) * p;
+      expected[key] = bounds(h / n, (h + 1) / n);
     }
-    EXPECT_NEAR(s["min"].get<double>(), std::abs(SettledError(0.5, 1e5, qd)(j)), slope / n + 1e-9);
-    EXPECT_NEAR(s["max"].get<double>(), std::abs(SettledError(1.5, 1e5, qd)(j)), slope / n + 1e-9);
+    expected["min"] = bounds(0.0, 1.0 / n);
+    expected["max"] = bounds((n - 1.0) / n, 1.0);
+    double mean_lo = 0.0, mean_hi = 0.0;
+    for (long k = 0; k < n; ++k) {
+      mean_lo += error(static_cast<double>(k) / n) / n;
+      mean_hi += error(static_cast<double>(k + 1) / n) / n;
+    }
+    expected["mean"] = {mean_lo, mean_hi};
+    for (const auto& [key, range] : expected) {
+      const double got = s[key].get<double>(), slack = 1e-9 * range.second;
+      EXPECT_GE(got, range.first - slack) << key;
+      EXPECT_LE(got, range.second + slack) << key;
+    }
+    // The ranges are apart: a median that is the mean, or a p95 that is the worst, fails.
+    EXPECT_LT(expected["p50"].second, expected["mean"].first);
+    EXPECT_LT(expected["p95"].second, expected["max"].first);
   }
   // The load drives the error: rank correlation 1 on joint 1 (monotone), SRC near 1 (affine to 1e-3).
   bool found = false;
@@ -72,6 +117,35 @@ TEST(Robustness, SteadyStateErrorUnderAUniformLoadHasTheMappedQuantiles) {
     }
   }
   EXPECT_TRUE(found);
+}
+
+// constraint_yield by hand: d = 0.5 + u ~ U(0.5, 1.5) on 10 LHS samples, one u in
+// each [k/10, (k+1)/10); e_1 rises and e_2 rises in magnitude with d
+// (settled_error.h), so "e_1 ≤ e_1(1.2)" holds for the 7 samples with u < 0.7,
+// "e_2 ≥ |e_2(0.8)|" for the 7 with u > 0.3, and both for the 4 with 0.3 < u < 0.7:
+// yields 0.7 and 0.4, whatever the jitter (each sample is checked to lie off the
+// two boundaries by more than the solver's error).
+TEST(Robustness, ConstraintYieldIsTheHandCountedShareOfSamples) {
+  const Eigen::Vector2d qd(1.0, 1.0);
+  const auto e = [&](double d, int j) { return std::abs(SettledError(d, 1e5, qd)(j)); };
+  json doc = LoadStudy(10, "lhs");
+  doc["tuning"] = {{"parameters", json::array({{{"path", "/controllers/0/k1/0"}, {"lower", 10}, {"upper", 1000}}})},
+                   {"objective", json::array({{{"metric", "steady_state_error"}, {"joint", 1}}})},
+                   {"constraints", json::array({{{"metric", "steady_state_error"}, {"joint", 1}, {"max", e(1.2, 0)}}})}};
+  const auto yield = [&](const json& d) {
+    const Study study = ParseStudy(d, "yield.json");
+    const SampleSet samples(study);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const double load = samples.values(i)[0];
+      EXPECT_GT(std::min(std::abs(load - 1.2), std::abs(load - 0.8)), 1e-6) << "sample " << i << " on a boundary";
+    }
+    return RobustnessJson(study, samples, RunRobustness(study, samples, RobustnessOptions{}))["runs"][0]["constraint_yield"];
+  };
+  EXPECT_EQ(yield(doc), 0.7);
+  doc["tuning"]["constraints"].push_back({{"metric", "steady_state_error"}, {"joint", 2}, {"min", e(0.8, 1)}});
+  EXPECT_EQ(yield(doc), 0.4);
+  doc["tuning"].erase("constraints");
+  EXPECT_TRUE(yield(doc).is_null()) << "no constraint, no yield";
 }
 
 TEST(Robustness, LhsEstimatesTheMeanWithLessSpreadThanRandomSampling) {
@@ -125,10 +199,38 @@ TEST(Robustness, SameSamplesAndResultsOnOneAndTwoThreads) {
   const RobustnessResult b = RunRobustness(study, samples, two);
   const std::string csv = SamplesCsv(study, samples, a);
   EXPECT_EQ(csv, SamplesCsv(study, samples, b));
-  // Noise keyed by the sample: two samples never see the same noise.
-  ASSERT_TRUE(a.runs[0].samples[0].metrics && a.runs[0].samples[1].metrics);
-  EXPECT_NE(a.runs[0].samples[0].metrics->joints[0].iae, a.runs[0].samples[1].metrics->joints[0].iae);
   EXPECT_EQ(scaratune_test::Lines(csv).size(), 1 + 6 * 2u);
+}
+
+// The noise is keyed by the sample index (uncertainty.h, sensor.h): the uncertain
+// parameter is the inertia of a second scenario, so the noisy scenario's runs of
+// two samples differ in nothing but the index, and still see other noise; sample
+// 0's is the nominal study's (its index is 0 too), bit for bit.
+TEST(Robustness, NoiseIsKeyedByTheSampleIndexAlone) {
+  json doc = NoisyStudy();
+  doc["scenarios"].push_back({{"name", "quiet"}, {"reference", {{"type", "step"}}}});
+  doc["controllers"].erase(1);
+  doc["uncertainty"] = {{"samples", 3}, {"seed", 9}, {"parameters", json::array({
+      {{"path", "/scenarios/1/plant/inertia_scale"}, {"distribution", "uniform"}, {"min", 0.8}, {"max", 1.2}}})}};
+  const Study study = ParseStudy(doc, "keyed.json");
+  const SampleSet samples(study);
+  ASSERT_NE(samples.values(0), samples.values(1));
+  const RobustnessResult r = RunRobustness(study, samples, RobustnessOptions{});
+  ASSERT_EQ(r.runs.size(), 2u);
+  ASSERT_EQ(r.runs[0].scenario, 0u);
+  const std::vector<SampleOutcome>& noisy = r.runs[0].samples;
+  for (const SampleOutcome& o : noisy) ASSERT_TRUE(o.metrics) << o.status << ": " << o.message;
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_NE(noisy[0].metrics->joints[j].iae, noisy[1].metrics->joints[j].iae) << "joint " << j + 1;
+    EXPECT_NE(noisy[1].metrics->joints[j].iae, noisy[2].metrics->joints[j].iae) << "joint " << j + 1;
+  }
+  const std::vector<RunRecord> nominal = SimulateStudy(study, 1);
+  ASSERT_TRUE(nominal[0].metrics);
+  EXPECT_EQ(nominal[0].scenario, 0u);
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_EQ(noisy[0].metrics->joints[j].iae, nominal[0].metrics->joints[j].iae) << "joint " << j + 1;
+    EXPECT_EQ(noisy[0].metrics->joints[j].max_abs_error, nominal[0].metrics->joints[j].max_abs_error);
+  }
 }
 
 class RobustnessCli : public scaratune_test::CliTest {};
@@ -162,6 +264,60 @@ TEST_F(RobustnessCli, WritesTheDocumentedFilesAndComparesTwoResults) {
   EXPECT_TRUE(std::filesystem::exists(dir_ + "/cmp/compare.json"));
   // One result and one study: an error.
   EXPECT_EQ(Run("compare out/robustness.json noisy.json").code, 2);
+}
+
+// Numbers within rtol of each other, everything else equal (wall_time_s and provenance aside).
+void ExpectSameJson(const json& got, const json& want, double rtol, const std::string& at = "") {
+  if (want.is_number() && got.is_number()) {
+    const double a = got.get<double>(), b = want.get<double>();
+    EXPECT_LE(std::abs(a - b), rtol * std::max(std::abs(a), std::abs(b))) << at << ": " << a << " vs " << b;
+    return;
+  }
+  ASSERT_EQ(got.type(), want.type()) << at;
+  if (want.is_object()) {
+    for (const auto& [key, value] : want.items()) {
+      if (key == "wall_time_s" || key == "provenance") continue;
+      ASSERT_TRUE(got.contains(key)) << at << "/" << key;
+      ExpectSameJson(got[key], value, rtol, at + "/" + key);
+    }
+    EXPECT_EQ(got.size(), want.size()) << at;
+  } else if (want.is_array()) {
+    ASSERT_EQ(got.size(), want.size()) << at;
+    for (std::size_t i = 0; i < want.size(); ++i) ExpectSameJson(got[i], want[i], rtol, at + "/" + std::to_string(i));
+  } else {
+    EXPECT_EQ(got, want) << at;
+  }
+}
+
+// The pinned noisy study (data/regression/robustness/README.md): robustness.json and
+// samples.csv as recorded, to 1e-9 relative (the timing and provenance fields
+// aside); the parameter columns of samples.csv are checked against SciPy's
+// quantiles by tests/stochastic_goldens.py (ctest stochastic_goldens.check).
+TEST_F(RobustnessCli, PinnedNoisyStudyGivesItsRecordedFiles) {
+  const std::string pinned = std::string(SCARATUNE_SOURCE_DIR) + "/data/regression/robustness/";
+  const scaratune_test::CliResult r =
+      Run("robustness " + scaratune_test::Quote(pinned + "noisy_study.json") + " --out out --threads 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  ExpectSameJson(json::parse(scaratune_test::ReadText(dir_ + "/out/robustness.json")),
+                 json::parse(scaratune_test::ReadText(pinned + "robustness.json")), 1e-9);
+  const std::vector<std::string> got = scaratune_test::Lines(scaratune_test::ReadText(dir_ + "/out/samples.csv"));
+  const std::vector<std::string> want = scaratune_test::Lines(scaratune_test::ReadText(pinned + "samples.csv"));
+  ASSERT_EQ(got.size(), want.size());
+  ASSERT_EQ(got[0], want[0]);
+  for (std::size_t i = 1; i < want.size(); ++i) {
+    const std::vector<std::string> a = scaratune_test::Split(got[i], ','), b = scaratune_test::Split(want[i], ',');
+    ASSERT_EQ(a.size(), b.size()) << "line " << i + 1;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      char* end = nullptr;
+      const double x = std::strtod(b[k].c_str(), &end);
+      if (b[k].empty() || *end != '\0') {
+        EXPECT_EQ(a[k], b[k]) << "line " << i + 1 << ", field " << k + 1;
+      } else {
+        const double y = std::strtod(a[k].c_str(), nullptr);
+        EXPECT_LE(std::abs(x - y), 1e-9 * std::max(std::abs(x), std::abs(y))) << "line " << i + 1 << ", field " << k + 1;
+      }
+    }
+  }
 }
 
 TEST_F(RobustnessCli, BadInputExitsTwoNamingThePointer) {

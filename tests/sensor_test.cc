@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "scaratune/simulation/simulator.h"
@@ -43,6 +45,53 @@ TEST(CounterNoise, StandardNormalMomentsAndIndependentKeys) {
   EXPECT_NE(base, CounterHash(7, 3, 1, 11, 0));
   EXPECT_NE(base, CounterHash(7, 3, 1, 10, 1));
   EXPECT_NE(CounterHash(7, 1, 2), CounterHash(7, 2, 1));
+}
+
+// data/regression/stochastic/streams.json: the generator's outputs for fixed
+// counters, computed independently of this code by tests/stochastic_goldens.py
+// (which ctest stochastic_goldens.check runs against the same file). Its first
+// entry, SplitMix64 of 0, is 0xe220a8397b1dcdaf, the first output of Vigna's
+// reference splitmix64.c seeded with 0.
+json StreamGoldens() {
+  std::ifstream in(std::string(SCARATUNE_SOURCE_DIR) + "/data/regression/stochastic/streams.json");
+  return json::parse(in);
+}
+
+std::uint64_t U64(const json& decimal) { return std::stoull(decimal.get<std::string>()); }
+
+TEST(CounterNoise, HashesAndNormalsEqualTheIndependentGoldens) {
+  const json g = StreamGoldens();
+  const double rtol = g["tolerance"]["rtol"].get<double>();
+  EXPECT_EQ(SplitMix64(0), 0xe220a8397b1dcdafULL);
+  for (const json& c : g["splitmix64"]) EXPECT_EQ(SplitMix64(U64(c["input"])), U64(c["output"])) << c.dump();
+  const std::uint64_t seed = g["counter_hash"]["seed"].get<std::uint64_t>();
+  for (const json& c : g["counter_hash"]["cases"]) {
+    const std::vector<std::uint64_t> k = c["counters"].get<std::vector<std::uint64_t>>();
+    const std::uint64_t h = CounterHash(seed, k[0], k[1], k[2], k[3]);
+    EXPECT_EQ(h, U64(c["hash"])) << c.dump();
+    EXPECT_EQ(UnitFromHash(h), c["unit"].get<double>()) << c.dump();
+    const double z = c["normal"].get<double>();
+    EXPECT_NEAR(NormalFromHashes(h, SplitMix64(h)), z, rtol * std::abs(z)) << c.dump();
+  }
+}
+
+// The sensor's stream through Measure: unit standard deviations on every
+// channel, no quantisation, measured velocity, a state of zeros, so the
+// reading of instant k is (n(k, 0), n(k, 1), n(k, 2), n(k, 3)).
+TEST(SensorReadings, NoiseStreamEqualsTheIndependentGoldens) {
+  const json g = StreamGoldens()["sensor_noise"];
+  SensorOptions o;
+  o.noise_std = {1.0, 1.0};
+  o.velocity_noise_std = {1.0, 1.0};
+  o.seed = g["seed"].get<std::uint64_t>();
+  o.sample_index = g["sample_index"].get<std::uint64_t>();
+  o.scenario_index = g["scenario_index"].get<std::uint64_t>();
+  Sensor<double> sensor(o, 1e-3);
+  const std::vector<std::vector<double>> expected = g["values"].get<std::vector<std::vector<double>>>();
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    const Vec4<double> m = sensor.Measure(static_cast<long>(k), Vec4<double>::Zero());
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(m(c), expected[k][c], 1e-14 * std::abs(expected[k][c])) << k << ", " << c;
+  }
 }
 
 TEST(SensorReadings, DifferenceVelocityQuantisationAndDelayFollowTheirDefinitions) {

@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <functional>
+#include <string>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -70,6 +72,39 @@ TEST(Sampling, SobolPointsMatchSciPy) {
       {2261286912u, 2932375552u, 3467149312u, 3217195008u, 2654699520u, 3277488128u}};
   for (int i = 0; i < 4; ++i) {
     for (int d = 0; d < 6; ++d) EXPECT_EQ(SobolInteger(index[i] ^ (index[i] >> 1), dims[d]), expected[i][d]) << index[i] << ", " << dims[d];
+  }
+}
+
+// data/regression/stochastic/streams.json (tests/stochastic_goldens.py, which
+// computes it without this code and checks it in ctest stochastic_goldens.check):
+// the Sobol' direction numbers v_1..v_32 of all 33 dimensions, expanded from
+// Joe & Kuo's table as SciPy ships it, and one plan of each sampling method.
+json StreamGoldens() {
+  std::ifstream in(std::string(SCARATUNE_SOURCE_DIR) + "/data/regression/stochastic/streams.json");
+  return json::parse(in);
+}
+
+TEST(Sampling, SobolDirectionNumbersAreJoeKuos) {
+  const json g = StreamGoldens()["sobol_directions"];
+  ASSERT_EQ(g.size(), kSobolMaxDimensions);
+  for (std::size_t dim = 0; dim < g.size(); ++dim) {
+    for (int k = 0; k < 32; ++k) {
+      // Point 2^k of the sequence is the direction number v_{k+1} itself.
+      EXPECT_EQ(SobolInteger(std::uint64_t{1} << k, dim), std::stoull(g[dim][k].get<std::string>()))
+          << "dimension " << dim << ", v_" << k + 1;
+    }
+  }
+}
+
+TEST(Sampling, PlansEqualTheIndependentGoldens) {
+  const json g = StreamGoldens()["plans"];
+  const long n = g["samples"].get<long>();
+  const std::size_t d = g["dimensions"].get<std::size_t>();
+  const std::uint64_t seed = g["seed"].get<std::uint64_t>();
+  for (const auto& [name, sampling] : {std::pair<const char*, Sampling>{"random", Sampling::kRandom},
+                                       {"lhs", Sampling::kLhs}, {"sobol", Sampling::kSobol}}) {
+    const std::vector<std::vector<double>> expected = g[name].get<std::vector<std::vector<double>>>();
+    EXPECT_EQ(UnitSamples(sampling, n, d, seed), expected) << name;  // exact: integer arithmetic and one rounding
   }
 }
 
