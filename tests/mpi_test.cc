@@ -1,8 +1,9 @@
 // Studies under mpirun (cluster.h), on localhost, each run bounded by
 // `timeout`: the result files of tune (NLopt and pagmo), pareto and
-// robustness are byte-identical (timing and thread-count fields masked)
+// robustness are byte-identical (timing and thread-count fields masked), journals included,
 // without mpirun and with -np 1, 2 and 3 at 1 or 2 threads per rank; a worker killed with SIGKILL ends the job naming the rank, and
-// --resume under another rank count gives the uninterrupted result; a rank
+// --resume under another rank count gives the uninterrupted result, as after
+// SIGTERM to mpirun; a killed worker's partial files say "interrupted"; a rank
 // that reads another study file is refused before any evaluation. Skipped
 // when this build has no MPI or mpirun is missing.
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -32,9 +34,12 @@ using scaratune_test::Quote;
 using scaratune_test::ReadText;
 
 // Localhost only, as root if need be, more ranks than cores; 120 s at most.
+// In the sanitized build (scripts/harden) LeakSanitizer is off in the ranks:
+// Open MPI unloads its components in MPI_Finalize, and the allocations they keep
+// to the end are then leaks of unknown modules that no suppression can name.
 const char* kMpirun =
-    "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout -k 5 120 mpirun --oversubscribe "
-    "--mca btl self,vader --bind-to none";
+    "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ASAN_OPTIONS=\"$ASAN_OPTIONS:detect_leaks=0\" "
+    "timeout -k 5 120 mpirun --oversubscribe --mca btl self,vader --bind-to none";
 
 bool HaveMpirun() { return std::system("command -v mpirun >/dev/null 2>&1") == 0; }
 
@@ -42,6 +47,16 @@ bool HaveMpirun() { return std::system("command -v mpirun >/dev/null 2>&1") == 0
 std::string Masked(const std::string& text) {
   static const std::regex timing("\"(wall_time_s|threads_used|threads)\": [-0-9.eE+]+");
   return std::regex_replace(text, timing, "\"$1\": 0");
+}
+
+// The journal's evaluation lines (its header dropped), sorted.
+std::string SortedLines(const std::string& text) {
+  std::vector<std::string> lines = scaratune_test::Lines(text);
+  if (!lines.empty()) lines.erase(lines.begin());
+  std::sort(lines.begin(), lines.end());
+  std::string out;
+  for (const std::string& l : lines) out += l + "\n";
+  return out;
 }
 
 // Two scenarios (so one candidate's runs spread too) and a constraint;
@@ -80,11 +95,58 @@ class Mpi : public scaratune_test::TempDirTest {
 
   void KillAWorkerThenResume(const json& optimizer);
 
+  // Every file of a tune's folder that the README calls identical; the journal
+  // as a set of evaluation lines (journal.h: restarts side by side interleave
+  // their lines, and a resumed journal has the killed run's lines first; its
+  // header's study hash covers `threads`, which a variant's file changes).
   void ExpectSameResults(const std::string& a, const std::string& b) {
-    for (const char* f : {"result.json", "best_spec.json", "history.csv"}) {
-      EXPECT_EQ(Masked(ReadText(dir_ + "/" + a + "/" + f)), Masked(ReadText(dir_ + "/" + b + "/" + f)))
-          << f << ": " << a << " vs " << b;
+    for (const char* f : {"result.json", "best_spec.json", "history.csv", "best_gains.csv", "journal.jsonl"}) {
+      ASSERT_TRUE(fs::exists(dir_ + "/" + a + "/" + f)) << a << "/" << f;
+      ASSERT_TRUE(fs::exists(dir_ + "/" + b + "/" + f)) << b << "/" << f;
+      std::string x = Masked(ReadText(dir_ + "/" + a + "/" + f)), y = Masked(ReadText(dir_ + "/" + b + "/" + f));
+      if (std::string(f) == "journal.jsonl") x = SortedLines(x), y = SortedLines(y);
+      EXPECT_EQ(x, y) << f << ": " << a << " vs " << b;
     }
+  }
+
+  // Starts `job` in the test folder (stderr to job.err); returns its pid.
+  pid_t Start(const std::string& job) {
+    const pid_t child = ::fork();
+    if (child == 0) {
+      const std::string cmd = "cd " + Quote(dir_) + " && exec " + job + " >/dev/null 2>job.err";
+      ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    return child;
+  }
+
+  // Waits until `journal` has `lines` lines (60 s at most).
+  void AwaitJournal(const std::string& journal, std::size_t lines) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (scaratune_test::Lines(ReadText(journal)).size() < lines && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+
+  // The partial files of an interrupted tune: status "interrupted", as many
+  // evaluations in history.csv (after its header) as result.json says, fewer
+  // than the `budget`, and each of them in the journal (after its header and the
+  // baseline's line; lines of evaluations in flight may follow).
+  void ExpectInterruptedFiles(const std::string& folder, long budget) {
+    const std::string d = dir_ + "/" + folder + "/";
+    ASSERT_TRUE(fs::exists(d + "result.json")) << ReadText(dir_ + "/job.err");
+    const json result = json::parse(ReadText(d + "result.json"));
+    EXPECT_EQ(result["status"], "interrupted");
+    const long evaluations = result["evaluations"].get<long>();
+    EXPECT_GT(evaluations, 0);
+    EXPECT_LT(evaluations, budget);
+    EXPECT_EQ(static_cast<long>(scaratune_test::Lines(ReadText(d + "history.csv")).size()), evaluations + 1);
+    EXPECT_EQ(result["history"].size(), static_cast<std::size_t>(evaluations));
+    for (const json& h : result["history"]) {
+      EXPECT_FALSE(h.contains("failure") && h["failure"].get<std::string>().find("not evaluated") != std::string::npos)
+          << "a candidate that never ran counted as an evaluation: " << h.dump();
+    }
+    EXPECT_GE(static_cast<long>(scaratune_test::Lines(ReadText(d + "journal.jsonl")).size()), evaluations + 2);
   }
 };
 
@@ -164,7 +226,13 @@ TEST_F(Mpi, ParetoGivesTheSameFrontOnOneAndThreeRanks) {
   ASSERT_EQ(Shell(Cli() + " pareto p.json --out plain", &err), 0) << err;
   ASSERT_EQ(Shell(Mpirun(3) + Cli() + " pareto p.json --out np3", &err), 0) << err;
   EXPECT_EQ(MostBatchesAtOnce(err), 3) << err;  // the anchors, then the levels, side by side
-  EXPECT_EQ(Masked(ReadText(dir_ + "/plain/pareto.json")), Masked(ReadText(dir_ + "/np3/pareto.json")));
+  for (const char* f : {"pareto.json", "front.csv", "journal.jsonl"}) {
+    ASSERT_TRUE(fs::exists(dir_ + "/plain/" + f)) << f;
+    ASSERT_TRUE(fs::exists(dir_ + "/np3/" + f)) << f;
+    std::string x = Masked(ReadText(dir_ + "/plain/" + f)), y = Masked(ReadText(dir_ + "/np3/" + f));
+    if (std::string(f) == "journal.jsonl") x = SortedLines(x), y = SortedLines(y);  // sub-runs side by side
+    EXPECT_EQ(x, y) << f;
+  }
   for (const auto& e : fs::directory_iterator(dir_ + "/plain/front")) {
     const std::string name = e.path().filename().string();
     EXPECT_EQ(ReadText(e.path().string()), ReadText(dir_ + "/np3/front/" + name)) << name;
@@ -233,20 +301,14 @@ void Mpi::KillAWorkerThenResume(const json& optimizer) {
   std::string err;
   ASSERT_EQ(Shell(Cli() + " tune k.json --out plain", &err), 0) << err;
 
-  const std::string job = Mpirun(2) + "sh -c 'echo $$ > pid.$OMPI_COMM_WORLD_RANK; exec " +
+  // Ten seconds between Open MPI's SIGTERM and its SIGKILL, so that rank 0's
+  // partial files are written on a loaded machine too (README "Faults").
+  const std::string job = Mpirun(2) + "--mca odls_base_sigkill_timeout 10 sh -c 'echo $$ > pid.$OMPI_COMM_WORLD_RANK; exec " +
                           std::string(SCARATUNE_CLI) + " tune k.json --out killed'";
-  const pid_t child = ::fork();
+  const pid_t child = Start(job);
   ASSERT_GE(child, 0);
-  if (child == 0) {
-    const std::string cmd = "cd " + Quote(dir_) + " && " + job + " >/dev/null 2>job.err";
-    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   const std::string journal = dir_ + "/killed/journal.jsonl";
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (scaratune_test::Lines(ReadText(journal)).size() < 60 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  AwaitJournal(journal, 60);
   const int worker = std::atoi(ReadText(dir_ + "/pid.1").c_str());
   ASSERT_GT(worker, 0);
   ::kill(worker, SIGKILL);
@@ -257,9 +319,35 @@ void Mpi::KillAWorkerThenResume(const json& optimizer) {
   EXPECT_NE(job_err.find("rank 1 (pid " + std::to_string(worker)), std::string::npos) << job_err;
   EXPECT_NE(job_err.find("died; the MPI job ends"), std::string::npos) << job_err;
   EXPECT_LT(scaratune_test::Lines(ReadText(journal)).size(), 600u) << "the job went on after the worker died";
+  ExpectInterruptedFiles("killed", 600);
 
   ASSERT_EQ(Shell(Mpirun(3) + Cli() + " tune k.json --out killed --resume", &err), 0) << err;
   ExpectSameResults("plain", "killed");
+}
+
+// SIGTERM to mpirun (a batch system's time limit) ends the job with every
+// finished evaluation in the journal, and --resume with another rank count gives
+// the uninterrupted files (README "Faults"). The partial files are written "if
+// the second allows": where rank 0 got them out before Open MPI's SIGKILL, they
+// say "interrupted" and count only evaluations that ran.
+TEST_F(Mpi, SigtermToMpirunKeepsTheJournalAndTheStudyResumes) {
+  json study = Study(1);
+  study["tuning"]["optimizer"] = {{"algorithm", "GN_ISRES"}, {"max_evaluations", 600}, {"seed", 7}};
+  Write("t.json", study.dump(2));
+  std::string err;
+  ASSERT_EQ(Shell(Cli() + " tune t.json --out plain", &err), 0) << err;
+  const pid_t child = Start(Mpirun(2) + Cli() + " tune t.json --out termed");
+  ASSERT_GT(child, 0);
+  const std::string journal = dir_ + "/termed/journal.jsonl";
+  AwaitJournal(journal, 60);
+  ::kill(child, SIGTERM);  // timeout(1) in front of mpirun passes it on
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << ReadText(dir_ + "/job.err");
+  EXPECT_LT(scaratune_test::Lines(ReadText(journal)).size(), 602u) << "the job went on after SIGTERM";
+  if (fs::exists(dir_ + "/termed/result.json")) ExpectInterruptedFiles("termed", 600);
+  ASSERT_EQ(Shell(Mpirun(3) + Cli() + " tune t.json --out termed --resume", &err), 0) << err;
+  ExpectSameResults("plain", "termed");
 }
 
 TEST_F(Mpi, AKilledWorkerEndsTheJobAndTheStudyResumesUnderAnotherRankCount) {

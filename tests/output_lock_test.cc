@@ -10,6 +10,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <thread>
 
@@ -64,6 +65,45 @@ TEST_F(OutputLockTest, TheLockDiesWithItsProcess) {
   EXPECT_NO_THROW(OutputLock after(out, "tune"));
   ::close(ready[0]);
   ::close(ready[1]);
+}
+
+// pareto and robustness take the same lock: with the folder held (here by this
+// process, as a running study would hold it), each exits 2 naming the holder and
+// leaves the folder as it was, byte for byte; released, each runs there.
+TEST_F(OutputLockTest, ParetoAndRobustnessOnAHeldFolderExit2AndChangeNothing) {
+  const json study = {
+      {"name", "lock_others"},
+      {"simulation", {{"duration", 0.2}, {"output_step", 0.01}, {"rtol", 1e-6}, {"atol", 1e-9}}},
+      {"scenarios", json::array({{{"name", "step"}, {"reference", {{"type", "step"}, {"target", {0, 1}}}}}})},
+      {"controllers", json::array({{{"name", "bs"}, {"type", "backstepping"}, {"k1", {20, 20}}, {"k2", {200, 200}}}})},
+      {"tuning",
+       {{"parameters", json::array({{{"path", "/controllers/0/k1/1"}, {"lower", 5}, {"upper", 100}, {"scale", "log"}}})},
+        {"optimizer", {{"algorithm", "LN_COBYLA"}, {"max_evaluations", 6}}},
+        {"threads", 1}}},
+      {"pareto", {{"objectives", json::array({{{"metric", "ise"}, {"joint", 2}}, {{"metric", "peak_torque"}, {"joint", 2}}})},
+                  {"points", 2}}},
+      {"uncertainty", {{"samples", 2}, {"seed", 1}, {"parameters", json::array({{{"path", "/plant/inertia_scale"},
+                                                                                   {"distribution", "uniform"},
+                                                                                   {"min", 0.9}, {"max", 1.1}}})}}}};
+  Write("lock_others.json", study.dump());
+  const std::string out = dir_ + "/out";
+  std::filesystem::create_directories(out);
+  scaratune_test::WriteText(out + "/keep.txt", "the first study's file\n");
+  for (const char* command : {"pareto", "robustness"}) {
+    SCOPED_TRACE(command);
+    std::map<std::string, std::string> before;
+    {
+      const OutputLock held(out, "tune");
+      before = scaratune_test::Snapshot(out);
+      const scaratune_test::CliResult r = Run(std::string(command) + " lock_others.json --out out");
+      EXPECT_EQ(r.code, 2) << r.err;
+      EXPECT_NE(r.err.find("is in use by another study"), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find("pid " + std::to_string(::getpid())), std::string::npos) << r.err;
+      EXPECT_EQ(scaratune_test::Snapshot(out), before) << "the held folder changed";
+    }
+    const scaratune_test::CliResult free = Run(std::string(command) + " lock_others.json --out out");
+    EXPECT_EQ(free.code, 0) << free.err;
+  }
 }
 
 TEST_F(OutputLockTest, ASecondTuneOnARunningStudysFolderExits2AndChangesNothing) {

@@ -12,7 +12,9 @@ Where the CLI is available, its files are the other reference.
 import copy
 import json
 import os
+import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -231,3 +233,54 @@ def test_parameter_values_must_be_numbers():
     spec = copy.deepcopy(backstepping_study())
     spec["controllers"][0]["k1"] = np.array([1000.0, 1000.0])  # NumPy values are accepted in a dict
     assert scaratune.load_study(spec).cost([1000.0, 1000.0]) == study.cost([1000.0, 1000.0])
+
+
+@pytest.mark.skipif(not CLI, reason="SCARATUNE_CLI not set")
+def test_cost_equals_the_cli_tunes_recorded_cost_of_every_point(tmp_path):
+    """`cost` is the CLI `tune`'s cost (README): every point of history.csv, bit for bit."""
+    spec = tmp_path / "bs_iae.json"
+    spec.write_text(json.dumps(backstepping_study(threads=1)))
+    subprocess.run([CLI, "tune", str(spec), "--out", str(tmp_path / "out")], check=True, capture_output=True)
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    study = scaratune.load_study(spec)
+    best = result["best"]
+    assert study.cost([best["parameters"][p] for p in study.parameter_names]) == best["cost"]
+    lines = (tmp_path / "out" / "history.csv").read_text().splitlines()
+    header = [h.strip('"') for h in lines[0].split(",")]
+    columns = [header.index(p) for p in study.parameter_names]
+    assert len(lines) > 10
+    for line in lines[1:]:
+        fields = line.split(",")
+        # history.csv writes doubles in round-trip form: the values and cost are the tuned ones.
+        assert study.cost([float(fields[c]) for c in columns]) == float(fields[header.index("cost")]), line
+
+
+INTERRUPTED_TUNE = """
+import json, sys, scaratune
+study = scaratune.load_study(json.loads(sys.argv[1]))
+print("started", flush=True)
+try:
+    study.tune(out_dir=sys.argv[2])
+except KeyboardInterrupt:
+    print("KeyboardInterrupt", flush=True)
+    sys.exit(7)
+print("finished", flush=True)
+"""
+
+
+def test_ctrl_c_stops_tune_with_partial_files_then_keyboard_interrupt(tmp_path):
+    """README: Ctrl-C stops `tune` (partial files are written, then KeyboardInterrupt)."""
+    spec = backstepping_study(optimizer={"library": "nlopt", "algorithm": "GN_DIRECT_L", "max_evaluations": 200000},
+                              threads=1)
+    out = tmp_path / "tune"
+    child = subprocess.Popen([sys.executable, "-c", INTERRUPTED_TUNE, json.dumps(spec), str(out)],
+                             stdout=subprocess.PIPE, text=True, env=dict(os.environ))
+    assert child.stdout.readline().strip() == "started"
+    time.sleep(1.0)  # some evaluations, far from the budget (0.1 ms to 1 ms each)
+    child.send_signal(signal.SIGINT)
+    rest, _ = child.communicate(timeout=60)
+    assert child.returncode == 7 and "KeyboardInterrupt" in rest, rest
+    result = json.loads((out / "result.json").read_text())
+    assert result["status"] == "interrupted"
+    assert 0 < result["evaluations"] < 200000
+    assert len((out / "history.csv").read_text().splitlines()) == result["evaluations"] + 1  # and its header

@@ -6,6 +6,7 @@
 #include "scaratune/search/pagmo_backend.h"
 #include "scaratune/search/study_check.h"
 
+#include <algorithm>
 #include <chrono>
 #include <sstream>
 
@@ -110,6 +111,13 @@ TuningResult Tune(const Study& study, const TuneControl& control) {
     result.summary.algorithm = tuning.optimizer.algorithm;
     TuneWithNlopt(evaluator, tuning, control, &result);
   }
+  // A candidate a stopped executor did not run (a killed MPI worker, a signal) is
+  // no evaluation: it is not journaled, a resumed study runs it, and the partial
+  // history does not count it (with failure_cost) among the evaluations.
+  result.history.erase(std::remove_if(result.history.begin(), result.history.end(),
+                                      [](const EvaluationRecord& r) { return IsCancelled(r.result); }),
+                       result.history.end());
+  for (std::size_t i = 0; i < result.history.size(); ++i) result.history[i].evaluation = static_cast<long>(i) + 1;
   const ScalarProblem problem = TuningProblem(tuning);
   const EvaluationRecord* best = BestOf(problem, result.history);
   result.best = best && ProblemBetter(problem, best->result, result.baseline.result) ? *best : result.baseline;
