@@ -41,9 +41,11 @@
 #include <vector>
 
 #include "scaratune/evaluation/cost.h"
+#include "scaratune/evaluation/journal.h"
 #include "scaratune/evaluation/residuals.h"
 #include "scaratune/evaluation/runs.h"
 #include "scaratune/search/nlopt_backend.h"
+#include "scaratune/search/pareto.h"
 #include "scaratune/search/tuner.h"
 #include "scaratune/study/spec.h"
 #include "test_util.h"
@@ -840,6 +842,151 @@ TEST(TunerInvariants, BestIsTheLeastCostEvaluation) {
   bool found = false;
   for (const EvaluationRecord& rec : r.history) found = found || (rec.values == r.best.values && rec.result.cost == r.best.result.cost);
   EXPECT_TRUE(found || r.best.values == r.baseline.values);
+}
+
+// ---------------------------------------------------------------------------
+// Short runs of every backend: the cases the sanitized build (scripts/harden)
+// runs, so that the pagmo algorithms (a batch one, a one-at-a-time one, gaco's
+// own constraints, nsga2's fronts), Ceres' Jacobians and NLopt's gradient path
+// run under AddressSanitizer and UndefinedBehaviorSanitizer. Each on a 0.05 s
+// horizon at rtol 1e-6, through a journal: its evaluation count, and finite
+// results both returned and journaled.
+
+class ShortBackendRun : public scaratune_test::TempDirTest {
+ protected:
+  static json ShortStudy(const json& tuning) {
+    return {{"name", "short_backend"},
+            {"simulation", {{"duration", 0.05}, {"output_step", 0.01}, {"rtol", 1e-6}, {"atol", 1e-9}}},
+            {"scenarios", json::array({{{"name", "step"}, {"reference", {{"type", "step"}, {"target", {0, 1}}}}}})},
+            {"controllers", json::array({{{"name", "bs"}, {"type", "backstepping"}, {"k1", {50, 50}}, {"k2", {400, 400}}}})},
+            {"tuning", tuning}};
+  }
+  static json Parameters() {
+    return json::array({{{"path", "/controllers/0/k1/1"}, {"lower", 5}, {"upper", 500}, {"scale", "log"}},
+                        {{"path", "/controllers/0/k2/1"}, {"lower", 5}, {"upper", 5000}, {"scale", "log"}}});
+  }
+  static json Objective() {
+    return json::array({{{"metric", "ise"}, {"joint", 2}}, {{"metric", "peak_torque"}, {"joint", 2}, {"weight", 1e-4}}});
+  }
+
+  // Tunes `doc` through a journal in the test folder.
+  TuningResult TuneJournaled(const json& doc) {
+    const Study study = Parse(doc);
+    std::string warnings;
+    Journal journal(Path(), "tune", StudyFingerprint("tune", study), false, &warnings);
+    TuneControl control;
+    control.journal = &journal;
+    return Tune(study, control);
+  }
+  ParetoResult ParetoJournaled(const json& doc) {
+    const Study study = Parse(doc);
+    std::string warnings;
+    Journal journal(Path(), "pareto", StudyFingerprint("pareto", study), false, &warnings);
+    TuneControl control;
+    control.journal = &journal;
+    return RunPareto(study, control);
+  }
+  std::string Path() const { return dir_ + "/journal.jsonl"; }
+
+  // The journal: its header, then one line per evaluation (the baseline's
+  // first), each with a finite cost and finite metrics.
+  void ExpectJournaled(long evaluations) {
+    const std::vector<std::string> lines = scaratune_test::Lines(scaratune_test::ReadText(Path()));
+    ASSERT_EQ(static_cast<long>(lines.size()), evaluations + 2) << "header, baseline, evaluations";
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      const CostResult r = CostResultFromJournal(json::parse(lines[i])["result"]);
+      EXPECT_FALSE(r.failed) << lines[i];
+      ExpectFinite(r);
+    }
+  }
+  static void ExpectFinite(const CostResult& r) {
+    EXPECT_TRUE(std::isfinite(r.cost));
+    for (double v : r.objective_terms) EXPECT_TRUE(std::isfinite(v));
+    for (double v : r.constraint_values) EXPECT_TRUE(std::isfinite(v));
+  }
+  static void ExpectFinite(const std::vector<EvaluationRecord>& records) {
+    for (const EvaluationRecord& e : records) {
+      ExpectFinite(e.result);
+      for (double v : e.values) EXPECT_TRUE(std::isfinite(v));
+    }
+  }
+};
+
+TEST_F(ShortBackendRun, PagmoPsoGenAndSade) {
+  for (const char* algorithm : {"pso_gen", "sade"}) {
+    SCOPED_TRACE(algorithm);
+    const TuningResult r = TuneJournaled(ShortStudy(
+        {{"parameters", Parameters()},
+         {"objective", Objective()},
+         {"optimizer", {{"library", "pagmo"}, {"algorithm", algorithm}, {"population", 8}, {"generations", 2}, {"seed", 1}}}}));
+    EXPECT_EQ(r.summary.termination_reason, "generations_done") << r.summary.message;
+    EXPECT_EQ(r.summary.evaluations, 8 * 3);
+    ASSERT_EQ(r.history.size(), 24u);
+    ExpectFinite(r.history);
+    ExpectJournaled(24);
+  }
+}
+
+TEST_F(ShortBackendRun, PagmoGacoWithItsOwnConstraints) {
+  const TuningResult r = TuneJournaled(ShortStudy(
+      {{"parameters", Parameters()},
+       {"objective", json::array({{{"metric", "ise"}, {"joint", 2}}})},
+       {"constraints", json::array({{{"metric", "peak_torque"}, {"joint", 2}, {"max", 100.0}}})},
+       {"optimizer", {{"library", "pagmo"}, {"algorithm", "gaco"}, {"population", 8}, {"generations", 2}, {"seed", 1}}}}));
+  EXPECT_EQ(r.summary.details["constraints"], "native");
+  EXPECT_EQ(r.summary.evaluations, 24);
+  ASSERT_EQ(r.history.size(), 24u);
+  ExpectFinite(r.history);
+  long infeasible = 0;
+  for (const EvaluationRecord& e : r.history) infeasible += e.result.feasible ? 0 : 1;
+  EXPECT_GT(infeasible, 0) << "the constraint had something to do";
+  EXPECT_LT(infeasible, 24);
+  ExpectJournaled(24);
+}
+
+TEST_F(ShortBackendRun, PagmoNsga2Front) {
+  json doc = ShortStudy({{"parameters", Parameters()},
+                         {"optimizer", {{"library", "pagmo"}, {"population", 8}, {"generations", 2}, {"seed", 1}}}});
+  doc["pareto"] = {{"objectives", json::array({{{"metric", "ise"}, {"joint", 2}}, {{"metric", "peak_torque"}, {"joint", 2}}})},
+                   {"method", "nsga2"}};
+  const ParetoResult r = ParetoJournaled(doc);
+  EXPECT_EQ(r.status, "complete");
+  EXPECT_EQ(r.evaluations, 24);
+  ASSERT_FALSE(r.front.empty());
+  ExpectFinite(r.front);
+  EXPECT_TRUE(std::isfinite(r.hypervolume) && r.hypervolume > 0.0);
+  ExpectJournaled(24);
+}
+
+// Levenberg–Marquardt on Jet simulations: the start and one candidate per iteration.
+TEST_F(ShortBackendRun, CeresTwoIterations) {
+  const TuningResult r = TuneJournaled(ShortStudy(
+      {{"parameters", Parameters()},
+       {"objective", json::array({{{"metric", "ise"}, {"joint", 2}}, {{"metric", "control_energy"}, {"weight", 1e-6}}})},
+       {"optimizer", {{"library", "ceres"}, {"max_iterations", 2}, {"sample_step", 0.005}, {"torque_weight", 1e-6}}}}));
+  EXPECT_EQ(r.summary.library, "ceres");
+  EXPECT_EQ(r.summary.evaluations, 3) << r.summary.message;
+  ASSERT_EQ(r.history.size(), 3u);
+  ExpectFinite(r.history);
+  ExpectJournaled(3);
+}
+
+// NLopt's gradient path: SLSQP on exact (Jet) gradients, five evaluations.
+TEST_F(ShortBackendRun, NloptSlsqpFiveEvaluations) {
+  const TuningResult r = TuneJournaled(ShortStudy(
+      {{"parameters", Parameters()},
+       {"objective", Objective()},
+       {"constraints", json::array({{{"metric", "ise"}, {"joint", 2}, {"max", 1.0}}})},
+       {"optimizer", {{"algorithm", "LD_SLSQP"}, {"max_evaluations", 5}}}}));
+  EXPECT_EQ(r.summary.evaluations, 5) << r.summary.message;
+  ASSERT_EQ(r.history.size(), 5u);
+  ExpectFinite(r.history);
+  for (const EvaluationRecord& e : r.history) {
+    ASSERT_TRUE(e.result.gradient) << "each evaluation carries the cost's gradient";
+    ASSERT_EQ(e.result.gradient->cost.size(), 2u);
+    for (double g : e.result.gradient->cost) EXPECT_TRUE(std::isfinite(g));
+  }
+  ExpectJournaled(5);
 }
 
 }  // namespace tuner_test
