@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -170,6 +171,8 @@ struct SearchCase {
 };
 
 std::string CaseName(const ::testing::TestParamInfo<SearchCase>& info) { return info.param.algorithm; }
+// gtest prints the parameter into ctest's test names: the algorithm, not the struct's bytes.
+void PrintTo(const SearchCase& c, std::ostream* out) { *out << c.algorithm; }
 
 json Optimizer(const SearchCase& c, bool multi_objective) {
   json o = {{"library", "pagmo"}, {"population", c.population}, {"generations", c.generations}, {"seed", 1}};

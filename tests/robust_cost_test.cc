@@ -305,7 +305,7 @@ TEST(RobustCostEvaluator, MeanAndWorstOfTheSameSamples) {
   EXPECT_LT(worst.cost, SettledError1(1.5, 1e5));
 }
 
-TEST(RobustCostEvaluator, SameCostsOnOneAndTwoThreadsWithSensorNoiseKeyedBySample) {
+TEST(RobustCostEvaluator, SameCostsOnOneAndTwoThreadsWithSensorNoise) {
   json doc = json::parse(R"({
     "name": "robust_noise",
     "simulation": {"duration": 0.3},

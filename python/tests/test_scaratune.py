@@ -278,7 +278,12 @@ def test_ctrl_c_stops_tune_with_partial_files_then_keyboard_interrupt(tmp_path):
     assert child.stdout.readline().strip() == "started"
     time.sleep(1.0)  # some evaluations, far from the budget (0.1 ms to 1 ms each)
     child.send_signal(signal.SIGINT)
-    rest, _ = child.communicate(timeout=60)
+    try:
+        rest, _ = child.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.communicate()
+        pytest.fail("tune went on after SIGINT")
     assert child.returncode == 7 and "KeyboardInterrupt" in rest, rest
     result = json.loads((out / "result.json").read_text())
     assert result["status"] == "interrupted"
