@@ -103,15 +103,16 @@ Study SmallStudy() {
 }
 
 TEST(MetricTable, HoldsTheMetricsOfJournalFormat2InTheirOrder) {
-  // The names, order and kinds journal format 2 and wire format 1 store (metrics.h's definitions);
-  // a metric added since comes after them.
+  // The names, order and kinds journal formats 2 and 3 and wire formats 1 and 2 store (metrics.h's
+  // definitions; the second of each changed torque_reversals' definition only); a metric added
+  // since comes after them.
   const std::vector<std::string> names = {"rise_time",     "settling_time",       "overshoot",
                                           "steady_state_error", "max_abs_error", "iae",
                                           "ise",           "itae",                "peak_torque",
                                           "saturation_fraction", "torque_reversals", "peak_deviation",
                                           "recovery_time", "iae_after",           "control_energy"};
   ASSERT_GE(kMetricCount, names.size());
-  if (JournalFormatVersion() == 2) EXPECT_EQ(kMetricCount, names.size());
+  if (JournalFormatVersion() <= 3) EXPECT_EQ(kMetricCount, names.size());
   const std::set<std::string> nullable = {"rise_time", "settling_time", "overshoot", "peak_deviation", "recovery_time",
                                           "iae_after"};
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -448,6 +449,20 @@ TEST(JournalVersion, FieldFingerprintsSeeNamesOrderAndFlags) {
   static_assert(FieldsInKeyOrder(ab) && !FieldsInKeyOrder(ba));
   static_assert(MetricTableFingerprint() != MetricTableFingerprint(FnvText("x")));
   SUCCEED();
+}
+
+// A row's revision (a changed definition) is part of the fingerprint, so the
+// formats that store the values need a new version: torque_reversals' band
+// (issue 27) made journal format 3 and wire format 2.
+TEST(JournalVersion, ARevisedDefinitionChangesTheTableFingerprint) {
+  std::uint64_t without_revisions = kFnvOffset;
+  for (const MetricField<double>& f : kMetricTable<double>) {
+    without_revisions = FnvByte(FnvText(f.name, without_revisions), !f.per_joint() ? 'r' : f.is_nullable() ? 'n' : 'v');
+  }
+  EXPECT_EQ(FindMetric("torque_reversals")->revision, 2);
+  EXPECT_NE(MetricTableFingerprint(), without_revisions);
+  EXPECT_GE(JournalFormatVersion(), 3);
+  EXPECT_GE(internal::RecordWireVersion(), 2u);
 }
 
 TEST(JournalVersion, AFreshJournalHasItsFormatInTheHeader) {

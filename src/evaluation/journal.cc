@@ -44,6 +44,7 @@ struct JournalFormat {
 constexpr JournalFormat kJournalFormats[] = {
     {1, 0, "the first format"},
     {2, 3045891737255040737u, "metrics carry saturation_fraction and torque_reversals"},
+    {3, 17227321204061238187u, "torque_reversals counts crossings of its band (metrics.torque_reversal_band)"},
 };
 constexpr JournalFormat kJournalFormat = kJournalFormats[std::size(kJournalFormats) - 1];
 constexpr int kJournalVersion = kJournalFormat.version;

@@ -23,6 +23,7 @@ struct WireFormat {
 };
 constexpr WireFormat kWireFormats[] = {
     {1, 15040455477767502967u, "the first versioned format: the fields of journal format 2"},
+    {2, 10094891901843583513u, "torque_reversals counts crossings of its band: the fields of journal format 3"},
 };
 constexpr WireFormat kWireFormat = kWireFormats[std::size(kWireFormats) - 1];
 static_assert(FingerprintIs<WireFieldsFingerprint(), kWireFormat.fields>::value);

@@ -6,7 +6,7 @@
 // about as much as a simulation), at most once per kSyncInterval: a line is
 // on disk within that interval plus one fsync of being written.
 //
-//   line 1:  {"command": "tune", "scaratune_journal": 2, "study": "<hash>"}  (2: JournalFormatVersion())
+//   line 1:  {"command": "tune", "scaratune_journal": 3, "study": "<hash>"}  (3: JournalFormatVersion())
 //   then:    {"key": "tune/main/17", "values": [...], "result": {...}}
 //
 // A key names an evaluation by its place in the deterministic order of the

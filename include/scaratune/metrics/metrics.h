@@ -134,16 +134,20 @@ struct MetricField {
   T JointMetricsOf<T>::*value = nullptr;  // exactly one of these three is set
   std::optional<T> JointMetricsOf<T>::*nullable = nullptr;
   T RunMetricsOf<T>::*run = nullptr;
+  // Raised when the metric's definition changes (its values mean something
+  // else): the table's fingerprint, and so the formats that store the values,
+  // change with it.
+  int revision = 1;
 
   constexpr MetricField(const char* n, const char* u, unsigned f, MetricRoundOff r, const char* g,
-                        T JointMetricsOf<T>::*member)
-      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), value(member) {}
+                        T JointMetricsOf<T>::*member, int rev = 1)
+      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), value(member), revision(rev) {}
   constexpr MetricField(const char* n, const char* u, unsigned f, MetricRoundOff r, const char* g,
-                        std::optional<T> JointMetricsOf<T>::*member)
-      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), nullable(member) {}
+                        std::optional<T> JointMetricsOf<T>::*member, int rev = 1)
+      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), nullable(member), revision(rev) {}
   constexpr MetricField(const char* n, const char* u, unsigned f, MetricRoundOff r, const char* g,
-                        T RunMetricsOf<T>::*member)
-      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), run(member) {}
+                        T RunMetricsOf<T>::*member, int rev = 1)
+      : name(n), unit(u), flags(f), round_off(r), no_gradient(g), run(member), revision(rev) {}
 
   constexpr bool per_joint() const { return run == nullptr; }
   constexpr bool is_nullable() const { return nullable != nullptr; }
@@ -200,7 +204,8 @@ inline constexpr MetricField<T> kMetricTable[] = {
     {"itae",               "rad·s²",  0,                MetricRoundOff::kTimeWeightedIntegral, kHasGradient,      &JointMetricsOf<T>::itae},
     {"peak_torque",        "N·m",     0,                MetricRoundOff::kNone,                 kHasGradient,      &JointMetricsOf<T>::peak_torque},
     {"saturation_fraction", "",       0,                MetricRoundOff::kNone,                 kNoUsefulGradient, &JointMetricsOf<T>::saturation_fraction},
-    {"torque_reversals",   "1/s",     0,                MetricRoundOff::kCountPerSecond,       kNoUsefulGradient, &JointMetricsOf<T>::torque_reversals},
+    // revision 2: crossings of the band ±torque_reversal_band·peak, no longer every sign change (issue 27)
+    {"torque_reversals",   "1/s",     0,                MetricRoundOff::kCountPerSecond,       kNoUsefulGradient, &JointMetricsOf<T>::torque_reversals, 2},
     {"peak_deviation",     "rad",     kDisturbanceOnly, MetricRoundOff::kError,                kHasGradient,      &JointMetricsOf<T>::peak_deviation},
     {"recovery_time",      "s",       kDisturbanceOnly, MetricRoundOff::kNone,                 kHasGradient,      &JointMetricsOf<T>::recovery_time},
     {"iae_after",          "rad·s",   kDisturbanceOnly, MetricRoundOff::kErrorIntegral,        kHasGradient,      &JointMetricsOf<T>::iae_after},
@@ -256,12 +261,14 @@ const MetricField<T>* FindMetric(const std::string& name) {
   return i < kMetricCount ? &kMetricTable<T>[i] : nullptr;
 }
 
-// The names and kinds (plain or nullable per joint, of the run) of the
-// table's rows, in order: what the journal and the wire format store, for
-// their versions.
+// The names, kinds (plain or nullable per joint, of the run) and revisions
+// of the table's rows, in order: what the journal and the wire format store,
+// for their versions (a revision 1 adds nothing, so the first formats'
+// fingerprints stand).
 constexpr std::uint64_t MetricTableFingerprint(std::uint64_t h = kFnvOffset) {
   for (const MetricField<double>& f : kMetricTable<double>) {
     h = FnvByte(FnvText(f.name, h), !f.per_joint() ? 'r' : f.is_nullable() ? 'n' : 'v');
+    if (f.revision != 1) h = FnvNumber(static_cast<std::uint64_t>(f.revision), h);
   }
   return h;
 }
