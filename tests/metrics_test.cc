@@ -811,6 +811,15 @@ TEST(MetricsApi, OptionsValidation) {
   EXPECT_FALSE(m.IsValid(&error));
   m.disturbance_band = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(m.IsValid(&error));
+  m = MetricsOptions();
+  m.torque_reversal_band = 0.0;  // every sign change
+  EXPECT_TRUE(m.IsValid(&error)) << error;
+  for (double bad : {-1e-3, 1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    m.torque_reversal_band = bad;
+    std::string field;
+    EXPECT_FALSE(m.IsValid(&error, &field)) << bad;
+    EXPECT_EQ(field, "torque_reversal_band");
+  }
 }
 
 // Each metric computed alone equals, bit for bit, its value among all of

@@ -150,6 +150,33 @@ class Mpi : public scaratune_test::TempDirTest {
   }
 };
 
+// The sanitized build's MPI case (scripts/harden): a short study (0.05 s runs,
+// 10 COBYLA evaluations; then 3 pagmo pso_gen generations of 8, one batch each)
+// under mpirun -np 2 and 3 gives the plain run's files, journal included.
+TEST_F(Mpi, ShortStudiesGiveThePlainFilesOnTwoAndThreeRanks) {
+  json study = Study(1);
+  study["simulation"]["duration"] = 0.05;
+  study["simulation"]["rtol"] = 1e-6;
+  study["simulation"]["atol"] = 1e-9;
+  study["tuning"]["optimizer"]["max_evaluations"] = 10;
+  Write("s.json", study.dump(2));
+  study["tuning"]["optimizer"] = {{"library", "pagmo"}, {"algorithm", "pso_gen"}, {"population", 8},
+                                  {"generations", 2}, {"seed", 3}};
+  Write("p.json", study.dump(2));
+  std::string err;
+  for (const char* spec : {"s.json", "p.json"}) {
+    SCOPED_TRACE(spec);
+    const std::string plain = std::string("plain_") + spec;
+    ASSERT_EQ(Shell(Cli() + " tune " + spec + " --out " + plain, &err), 0) << err;
+    for (int np : {2, 3}) {
+      const std::string out = "np" + std::to_string(np) + "_" + spec;
+      ASSERT_EQ(Shell(Mpirun(np) + Cli() + " tune " + spec + " --out " + out, &err), 0) << out << ": " << err;
+      EXPECT_NE(err.find("mpi: " + std::to_string(np) + " ranks"), std::string::npos) << err;
+      ExpectSameResults(plain, out);
+    }
+  }
+}
+
 TEST_F(Mpi, TuneGivesTheSameFilesOnAnyRankAndThreadCount) {
   Write("t1.json", Study(1).dump(2));
   fs::create_directories(dir_ + "/two");  // the same file name: results record it

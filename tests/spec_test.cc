@@ -232,7 +232,7 @@ TEST(SpecDefaults, ExplicitValuesAreRead) {
       With([](json& d) {
         d["simulation"] = {
             {"duration", 0.5}, {"output_step", 0.001}, {"rtol", 1e-8}, {"atol", 1e-11}, {"max_steps", 1234}};
-        d["metrics"] = {{"settling_band", 0.05}, {"disturbance_band", 0.002}};
+        d["metrics"] = {{"settling_band", 0.05}, {"disturbance_band", 0.002}, {"torque_reversal_band", 0.05}};
         Scenario(d)["reference"] = {{"type", "step"}, {"target", {0.3, -0.4}}};
         Scenario(d)["initial_state"] = {0.1, 0.2, 0.3, 0.4};
         Scenario(d)["disturbances"] = OneDisturbance({{"joint", 2}, {"start", 0.1}, {"end", 0.2}, {"torque", -0.5}});
@@ -254,6 +254,7 @@ TEST(SpecDefaults, ExplicitValuesAreRead) {
   EXPECT_EQ(s.simulation.integrator.max_steps, 1234);
   EXPECT_EQ(s.metrics.settling_band, 0.05);
   EXPECT_EQ(s.metrics.disturbance_band, 0.002);
+  EXPECT_EQ(s.metrics.torque_reversal_band, 0.05);
   const ScenarioOptions& sc = s.scenarios[0];
   EXPECT_EQ(sc.reference.target, (std::array<double, 2>{0.3, -0.4}));
   EXPECT_EQ(sc.initial_state, (std::array<double, 4>{0.1, 0.2, 0.3, 0.4}));
@@ -842,6 +843,8 @@ TEST(SpecOptions, ReaderAppliesTheLibrarysIsValidAtThePointer) {
       {"/plant", "coulomb_velocity", -1, plant([](PlantOptions* o, double v) { o->coulomb_velocity = v; })},
       {"/metrics", "settling_band", -1, metrics([](MetricsOptions* o, double v) { o->settling_band = v; })},
       {"/metrics", "disturbance_band", -1, metrics([](MetricsOptions* o, double v) { o->disturbance_band = v; })},
+      {"/metrics", "torque_reversal_band", -1,
+       metrics([](MetricsOptions* o, double v) { o->torque_reversal_band = v; })},
       {"/scenarios/0", "torque_limit", 1,
        actuator([](ActuatorOptions* o, double v) { o->torque_limit = std::array<double, 2>{1.0, v}; })},
       {"/scenarios/0", "torque_limit", -1,

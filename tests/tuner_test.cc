@@ -912,8 +912,10 @@ class ShortBackendRun : public scaratune_test::TempDirTest {
   }
 };
 
-TEST_F(ShortBackendRun, PagmoPsoGenAndSade) {
-  for (const char* algorithm : {"pso_gen", "sade"}) {
+// Every single-objective family but gaco (below): each is checked in the Release
+// suite only by its PagmoBeatsRandomSearch case, which is too long for the sanitized run.
+TEST_F(ShortBackendRun, PagmoSingleObjectiveAlgorithms) {
+  for (const char* algorithm : {"pso_gen", "sade", "de1220", "cmaes", "xnes"}) {
     SCOPED_TRACE(algorithm);
     const TuningResult r = TuneJournaled(ShortStudy(
         {{"parameters", Parameters()},
@@ -944,18 +946,21 @@ TEST_F(ShortBackendRun, PagmoGacoWithItsOwnConstraints) {
   ExpectJournaled(24);
 }
 
-TEST_F(ShortBackendRun, PagmoNsga2Front) {
-  json doc = ShortStudy({{"parameters", Parameters()},
-                         {"optimizer", {{"library", "pagmo"}, {"population", 8}, {"generations", 2}, {"seed", 1}}}});
-  doc["pareto"] = {{"objectives", json::array({{{"metric", "ise"}, {"joint", 2}}, {{"metric", "peak_torque"}, {"joint", 2}}})},
-                   {"method", "nsga2"}};
-  const ParetoResult r = ParetoJournaled(doc);
-  EXPECT_EQ(r.status, "complete");
-  EXPECT_EQ(r.evaluations, 24);
-  ASSERT_FALSE(r.front.empty());
-  ExpectFinite(r.front);
-  EXPECT_TRUE(std::isfinite(r.hypervolume) && r.hypervolume > 0.0);
-  ExpectJournaled(24);
+TEST_F(ShortBackendRun, PagmoParetoMethods) {
+  for (const char* method : {"nsga2", "moead", "nspso"}) {
+    SCOPED_TRACE(method);
+    json doc = ShortStudy({{"parameters", Parameters()},
+                           {"optimizer", {{"library", "pagmo"}, {"population", 8}, {"generations", 2}, {"seed", 1}}}});
+    doc["pareto"] = {{"objectives", json::array({{{"metric", "ise"}, {"joint", 2}}, {{"metric", "peak_torque"}, {"joint", 2}}})},
+                     {"method", method}};
+    const ParetoResult r = ParetoJournaled(doc);
+    EXPECT_EQ(r.status, "complete");
+    EXPECT_EQ(r.evaluations, 24);
+    ASSERT_FALSE(r.front.empty());
+    ExpectFinite(r.front);
+    EXPECT_TRUE(std::isfinite(r.hypervolume) && r.hypervolume > 0.0);
+    ExpectJournaled(24);
+  }
 }
 
 // Levenberg–Marquardt on Jet simulations: the start and one candidate per iteration.
