@@ -328,9 +328,9 @@ void Mpi::KillAWorkerThenResume(const json& optimizer) {
   std::string err;
   ASSERT_EQ(Shell(Cli() + " tune k.json --out plain", &err), 0) << err;
 
-  // Ten seconds between Open MPI's SIGTERM and its SIGKILL, so that rank 0's
+  // Three seconds (Open MPI waits them whole) between its SIGTERM and its SIGKILL, so that rank 0's
   // partial files are written on a loaded machine too (README "Faults").
-  const std::string job = Mpirun(2) + "--mca odls_base_sigkill_timeout 10 sh -c 'echo $$ > pid.$OMPI_COMM_WORLD_RANK; exec " +
+  const std::string job = Mpirun(2) + "--mca odls_base_sigkill_timeout 3 sh -c 'echo $$ > pid.$OMPI_COMM_WORLD_RANK; exec " +
                           std::string(SCARATUNE_CLI) + " tune k.json --out killed'";
   const pid_t child = Start(job);
   ASSERT_GE(child, 0);
