@@ -158,6 +158,9 @@ std::vector<Case> Cases() {
   // metrics/
   add({"MetricsSettlingBand", NloptStudy, "/metrics/settling_band", 1.5, [](Study* s) { s->metrics.settling_band = 1.5; },
        "", Own([](const Study& s) -> const MetricsOptions& { return s.metrics; }), "settling_band"});
+  add({"MetricsTorqueReversalBand", NloptStudy, "/metrics/torque_reversal_band", 1.0,
+       [](Study* s) { s->metrics.torque_reversal_band = 1.0; }, "",
+       Own([](const Study& s) -> const MetricsOptions& { return s.metrics; }), "torque_reversal_band"});
   // study/: tuning
   add({"ParameterBounds", NloptStudy, "/tuning/parameters/1/upper", 5.0,
        [](Study* s) { s->tuning->parameters[1].upper = 5.0; }, "",

@@ -440,7 +440,7 @@ bool MetricsOptions::IsValid(std::string* error, std::string* field) const {
     return fail("disturbance_band", "disturbance_band must be a positive finite number", disturbance_band);
   }
   if (!(torque_reversal_band >= 0.0 && torque_reversal_band < 1.0)) {
-    return fail("torque_reversal_band", "torque_reversal_band must be a fraction in [0, 1)");
+    return fail("torque_reversal_band", "torque_reversal_band must be a fraction in [0, 1)", torque_reversal_band);
   }
   return true;
 }
