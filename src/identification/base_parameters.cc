@@ -130,7 +130,11 @@ BaseParameters BaseParametersOfRegressor(const Eigen::MatrixXd& W, const std::ve
   for (int c = 0; c < r; ++c) out.independent.push_back(out.unknowns[static_cast<std::size_t>(perm(c))]);
   for (int c = r; c < u; ++c) out.dependent.push_back(out.unknowns[static_cast<std::size_t>(perm(c))]);
   // Step 3: B = R11⁻¹ R12, entries acting below the tolerance dropped (round-off of zero columns).
-  const Eigen::MatrixXd B = R.topLeftCorner(r, r).triangularView<Eigen::Upper>().solve(R.topRightCorner(r, u - r));
+  // (No solve when every unknown is independent: Eigen's triangular solve reads coeff(0, 0) of
+  // an empty right-hand side, which UBSan reports.)
+  const Eigen::MatrixXd B = u > r ? Eigen::MatrixXd(R.topLeftCorner(r, r).triangularView<Eigen::Upper>().solve(
+                                        R.topRightCorner(r, u - r)))
+                                  : Eigen::MatrixXd(r, 0);
   out.K = Eigen::MatrixXd::Zero(r, p);
   for (int k = 0; k < r; ++k) out.K(k, out.independent[static_cast<std::size_t>(k)]) = 1.0;
   for (int d = 0; d < u - r; ++d) {
