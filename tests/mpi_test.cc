@@ -358,8 +358,11 @@ void Mpi::KillAWorkerThenResume(const json& optimizer) {
 // the second allows": where rank 0 got them out before Open MPI's SIGKILL, they
 // say "interrupted" and count only evaluations that ran.
 TEST_F(Mpi, SigtermToMpirunKeepsTheJournalAndTheStudyResumes) {
+  // A budget that outlasts mpirun's passing on of the signal: with 600 evaluations
+  // (about 1 s on a quiet machine) the study had ended before the ranks saw it.
+  constexpr long kBudget = 4000;
   json study = Study(1);
-  study["tuning"]["optimizer"] = {{"algorithm", "GN_ISRES"}, {"max_evaluations", 600}, {"seed", 7}};
+  study["tuning"]["optimizer"] = {{"algorithm", "GN_ISRES"}, {"max_evaluations", kBudget}, {"seed", 7}};
   Write("t.json", study.dump(2));
   std::string err;
   ASSERT_EQ(Shell(Cli() + " tune t.json --out plain", &err), 0) << err;
@@ -371,8 +374,9 @@ TEST_F(Mpi, SigtermToMpirunKeepsTheJournalAndTheStudyResumes) {
   int status = 0;
   ::waitpid(child, &status, 0);
   EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << ReadText(dir_ + "/job.err");
-  EXPECT_LT(scaratune_test::Lines(ReadText(journal)).size(), 602u) << "the job went on after SIGTERM";
-  if (fs::exists(dir_ + "/termed/result.json")) ExpectInterruptedFiles("termed", 600);
+  EXPECT_LT(scaratune_test::Lines(ReadText(journal)).size(), static_cast<std::size_t>(kBudget) + 2)
+      << "the job went on after SIGTERM";
+  if (fs::exists(dir_ + "/termed/result.json")) ExpectInterruptedFiles("termed", kBudget);
   ASSERT_EQ(Shell(Mpirun(3) + Cli() + " tune t.json --out termed --resume", &err), 0) << err;
   ExpectSameResults("plain", "termed");
 }
