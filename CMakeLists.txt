@@ -288,7 +288,10 @@ if(SCARATUNE_BUILD_TESTS)
     target_compile_definitions(${name} PRIVATE
       SCARATUNE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
       SCARATUNE_CLI="$<TARGET_FILE:scaratune_cli>")
-    add_dependencies(${name} scaratune_cli)
+    # The tests run the CLI: its file is an input of the test program's link, not of its
+    # compilation (add_dependencies would be), so that with Ninja the tests compile while the
+    # library does (scripts/setup).
+    set_property(TARGET ${name} APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:scaratune_cli>)
     # The linker keeps the first copy of an inline function or template that several
     # objects define, and the test objects come first on the link line: the library,
     # whole, goes before them, so that every test runs the library's optimised copies
@@ -305,10 +308,12 @@ if(SCARATUNE_BUILD_TESTS)
     scaratune_test_program(${allocation_test} tests/${allocation_test}.cc)
   endforeach()
   # Every other <unit>_test.cc in one test program: one link instead of one per
-  # unit and, with SCARATUNE_UNITY_BUILD, 4 batches of sources. Each file keeps
-  # its helpers in a namespace named after it, so batches do not collide.
+  # unit and, with SCARATUNE_UNITY_BUILD, batches of 5 sources. Each file keeps
+  # its helpers in a namespace named after it, so batches do not collide. Batches of 5,
+  # not 7: on 2 cores the last batch then waits less for the longest (a fresh Release
+  # build with Ninja, at 2c0995f: 263 s with 5, 281 s with 7).
   scaratune_test_program(scaratune_tests ${SCARATUNE_TEST_SOURCES})
-  set_target_properties(scaratune_tests PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 7)
+  set_target_properties(scaratune_tests PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 5)
   # Orocos KDL, the independent oracle of the rigid-body dynamics (tests/rigid_body_dynamics_test.cc):
   # in the tests only, never in the library. Its config sets no imported target.
   find_package(orocos_kdl 1.5 REQUIRED)

@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "core/json_reader.h"
+#include "study/spec_blocks.h"
 #include "scaratune/metrics/metrics.h"
 
 namespace scaratune {
