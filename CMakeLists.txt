@@ -105,6 +105,7 @@ add_library(scaratune
   src/study/spec.cc
   src/study/spec_ceres.cc
   src/study/spec_optimizer.cc
+  src/study/spec_log.cc
   src/study/spec_sensor.cc
   src/study/spec_term.cc
   src/study/spec_uncertainty.cc
@@ -142,6 +143,7 @@ add_library(scaratune
   # outputs/
   src/outputs/output_lock.cc
   src/outputs/pareto_report.cc
+  src/outputs/identification_log.cc
   src/outputs/report.cc
   src/outputs/robustness_report.cc
   src/outputs/tuning_report.cc)

@@ -2,6 +2,7 @@
 // exit codes, error lines, and the files `simulate` writes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -204,6 +205,15 @@ const std::vector<BadInput>& BadStudies() {
       // An array index beyond std::size_t: nlohmann-json's out_of_range must not escape.
       {"ParameterIndexOverflows", R"("path": "/controllers/0/k1/1")", R"("path": "/controllers/99999999999999999999/k1/1")",
        "/tuning/parameters/0/path", "\"/controllers/99999999999999999999/k1/1\"", "a pointer to a numeric field"},
+      // The log block (identification logs of simulate).
+      {"ZeroLogRate", R"("pareto": {"objectives")", R"("log": {"rate": 0}, "pareto": {"objectives")", "/log/rate",
+       "got 0", "expected a positive number of samples per second"},
+      {"NegativeLogRate", R"("pareto": {"objectives")", R"("log": {"rate": -1000}, "pareto": {"objectives")",
+       "/log/rate", "got -1000", "expected a positive number of samples per second"},
+      {"StringLogRate", R"("pareto": {"objectives")", R"("log": {"rate": "1kHz"}, "pareto": {"objectives")",
+       "/log/rate", "\"1kHz\"", "expected a number"},
+      {"MissingLogRate", R"("pareto": {"objectives")", R"("log": {"dq": true}, "pareto": {"objectives")", "/log/rate",
+       "missing", "samples per second"},
       {"InitialPointOutsideBounds", R"("lower": 5,)", R"("lower": 25,)", "/tuning/parameters/0/path",
        "initial value 20.0", "outside [25.0, 100.0]"},
   };
@@ -427,6 +437,28 @@ TEST_F(Cli, DistinctRunsNeverShareACsvFile) {
     EXPECT_TRUE(csvs.insert(csv).second) << "two runs write " << csv;
     EXPECT_TRUE(fs::exists(out + "/" + csv)) << csv;
   }
+}
+
+// With a log block, simulate writes one identification log per run beside
+// summary.json, names it there, and no log shares a name with a run CSV.
+TEST_F(Cli, SimulateWritesTheIdentificationLogOfEveryRun) {
+  json doc = json::parse(kGoodStudy);
+  doc["log"] = {{"rate", 200}};
+  const std::string spec = Write("logged.json", doc.dump(2));
+  const std::string out = dir_ + "/out";
+  const CliResult r = Run("simulate " + Quote(spec) + " --out " + Quote(out));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json summary = json::parse(ReadText(out + "/summary.json"));
+  std::set<std::string> files;
+  for (const json& run : summary["runs"]) {
+    const std::string log = run.value("log", "");
+    EXPECT_EQ(log, "log__" + run["scenario"].get<std::string>() + "__" + run["controller"].get<std::string>() + ".csv");
+    EXPECT_TRUE(files.insert(log).second && files.insert(run["csv"].get<std::string>()).second) << log;
+    const std::string text = ReadText(out + "/" + log);
+    EXPECT_EQ(text.substr(0, text.find('\n')), "t,q1,q2,tau1,tau2,dq1,dq2") << log;
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 43) << log;  // header, t = 0, 5 ms, ..., 0.205 s
+  }
+  EXPECT_FALSE(summary["runs"].empty());
 }
 
 // regress --record creates the folder of its output like every --out, and

@@ -88,6 +88,8 @@ const CommandHelp kCommandHelp[] = {
      "writes into DIR:\n"
      "  summary.json                         every run: status, metrics, solver counters, provenance\n"
      "  <scenario>__<controller>.csv         t,q1,q2,dq1,dq2,q1d,q2d,tau1,tau2 on the output_step grid\n"
+     "  log__<scenario>__<controller>.csv    with a \"log\" block: t,q1,q2,tau1,tau2[,dq1,dq2] at log.rate,\n"
+     "                                       q and dq as the sensor reads them (the identification log)\n"
      "  <scenario>_q1.png, _q2.png, _tau1.png, _tau2.png (and _e1.png, _e2.png for tracking)\n"
      "\n"
      "options:\n"

@@ -2,6 +2,7 @@
 
 #include "scaratune/core/version.h"
 #include "scaratune/evaluation/cost.h"
+#include "scaratune/outputs/identification_log.h"
 #include "scaratune/outputs/tuning_report.h"
 #include "scaratune/search/tuner.h"
 
@@ -112,6 +113,7 @@ json SummaryJson(const Study& study, const std::vector<RunRecord>& runs) {
     for (double t : r.result.blend_starts) blend.push_back(t);
     if (study.controllers[r.controller].params.type == ControllerType::kHybrid) j["blend_starts"] = blend;
     j["csv"] = CsvName(study, r);
+    if (study.log) j["log"] = LogName(study, r);
     list.push_back(j);
   }
   out["runs"] = list;
@@ -263,6 +265,11 @@ std::vector<std::string> WriteSimulationOutputs(const Study& study, const std::v
     const std::string path = dir + "/" + CsvName(study, r);
     WriteFileAtomic(path, RunCsv(study, r));
     written.push_back(path);
+    if (study.log) {
+      const std::string log = dir + "/" + LogName(study, r);
+      WriteFileAtomic(log, IdentificationLogCsv(SampleIdentificationLog(study, *study.log, r), study.log->dq));
+      written.push_back(log);
+    }
   }
   const std::string summary = dir + "/summary.json";
   WriteFileAtomic(summary, SummaryJson(study, runs).dump(2) + "\n");

@@ -407,7 +407,7 @@ std::string NameFromFileStem(const std::string& file) {
 Study ParseStudy(const json& doc, const std::string& file) {
   const JsonReader r(file);
   r.CheckObject(doc, "", {"version", "name", "description", "plant", "controller_model", "simulation", "metrics",
-                          "scenarios", "controllers", "tuning", "pareto", "uncertainty"});
+                          "scenarios", "controllers", "tuning", "pareto", "uncertainty", "log"});
   Study study;
   study.file = file;
   study.source = doc;
@@ -449,6 +449,10 @@ Study ParseStudy(const json& doc, const std::string& file) {
     CheckRules(r, [&](const OptionsCheck& check) { return ControllerRules(c, study.controllers, i, check); },
                controllers[i], p);
     study.controllers.push_back(c);
+  }
+  if (JsonReader::Has(doc, "log")) {
+    study.log.emplace();
+    ReadLog(r, doc["log"], "/log", study, &*study.log);
   }
   if (JsonReader::Has(doc, "uncertainty")) ReadUncertainty(r, doc["uncertainty"], "/uncertainty", &study);
   if (JsonReader::Has(doc, "tuning")) {
@@ -522,6 +526,7 @@ json ResolvedJson(const Study& study) {
   json controllers = json::array();
   for (const ControllerSpec& c : study.controllers) controllers.push_back(ToJson(c));
   doc["controllers"] = controllers;
+  if (study.log) doc["log"] = LogJson(*study.log);
   return doc;
 }
 

@@ -1,5 +1,5 @@
 // Readers and writers of single study-file blocks, internal to the spec layer:
-// one file per block (spec_sensor.cc, spec_term.cc, spec_uncertainty.cc, spec_ceres.cc), each with its
+// one file per block (spec_sensor.cc, spec_log.cc, spec_term.cc, spec_uncertainty.cc, spec_ceres.cc), each with its
 // read and write side by side. spec.cc calls them.
 #pragma once
 
@@ -56,6 +56,10 @@ nlohmann::json PlantJson(const PlantOptions& plant);
 // scenarios[i].sensor at pointer `p`.
 void ReadSensor(const JsonReader& r, const nlohmann::json& j, const std::string& p, SensorOptions* sensor);
 nlohmann::json SensorJson(const SensorOptions& sensor);
+
+// The top-level "log" block at pointer `p` (spec_log.cc); the scenarios are read.
+void ReadLog(const JsonReader& r, const nlohmann::json& j, const std::string& p, const Study& study, LogOptions* log);
+nlohmann::json LogJson(const LogOptions& log);
 
 // tuning.optimizer with `"library": "ceres"`, at pointer `p` (spec_ceres.cc).
 void ReadCeresOptimizer(const JsonReader& r, const nlohmann::json& j, const std::string& p, const Study& study,

@@ -3,6 +3,7 @@
 // applies them.
 #include "study/study_rules.h"
 
+#include <cmath>
 #include <functional>
 
 #include "core/json_reader.h"
@@ -305,6 +306,26 @@ bool PagmoStudyRules(const Study& study, const OptionsCheck& check) {
   return true;
 }
 
+bool LogOptions::IsValid(std::string* error, std::string* field) const {
+  const OptionsCheck check(error, field);
+  if (!(rate > 0.0) || !std::isfinite(rate)) return check.Expected("rate", "a positive number of samples per second", rate);
+  return true;
+}
+
+bool LogRules(const LogOptions& log, const std::vector<ScenarioOptions>& scenarios, const OptionsCheck& check) {
+  for (const ScenarioOptions& s : scenarios) {
+    if (!s.sensor || !s.actuator.sample_time) continue;
+    const double ts = *s.actuator.sample_time;
+    const double m = 1.0 / (log.rate * ts);  // sensor instants per log sample
+    if (m < 1.0 - 1e-9 || std::abs(m - std::round(m)) > 1e-9 * m) {
+      return check.Fail("rate", "scenario \"" + s.name + "\" has a sensor read every sample_time " + ShownNumber(ts) +
+                                    " s: the log records its readings, so 1/rate must be a whole number of them",
+                        log.rate);
+    }
+  }
+  return true;
+}
+
 namespace {
 
 // `rule` (a function of an OptionsCheck) with its field under `prefix`.
@@ -397,6 +418,10 @@ bool Study::IsValid(std::string* error, std::string* field) const {
     if (tuning && !TuningBlock(*this, resolved, check)) return false;
   }
   if (pareto && !ParetoBlock(*this, check)) return false;
+  if (log && (!check.Nested("log", *log) ||
+              !Within(check, "log", [&](const OptionsCheck& c) { return LogRules(*log, scenarios, c); }))) {
+    return false;
+  }
   return PagmoStudyRules(*this, check);
 }
 

@@ -22,6 +22,11 @@ bool SimulationLimitRules(const SimulationOptions& simulation, const OptionsChec
 // Below /scenarios/<i>: disturbances start before the end of the run, at most
 // 1e7 controller samples, a name usable in file names and not among those of
 // the first `earlier` of `scenarios`.
+// The log block against the scenarios: where a scenario has a sensor the log
+// records its readings, so 1/rate must be a whole number of its sample_time;
+// *field "rate".
+bool LogRules(const LogOptions& log, const std::vector<ScenarioOptions>& scenarios, const OptionsCheck& check);
+
 bool ScenarioRules(const ScenarioOptions& scenario, const std::vector<ScenarioOptions>& scenarios, std::size_t earlier,
                    const SimulationOptions& simulation, const OptionsCheck& check);
 

@@ -39,7 +39,8 @@ std::string StudySummary(const Study& study);
 // Provenance block: library version, git revision, resolved spec.
 nlohmann::json Provenance(const Study& study);
 
-// Writes summary.json, one CSV per run and (if gnuplot is available) the
+// Writes summary.json, one CSV per run (and one identification log per run if
+// the study has a log block, identification_log.h) and (if gnuplot is available) the
 // figures into `dir`. Returns the list of files written.
 std::vector<std::string> WriteSimulationOutputs(const Study& study, const std::vector<RunRecord>& runs,
                                                 const std::string& dir, std::string* warnings);

@@ -25,6 +25,16 @@ struct ControllerSpec {
   ControllerParams<double> params;
 };
 
+// The "log" block: `simulate` writes one identification log per run
+// (outputs/identification_log.h), the file `identify` reads.
+struct LogOptions {
+  double rate = 1000.0;  // Hz, log samples per second
+  bool dq = true;        // write dq1..dqn (the sensor's velocity reading)
+
+  // rate finite and positive; *field "rate" (*error as ActuatorOptions::IsValid's).
+  bool IsValid(std::string* error, std::string* field = nullptr) const;
+};
+
 struct Study {
   int version = 1;
   std::string name;
@@ -38,6 +48,7 @@ struct Study {
   std::optional<TuningOptions> tuning;
   std::optional<ParetoOptions> pareto;  // needs `tuning` for parameters and optimizer
   std::optional<UncertaintyOptions> uncertainty;
+  std::optional<LogOptions> log;  // simulate writes identification logs
   nlohmann::json source;  // the document as read
 
   // Every rule of every block, as the study reader applies them: each
