@@ -15,34 +15,11 @@
 namespace scaratune {
 namespace {
 
+SCARATUNE_COUNTER_SELF_TESTS(AllocationTest)
+
 using Jet12 = ceres::Jet<double, 12>;
 
 using counting_allocator::Counting;
-
-TEST(AllocationTest, CounterSeesAllocations) {
-  long n = 0;
-  {
-    Counting c;
-    // Through a volatile pointer, or the compiler may elide the pair (it does at -O1).
-    std::vector<double>* volatile p = new std::vector<double>(10);
-    delete p;
-    n = c.count();
-  }
-  EXPECT_EQ(n, 2);  // the vector object and its buffer
-}
-
-TEST(AllocationTest, CounterSeesEigenAllocations) {
-  if (!counting_allocator::kCountsMalloc) GTEST_SKIP() << "malloc belongs to the sanitizer in this build";
-  long n = 0;
-  {
-    Counting c;
-    Eigen::VectorXd v = Eigen::VectorXd::Zero(100);  // std::malloc inside Eigen
-    v(0) = 1.0;
-    EXPECT_EQ(v.sum(), 1.0);
-    n = c.count();
-  }
-  EXPECT_EQ(n, 1);
-}
 
 // The paper's hybrid step through one Radau Advance per breakpoint interval,
 // driven by hand so that the counting window holds only the step loops.

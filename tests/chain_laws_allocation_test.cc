@@ -18,6 +18,8 @@
 namespace scaratune {
 namespace chain_laws_allocation_test {
 
+SCARATUNE_COUNTER_SELF_TESTS(ChainLawsAllocation)
+
 using counting_allocator::Counting;
 
 const Eigen::Vector3d kGravity(0.0, 0.0, -9.81);
@@ -64,30 +66,6 @@ long AllocationsOfEachLaw(const Chain& chain) {
     tau += ChainControllerTorque(chain, kGravity, c, 0.5, c.t1, in);
   }
   return counting.count();
-}
-
-TEST(ChainLawsAllocation, CounterSeesAllocations) {
-  long n = 0;
-  {
-    Counting c;
-    int* volatile p = new int(3);  // through a volatile pointer, or the pair may be elided
-    delete p;
-    n = c.count();
-  }
-  EXPECT_EQ(n, 1);
-}
-
-TEST(ChainLawsAllocation, CounterSeesEigenAllocations) {
-  if (!counting_allocator::kCountsMalloc) GTEST_SKIP() << "malloc belongs to the sanitizer in this build";
-  long n = 0;
-  {
-    Counting c;
-    Eigen::VectorXd v = Eigen::VectorXd::Zero(100);  // std::malloc inside Eigen
-    v(0) = 1.0;
-    EXPECT_EQ(v.sum(), 1.0);
-    n = c.count();
-  }
-  EXPECT_GE(n, 1);
 }
 
 TEST(ChainLawsAllocation, LawsAllocateNothing) {

@@ -14,6 +14,9 @@
 #include <cstdlib>
 #include <new>
 
+#include <Eigen/Core>
+#include <gtest/gtest.h>
+
 #if defined(__SANITIZE_ADDRESS__)
 #define SCARATUNE_COUNTS_MALLOC 0
 #elif defined(__has_feature)
@@ -54,7 +57,33 @@ class Counting {
   long count() const { return g_allocations.load(); }
 };
 
+// The counter's own checks: the blocks it counts of one operator new and of one
+// Eigen vector (std::malloc inside Eigen).
+inline long CountedNew() {
+  Counting c;
+  int* volatile p = new int(3);  // through a volatile pointer, or the pair may be elided (it is at -O1)
+  delete p;
+  return c.count();
+}
+inline long CountedEigenVector() {
+  Counting c;
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(100);
+  v(0) = 1.0;
+  return v.sum() == 1.0 ? c.count() : -1;
+}
+
 }  // namespace counting_allocator
+
+// Suite.CounterSeesAllocations and Suite.CounterSeesEigenAllocations, in each
+// program that includes this header: a count of zero elsewhere in the program
+// means nothing unless the counter sees these (the second is skipped where the
+// sanitizer owns malloc).
+#define SCARATUNE_COUNTER_SELF_TESTS(Suite)                                                           \
+  TEST(Suite, CounterSeesAllocations) { EXPECT_EQ(counting_allocator::CountedNew(), 1); }            \
+  TEST(Suite, CounterSeesEigenAllocations) {                                                          \
+    if (!counting_allocator::kCountsMalloc) GTEST_SKIP() << "malloc belongs to the sanitizer in this build"; \
+    EXPECT_EQ(counting_allocator::CountedEigenVector(), 1);                                           \
+  }
 
 #if SCARATUNE_COUNTS_MALLOC
 extern "C" {

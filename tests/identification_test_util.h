@@ -23,6 +23,7 @@
 #include "scaratune/model/chain.h"
 #include "scaratune/model/rigid_body_dynamics.h"
 #include "scaratune/model/urdf.h"
+#include "test_util.h"
 
 namespace scaratune {
 namespace identification_test {
@@ -37,15 +38,7 @@ inline const std::vector<std::string>& ShippedUrdfs() {
   return names;
 }
 
-inline std::string ReadText(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw std::runtime_error("cannot open " + path);
-  std::string text;
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, f)) > 0;) text.append(buffer, n);
-  std::fclose(f);
-  return text;
-}
+using scaratune_test::ReadText;
 
 // ---- portable random numbers ----
 

@@ -15,6 +15,8 @@
 namespace scaratune {
 namespace rigid_body_dynamics_allocation_test {
 
+SCARATUNE_COUNTER_SELF_TESTS(RigidBodyDynamicsAllocation)
+
 using counting_allocator::Counting;
 
 const Eigen::Vector3d kGravity(0.0, 0.0, -9.81);
@@ -40,31 +42,6 @@ long AllocationsOfOneOfEach(const Chain& chain) {
   out = dHdq(chain, q, dq, kGravity);
   MassMatrixAndBiasForces(chain, q, dq, kGravity, &M, &bias);
   return counting.count();
-}
-
-TEST(RigidBodyDynamicsAllocation, CounterSeesAllocations) {
-  long n = 0;
-  {
-    Counting c;
-    // Through a volatile pointer, or the compiler may elide the pair.
-    int* volatile p = new int(3);
-    delete p;
-    n = c.count();
-  }
-  EXPECT_EQ(n, 1);
-}
-
-TEST(RigidBodyDynamicsAllocation, CounterSeesEigenAllocations) {
-  if (!counting_allocator::kCountsMalloc) GTEST_SKIP() << "malloc belongs to the sanitizer in this build";
-  long n = 0;
-  {
-    Counting c;
-    Eigen::VectorXd v = Eigen::VectorXd::Zero(100);  // std::malloc inside Eigen
-    v(0) = 1.0;
-    EXPECT_EQ(v.sum(), 1.0);
-    n = c.count();
-  }
-  EXPECT_EQ(n, 1);
 }
 
 TEST(RigidBodyDynamicsAllocation, FixedSizeAlgorithmsAllocateNothing) {

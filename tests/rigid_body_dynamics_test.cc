@@ -24,6 +24,7 @@
 #include "scaratune/model/model.h"
 #include "scaratune/model/rigid_body_dynamics.h"
 #include "scaratune/model/urdf.h"
+#include "test_util.h"
 
 namespace scaratune {
 namespace rigid_body_dynamics_test {
@@ -76,15 +77,7 @@ KDL::Chain KdlChainFromUrdf(const std::string& xml, const std::string& tip) {
   return chain;
 }
 
-std::string ReadText(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw std::runtime_error("cannot open " + path);
-  std::string text;
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, f)) > 0;) text.append(buffer, n);
-  std::fclose(f);
-  return text;
-}
+using scaratune_test::ReadText;
 
 struct Dynamics {
   Eigen::MatrixXd M;

@@ -14,6 +14,7 @@
 #include <functional>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -44,8 +45,10 @@ inline std::string Quote(const std::string& s) {
   return out + "'";
 }
 
+// The file's bytes; throws if it cannot be opened (a test then fails naming it).
 inline std::string ReadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace scaratune {
 
@@ -62,6 +63,24 @@ class OptionsCheck {
     std::string error, field;
     if (options.IsValid(&error, &field)) return true;
     return Fail(JoinPath(prefix, field), OptionsRule(error, field));
+  }
+
+  // A parameter list at `field`: non-empty ("expected a non-empty array of <what>"),
+  // each entry valid (Nested at "<field>/<i>") and no `path` listed twice (the
+  // tuning and uncertainty blocks' parameters).
+  template <typename Parameter>
+  bool ParameterList(const std::string& field, const std::vector<Parameter>& parameters, const std::string& what) const {
+    if (parameters.empty()) return Fail(field, "expected a non-empty array of " + what);
+    for (std::size_t i = 0; i < parameters.size(); ++i) {
+      const std::string at = field + "/" + std::to_string(i);
+      if (!Nested(at, parameters[i])) return false;
+      for (std::size_t k = 0; k < i; ++k) {
+        if (parameters[k].path == parameters[i].path) {
+          return Fail(at + "/path", "parameter \"" + parameters[i].path + "\" is listed twice");
+        }
+      }
+    }
+    return true;
   }
 
  private:

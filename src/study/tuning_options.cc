@@ -214,16 +214,7 @@ bool ParetoOptions::IsValid(std::string* error, std::string* field) const {
 
 bool TuningOptions::IsValid(std::string* error, std::string* field) const {
   const OptionsCheck check(error, field);
-  if (parameters.empty()) return check.Fail("parameters", "expected a non-empty array of parameters");
-  for (std::size_t i = 0; i < parameters.size(); ++i) {
-    const std::string at = "parameters/" + std::to_string(i);
-    if (!check.Nested(at, parameters[i])) return false;
-    for (std::size_t k = 0; k < i; ++k) {
-      if (parameters[k].path == parameters[i].path) {
-        return check.Fail(at + "/path", "parameter \"" + parameters[i].path + "\" is listed twice");
-      }
-    }
-  }
+  if (!check.ParameterList("parameters", parameters, "parameters")) return false;
   for (std::size_t i = 0; i < objective.size(); ++i) {
     if (!check.Nested("objective/" + std::to_string(i), objective[i])) return false;
   }

@@ -73,16 +73,7 @@ bool UncertaintyOptions::IsValid(std::string* error, std::string* field) const {
   if (seed > static_cast<std::uint64_t>(kSeedRange.hi)) {
     return check.ExpectedInteger("seed", kSeedRange.lo, kSeedRange.hi, static_cast<long long>(seed));
   }
-  if (parameters.empty()) return check.Fail("parameters", "expected a non-empty array of uncertain parameters");
-  for (std::size_t i = 0; i < parameters.size(); ++i) {
-    const std::string at = "parameters/" + std::to_string(i);
-    if (!check.Nested(at, parameters[i])) return false;
-    for (std::size_t k = 0; k < i; ++k) {
-      if (parameters[k].path == parameters[i].path) {
-        return check.Fail(at + "/path", "parameter \"" + parameters[i].path + "\" is listed twice");
-      }
-    }
-  }
+  if (!check.ParameterList("parameters", parameters, "uncertain parameters")) return false;
   if (sampling == Sampling::kSobol && parameters.size() > kSobolMaxDimensions) {
     return check.FailInteger("parameters", "sobol sampling takes at most " + std::to_string(kSobolMaxDimensions) + " parameters",
                              static_cast<long long>(parameters.size()));

@@ -109,9 +109,7 @@ struct ChainControllerParams {
 template <typename T>
 ChainControllerParams<T> ToChainParams(const ControllerParams<T>& c);
 
-// The same controller with gains of another scalar type (derivative parts zero).
-template <typename T>
-ChainControllerParams<T> CastGains(const ChainControllerParams<double>& c);
+// CastGains<T>(params) of controllers.h casts these gains too.
 
 // The gains' values (Jet derivative parts dropped).
 template <typename T>
@@ -337,21 +335,6 @@ ChainControllerParams<T> ToChainParams(const ControllerParams<T>& c) {
   out.pch.KD = c.pch.KD;
   out.pch.a = c.pch.a;
   out.T_C = c.T_C;
-  out.t1 = c.t1;
-  out.beta = c.beta;
-  return out;
-}
-
-template <typename T>
-ChainControllerParams<T> CastGains(const ChainControllerParams<double>& c) {
-  ChainControllerParams<T> out;
-  out.type = c.type;
-  out.backstepping.k1 = c.backstepping.k1.template cast<T>();
-  out.backstepping.k2 = c.backstepping.k2.template cast<T>();
-  out.pch.KP = c.pch.KP.template cast<T>();
-  out.pch.KD = c.pch.KD.template cast<T>();
-  out.pch.a = c.pch.a.template cast<T>();
-  out.T_C = T(c.T_C);
   out.t1 = c.t1;
   out.beta = c.beta;
   return out;

@@ -57,10 +57,12 @@ struct ControllerParams {
   std::optional<double> beta;   // rad, optional re-trigger threshold
 };
 
-// The same controller with gains of another scalar type (derivative parts zero).
-template <typename T>
-ControllerParams<T> CastGains(const ControllerParams<double>& c) {
-  ControllerParams<T> out;
+// The same controller with gains of another scalar type (derivative parts zero):
+// for ControllerParams and the n-joint ChainControllerParams (chain_laws.h), whose
+// members have the same names.
+template <typename T, template <typename> class Params>
+Params<T> CastGains(const Params<double>& c) {
+  Params<T> out;
   out.type = c.type;
   out.backstepping.k1 = c.backstepping.k1.template cast<T>();
   out.backstepping.k2 = c.backstepping.k2.template cast<T>();
