@@ -9,8 +9,8 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
-#include <ostream>
 #include <limits>
+#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -372,6 +372,15 @@ TEST(OptionsValidCxx, NonFiniteValuesAreRefusedByName) {
   expect_fault([](Study* s) { s->tuning->optimizer.seed = 1ULL << 33; }, "tuning/optimizer/seed");
   expect_fault([](Study* s) { s->uncertainty->parameters[0].lower = kNaN; }, "uncertainty/parameters/0/lower");
   expect_fault([](Study* s) { s->name = "a b"; }, "name");
+  // The value is shown as what it is, not as JSON's null.
+  Study bad = good;
+  bad.simulation.duration = kNaN;
+  std::string error;
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_EQ(error, "simulation/duration: expected a positive number, got nan");
+  bad.simulation.duration = -std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_EQ(error, "simulation/duration: expected a positive number, got -inf");
 }
 
 // The reader shows a rule's value as the file gives it ("got -1" of an integer

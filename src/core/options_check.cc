@@ -1,10 +1,17 @@
 #include "core/options_check.h"
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 namespace scaratune {
 
-std::string ShownNumber(double value) { return nlohmann::json(value).dump(); }
+// JSON writes a non-finite double as null; a message says what it is.
+std::string ShownNumber(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  return nlohmann::json(value).dump();
+}
 
 std::string ShownString(const std::string& value) {
   std::string s = nlohmann::json(value).dump();
