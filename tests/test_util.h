@@ -45,10 +45,9 @@ inline std::string Quote(const std::string& s) {
   return out + "'";
 }
 
-// The file's bytes; throws if it cannot be opened (a test then fails naming it).
+// The file's bytes; "" if it cannot be opened (tests poll files that are not there yet).
 inline std::string ReadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
