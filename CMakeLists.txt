@@ -106,6 +106,8 @@ add_library(scaratune
   src/study/spec_ceres.cc
   src/study/spec_optimizer.cc
   src/study/spec_log.cc
+  src/study/spec_identification.cc
+  src/study/identification_data.cc
   src/study/spec_sensor.cc
   src/study/spec_term.cc
   src/study/spec_uncertainty.cc
@@ -131,6 +133,7 @@ add_library(scaratune
   src/identification/filter.cc
   src/identification/least_squares.cc
   src/identification/physical_consistency.cc
+  src/identification/identify.cc
   # search/
   src/search/ceres_backend.cc
   src/search/gradient.cc
@@ -144,6 +147,7 @@ add_library(scaratune
   src/outputs/output_lock.cc
   src/outputs/pareto_report.cc
   src/outputs/identification_log.cc
+  src/outputs/identification_report.cc
   src/outputs/report.cc
   src/outputs/robustness_report.cc
   src/outputs/tuning_report.cc)

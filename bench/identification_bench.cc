@@ -23,9 +23,17 @@
 //                               condition number 655): the issue's bar is 1 s
 //   BM_FindBaseParameters       0.61 ms CPU     BM_FitBaseParameters  138 ms CPU
 //   BM_DifferentiateLog         0.91 ms CPU     BM_ProjectToPhysical  24 ms CPU
+//
+// `scaratune_identification_bench --write-log DIR` writes the same log as
+// DIR/ur5_log.csv (t, q, tau, dq of the six joints, 17 digits) and a study
+// DIR/ur5_identify.json that identifies it, then exits: the log for timing
+// the whole command, `time build/scaratune identify DIR/ur5_identify.json --out DIR/out`.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <random>
 #include <string>
 
@@ -165,6 +173,44 @@ void BM_ProjectToPhysical(benchmark::State& state) {
 }
 BENCHMARK(BM_ProjectToPhysical)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// --write-log DIR: the log above as CSV, and a study that identifies it.
+int WriteLog(const std::string& dir) {
+  const Log& log = ArmLog();
+  const int n = Arm().dof();
+  std::ofstream csv(dir + "/ur5_log.csv");
+  csv << "t";
+  for (const char* kind : {"q", "tau", "dq"}) {
+    for (int j = 1; j <= n; ++j) csv << "," << kind << j;
+  }
+  csv << "\n";
+  char text[32];
+  for (int i = 0; i < kSamples; ++i) {
+    std::snprintf(text, sizeof text, "%.17g", log.t(i));
+    csv << text;
+    for (const Eigen::MatrixXd* m : {&log.samples.q, &log.samples.tau, &log.samples.dq}) {
+      for (int j = 0; j < n; ++j) {
+        std::snprintf(text, sizeof text, ",%.17g", (*m)(i, j));
+        csv << text;
+      }
+    }
+    csv << "\n";
+  }
+  std::ofstream study(dir + "/ur5_identify.json");
+  study << R"({"name": "ur5_identify", "scenarios": [{"name": "s", "reference": {"type": "step"}}],
+  "controllers": [{"type": "backstepping"}],
+  "identification": {"data": "ur5_log.csv", "robot": ")"
+        << SCARATUNE_SOURCE_DIR << R"(/data/robots/ur5_like.urdf", "filter": {"cutoff_hz": 10}}}
+)";
+  return csv && study ? 0 : 1;
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  if (argc == 3 && std::strcmp(argv[1], "--write-log") == 0) return WriteLog(argv[2]);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

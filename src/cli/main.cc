@@ -21,6 +21,8 @@
 #include "scaratune/outputs/output_lock.h"
 #include "scaratune/outputs/pareto_report.h"
 #include "scaratune/evaluation/regress.h"
+#include "scaratune/identification/identify.h"
+#include "scaratune/outputs/identification_report.h"
 #include "scaratune/outputs/report.h"
 #include "scaratune/outputs/robustness_report.h"
 #include "scaratune/outputs/tuning_report.h"
@@ -55,6 +57,7 @@ const char* kUsage =
     "  pareto SPEC.json --out DIR          the trade-off front of the study's \"pareto\" block\n"
     "  robustness SPEC.json --out DIR      every run over the study's \"uncertainty\" samples\n"
     "  compare A.json B.json [--out DIR]   two studies, or two robustness.json results, side by side\n"
+    "  identify SPEC.json --out DIR        fit the robot's base parameters to a logged motion\n"
     "  regress FILE.json                   re-simulate and check stored metric values\n"
     "  regress --record SPEC.json --out FILE.json\n"
     "                                      write such a file from a study\n"
@@ -247,6 +250,32 @@ const CommandHelp kCommandHelp[] = {
      "\n"
      "example:\n"
      "  scaratune compare studies/tuning/hybrid_step_torque_limit.json results/first/best_spec.json --label A=paper --label B=tuned\n"},
+    {"identify",
+     "usage: scaratune identify SPEC.json --out DIR\n"
+     "\n"
+     "Fits the dynamic parameters of the robot of the study's \"identification\" block to its log\n"
+     "(columns t, q1..qn, tau1..taun, optional dq1..dqn) by inverse dynamics: q-dot and q-ddot\n"
+     "from a zero-phase low-pass of the stated cut-off, the base parameters (the combinations\n"
+     "the torques determine) by QR with column pivoting, weighted least squares with standard\n"
+     "errors. Prints every base parameter with its estimate, standard error and combination; a\n"
+     "warning on stderr names each requested parameter the log cannot identify alone.\n"
+     "\n"
+     "writes into DIR:\n"
+     "  identification.json  base parameters (estimate, standard error, combination), correlation,\n"
+     "                       condition number, residual RMS per joint, warnings, provenance\n"
+     "\n"
+     "options:\n"
+     "  --out DIR    output folder, created with its parents (required)\n"
+     "\n"
+     "exit statuses:\n"
+     "  0  success (also with warnings)\n"
+     "  1  an output file could not be written\n"
+     "  2  bad input: the study, the robot, or the log (one line names the file and the line: a\n"
+     "     missing column, another joint count than the robot's, a NaN, a time that does not\n"
+     "     increase, fewer samples than unknowns); nothing is written\n"
+     "\n"
+     "example:\n"
+     "  scaratune identify studies/identification/scara_identify.json --out results/scara_identify\n"},
     {"regress",
      "usage: scaratune regress FILE.json\n"
      "       scaratune regress --record SPEC.json --out FILE.json [--rtol R] [--atol A] [--drift F]\n"
@@ -748,6 +777,22 @@ int Regress(const std::vector<std::string>& args) {
   return misses == 0 ? kExitOk : kExitFailure;
 }
 
+int Identify(const std::vector<std::string>& args) {
+  std::vector<std::string> positional;
+  std::string out, error;
+  if (!SplitArgs(args, &positional, &out, &error)) return Usage(error);
+  if (positional.size() != 1) return Usage("identify takes one SPEC.json");
+  if (out.empty()) return Usage("identify needs --out DIR");
+  const scaratune::Study study = scaratune::LoadStudy(positional[0]);
+  // Every check before the folder is made: nothing is written on an error.
+  const scaratune::IdentificationResult result = scaratune::IdentifyStudy(study);
+  const std::string written = scaratune::WriteIdentificationOutputs(study, result, out);
+  std::cout << study.name << "\n" << scaratune::IdentificationTable(result);
+  for (const std::string& w : result.fit.warnings) std::cerr << "warning: " << w << "\n";
+  std::cout << "results: " << written << "\n";
+  return kExitOk;
+}
+
 int CompareRobustness(const nlohmann::json& a, const nlohmann::json& b, const std::string& out) {
   const nlohmann::json comparison = scaratune::CompareRobustness(a, b);
   std::cout << scaratune::CompareRobustnessTable(comparison);
@@ -906,9 +951,13 @@ int main(int argc, char** argv) {
     if (command == "compare") return Compare(args);
     if (command == "pareto") return Pareto(args);
     if (command == "regress") return Regress(args);
+    if (command == "identify") return Identify(args);
     if (command == "robustness") return Robustness(args);
     return Usage("unknown command \"" + command + "\"");
   } catch (const scaratune::SpecError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const scaratune::LogError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitUsage;
   } catch (const scaratune::JournalError& e) {

@@ -418,6 +418,11 @@ std::string StudySummary(const Study& study) {
         << " points per secondary objective\n";
     for (const MetricTerm& term : p.objectives) out << "    objective " << TermName(study, term) << "\n";
   }
+  if (study.identification) {
+    const IdentificationOptions& i = *study.identification;
+    out << "  identification: " << ToString(i.method) << " of " << i.unknowns.size() << " parameters of " << i.robot
+        << " from " << i.data << ", filter " << FormatNumber(i.cutoff_hz) << " Hz\n";
+  }
   if (study.uncertainty) {
     const UncertaintyOptions& u = *study.uncertainty;
     out << "  uncertainty: " << u.parameters.size() << " parameters, " << u.samples << " samples, "

@@ -407,7 +407,8 @@ std::string NameFromFileStem(const std::string& file) {
 Study ParseStudy(const json& doc, const std::string& file) {
   const JsonReader r(file);
   r.CheckObject(doc, "", {"version", "name", "description", "plant", "controller_model", "simulation", "metrics",
-                          "scenarios", "controllers", "tuning", "pareto", "uncertainty", "log"});
+                          "scenarios", "controllers", "tuning", "pareto", "uncertainty", "log",
+                          "identification"});
   Study study;
   study.file = file;
   study.source = doc;
@@ -453,6 +454,10 @@ Study ParseStudy(const json& doc, const std::string& file) {
   if (JsonReader::Has(doc, "log")) {
     study.log.emplace();
     ReadLog(r, doc["log"], "/log", study, &*study.log);
+  }
+  if (JsonReader::Has(doc, "identification")) {
+    study.identification.emplace();
+    ReadIdentification(r, doc["identification"], "/identification", file, &*study.identification);
   }
   if (JsonReader::Has(doc, "uncertainty")) ReadUncertainty(r, doc["uncertainty"], "/uncertainty", &study);
   if (JsonReader::Has(doc, "tuning")) {
@@ -527,6 +532,7 @@ json ResolvedJson(const Study& study) {
   for (const ControllerSpec& c : study.controllers) controllers.push_back(ToJson(c));
   doc["controllers"] = controllers;
   if (study.log) doc["log"] = LogJson(*study.log);
+  if (study.identification) doc["identification"] = IdentificationJson(*study.identification);
   return doc;
 }
 

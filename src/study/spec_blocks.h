@@ -61,6 +61,12 @@ nlohmann::json SensorJson(const SensorOptions& sensor);
 void ReadLog(const JsonReader& r, const nlohmann::json& j, const std::string& p, const Study& study, LogOptions* log);
 nlohmann::json LogJson(const LogOptions& log);
 
+// The top-level "identification" block at pointer `p` (spec_identification.cc):
+// paths resolved against `study_file`'s folder, the robot read for the unknowns' names.
+void ReadIdentification(const JsonReader& r, const nlohmann::json& j, const std::string& p,
+                        const std::string& study_file, IdentificationOptions* o);
+nlohmann::json IdentificationJson(const IdentificationOptions& o);
+
 // tuning.optimizer with `"library": "ceres"`, at pointer `p` (spec_ceres.cc).
 void ReadCeresOptimizer(const JsonReader& r, const nlohmann::json& j, const std::string& p, const Study& study,
                         OptimizerOptions* o);

@@ -423,6 +423,7 @@ bool Study::IsValid(std::string* error, std::string* field) const {
               !Within(check, "log", [&](const OptionsCheck& c) { return LogRules(*log, scenarios, c); }))) {
     return false;
   }
+  if (identification && !check.Nested("identification", *identification)) return false;
   return PagmoStudyRules(*this, check);
 }
 

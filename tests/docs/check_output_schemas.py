@@ -1,10 +1,10 @@
 #!/usr/bin/python3
-"""ctest docs.output_schemas: what the commands write matches schema/{summary,result,pareto,robustness,compare}.schema.json.
+"""ctest docs.output_schemas: what the commands write matches schema/{summary,result,pareto,robustness,compare,identification}.schema.json.
 
   check_output_schemas.py SCARATUNE_CLI
 
 Runs small studies (a few evaluations and samples, a few seconds in all) into a temporary folder
-and validates every summary.json, result.json, pareto.json, robustness.json and compare.json they
+and validates every summary.json, result.json, pareto.json, robustness.json, compare.json and identification.json they
 write against its schema. The schemas are closed where the docs describe every field, so a new
 output field fails here until docs/reference/output-files.md (made from the schemas) describes it.
 """
@@ -73,9 +73,11 @@ def main(argv):
          [("cmp_tuned/compare.json", "compare")]),
         (["compare", out("rob_b/robustness.json"), out("rob_b/robustness.json"), "--out", out("cmp_rob")], [0],
          [("cmp_rob/compare.json", "compare")]),
+        (["identify", os.path.join(studies, "identification", "scara_identify.json"), "--out", out("identify")], [0],
+         [("identify/identification.json", "identification")]),
     ]
     validators = {}
-    for name in ("summary", "result", "pareto", "robustness", "compare"):
+    for name in ("summary", "result", "pareto", "robustness", "compare", "identification"):
         with open(os.path.join(ROOT, "schema", name + ".schema.json")) as f:
             s = json.load(f)
         jsonschema.Draft202012Validator.check_schema(s)

@@ -15,6 +15,7 @@
 #include "scaratune/core/spec_error.h"
 #include "scaratune/metrics/metrics.h"
 #include "scaratune/simulation/simulator.h"
+#include "scaratune/study/identification_options.h"
 #include "scaratune/study/tuning_options.h"
 #include "scaratune/study/uncertainty_options.h"
 
@@ -49,6 +50,7 @@ struct Study {
   std::optional<ParetoOptions> pareto;  // needs `tuning` for parameters and optimizer
   std::optional<UncertaintyOptions> uncertainty;
   std::optional<LogOptions> log;  // simulate writes identification logs
+  std::optional<IdentificationOptions> identification;  // what identify fits
   nlohmann::json source;  // the document as read
 
   // Every rule of every block, as the study reader applies them: each
