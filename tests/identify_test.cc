@@ -55,7 +55,7 @@ std::string Number(double v) {
 // (`columns` among t, q1, q2, dq1, dq2, tau1, tau2 in their order, each
 // written under the name `header` gives it), the values from the true robot.
 std::string ScaraLog(const std::vector<std::string>& columns, const std::vector<std::string>& header, unsigned seed,
-                     int samples = 3000) {
+                     int samples = 3000, double noise_scale = 1.0) {
   const Chain chain = ScaraWithFriction();
   const double f[2][3] = {{0.3, 0.9, 1.9}, {0.45, 1.1, 1.7}}, a[2] = {1.2, 1.5};
   Random noise(seed);
@@ -74,7 +74,8 @@ std::string ScaraLog(const std::vector<std::string>& columns, const std::vector<
       }
     }
     const Eigen::VectorXd tau = TrueTorque(chain, kGravity, q, dq, ddq, RegressorOptions{}.coulomb_velocity);
-    const double noisy[2] = {tau(0) + kSigma[0] * noise.Normal(), tau(1) + kSigma[1] * noise.Normal()};
+    const double noisy[2] = {tau(0) + noise_scale * kSigma[0] * noise.Normal(),
+                             tau(1) + noise_scale * kSigma[1] * noise.Normal()};
     for (std::size_t c = 0; c < columns.size(); ++c) {
       const std::string& name = columns[c];
       const int j = name.back() - '1';
@@ -162,6 +163,47 @@ TEST_F(Identify, ThePaperScaraWithinThreeStandardErrorsOfThePrintedCoefficients)
       Fit(ScaraLog({"t", "q1", "q2", "tau1", "tau2"}, {"t", "q1", "q2", "tau2", "tau1"}, 6), sigma);
   report.clear();
   EXPECT_GT(MaxAbs(ZScores(swapped), &report), 3.0) << report;
+}
+
+// The issue's coverage check through identify's own steps (filter, edges,
+// base parameters, WLS): 100 noise seeds on one trajectory (the log built in
+// memory, not as CSV), the 95 % intervals (±1.96 se) cover the truth in
+// 90–99 % of the 800 (seed, parameter) cases and for each parameter in at
+// least 86 of its 100 (least_squares_test.cc says why these bounds).
+TEST_F(Identify, NinetyFivePercentIntervalsCoverTheTruthOverAHundredSeeds) {
+  Write("log.csv", "t,q1,q2,tau1,tau2\n");
+  const Study study = LoadStudy(Write("study.json", StudyText("log.csv", R"(, "noise": [0.004, 0.002], "filter": {"cutoff_hz": 20})")));
+  const Chain robot = ReadUrdfChain(RobotPath("paper_scara.urdf"));
+  // The noise-free log, parsed once; each seed adds its noise to τ.
+  const IdentificationData clean =
+      ParseIdentificationData(ScaraLog({"t", "q1", "q2", "tau1", "tau2"}, {"t", "q1", "q2", "tau1", "tau2"}, 1, 2000, 0.0), robot,
+                              "clean.csv");
+  std::vector<int> covered(8, 0);
+  int beyond3 = 0;
+  for (unsigned seed = 1; seed <= 100; ++seed) {
+    IdentificationData data = clean;
+    Random noise(500 + seed);
+    for (int k = 0; k < data.samples(); ++k) {
+      for (int j = 0; j < 2; ++j) data.tau(k, j) += kSigma[j] * noise.Normal();
+    }
+    const std::vector<std::pair<std::string, double>> z = ZScores(scaratune::Identify(study, robot, data));
+    ASSERT_EQ(z.size(), 8u);
+    for (std::size_t k = 0; k < 8; ++k) {
+      covered[k] += std::abs(z[k].second) <= 1.959963984540054;
+      beyond3 += std::abs(z[k].second) > 3.0;
+    }
+  }
+  int pooled = 0;
+  std::string report;
+  for (std::size_t k = 0; k < 8; ++k) {
+    pooled += covered[k];
+    report += std::to_string(covered[k]) + " ";
+    EXPECT_GE(covered[k], 86) << "parameter " << k << ": " << report;
+  }
+  std::printf("coverage per base parameter (of 100): %s; pooled %d of 800; beyond 3 se: %d\n", report.c_str(), pooled,
+              beyond3);
+  EXPECT_GE(pooled, 720);
+  EXPECT_LE(pooled, 792);
 }
 
 // Bad logs: each a LogError naming the file and the line (checked through
