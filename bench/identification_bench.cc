@@ -28,6 +28,12 @@
 // DIR/ur5_log.csv (t, q, tau, dq of the six joints, 17 digits) and a study
 // DIR/ur5_identify.json that identifies it, then exits: the log for timing
 // the whole command, `time build/scaratune identify DIR/ur5_identify.json --out DIR/out`.
+// First figures (Release, 3 runs, the machine at load 3-4 with a build beside
+// it): 0.53-0.56 s wall, 0.17-0.26 s user for the command (reading the 3.8 MB
+// CSV and the URDF, filter, base parameters, WLS, writing
+// identification.json); its wall_time_s (filter to fit) 0.21-0.27 s. 48 base
+// parameters from 8800 samples (600 filter-edge samples dropped at each end),
+// condition number 711; the bar is 1 s.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
