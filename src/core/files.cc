@@ -18,6 +18,11 @@ std::string Dirname(const std::string& path) {
   return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
 }
 
+std::string PathBeside(const std::string& file, const std::string& path) {
+  if (path.empty() || path[0] == '/') return path;
+  return file.substr(0, file.find_last_of('/') + 1) + path;
+}
+
 std::string Basename(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? path : path.substr(slash + 1);

@@ -1,5 +1,7 @@
 #include "scaratune/evaluation/regress.h"
 
+#include "scaratune/core/files.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -31,8 +33,7 @@ RegressionFile LoadRegressionFile(const std::string& path) {
   if (!doc.contains("cases") || !doc["cases"].is_array() || doc["cases"].empty()) {
     r.Expected("/cases", doc.value("cases", json()), "a non-empty array of cases");
   }
-  // Spec paths are relative to the folder of this file ("" for the working folder).
-  const std::string dir = path.substr(0, path.find_last_of('/') + 1);
+  // Spec paths are relative to the folder of this file.
   for (std::size_t i = 0; i < doc["cases"].size(); ++i) {
     json& c = doc["cases"][i];
     const std::string cp = "/cases/" + std::to_string(i);
@@ -41,7 +42,7 @@ RegressionFile LoadRegressionFile(const std::string& path) {
     if (!c.contains("spec")) r.Fail(cp + "/spec", "missing; expected the path of a study file");
     rc.spec = r.String(c["spec"], cp + "/spec");
     if (rc.spec.empty()) r.Expected(cp + "/spec", c["spec"], "the path of a study file");
-    rc.spec_path = rc.spec[0] == '/' ? rc.spec : dir + rc.spec;
+    rc.spec_path = PathBeside(path, rc.spec);
     if (!c.contains("expect") || !c["expect"].is_array()) {
       r.Expected(cp + "/expect", c.value("expect", json()), "an array of expected values");
     }

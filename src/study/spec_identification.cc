@@ -53,10 +53,11 @@ bool IdentificationOptions::IsValid(std::string* error, std::string* field) cons
 
 namespace {
 
-// A path relative to the study file's folder (absolute paths as given).
-std::string BesideStudy(const std::string& study_file, const std::string& path) {
-  if (path.empty() || path[0] == '/' || study_file.empty()) return path;
-  return Dirname(study_file) + "/" + path;
+// "a, b, c".
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string list;
+  for (const std::string& name : names) list += (list.empty() ? "" : ", ") + name;
+  return list;
 }
 
 // The unknowns' entries expanded to standard parameter names, in column order.
@@ -82,16 +83,7 @@ std::vector<std::string> ExpandUnknowns(const JsonReader& r, const json& j, cons
       r.Fail(at, "no parameter, link or joint \"" + entry + "\" in " + chain.name +
                      "; expected \"<link>.m\" (mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz), \"<joint>.Fv\" or "
                      "\"<joint>.Fc\", a link or a joint name; links: " +
-                     [&] {
-                       std::string list;
-                       for (const std::string& l : chain.LinkNames()) list += (list.empty() ? "" : ", ") + l;
-                       return list;
-                     }() + "; joints: " +
-                     [&] {
-                       std::string list;
-                       for (const std::string& l : chain.JointNames()) list += (list.empty() ? "" : ", ") + l;
-                       return list;
-                     }());
+                     JoinNames(chain.LinkNames()) + "; joints: " + JoinNames(chain.JointNames()));
     }
     if (chosen.size() == before) r.Fail(at, "\"" + entry + "\" repeats parameters listed before it");
   }
@@ -114,8 +106,8 @@ void ReadIdentification(const JsonReader& r, const json& j, const std::string& p
                          "read by identify)");
   }
   o->robot = r.String(j["robot"], p + "/robot");
-  o->data_path = BesideStudy(study_file, o->data);
-  o->robot_path = BesideStudy(study_file, o->robot);
+  o->data_path = PathBeside(study_file, o->data);
+  o->robot_path = PathBeside(study_file, o->robot);
   if (JsonReader::Has(j, "method")) {
     o->method = r.Choice<IdentificationMethod>(j["method"], p + "/method", "\"inverse_dynamics\", \"output_error\"");
   }

@@ -25,4 +25,9 @@ void FsyncFolder(const std::string& dir);
 std::string Dirname(const std::string& path);
 std::string Basename(const std::string& path);
 
+// `path` as given in the file `file`: relative to that file's folder (as given if
+// absolute, or if `file` has no folder part). Study files' data and robot paths and
+// regression files' spec paths.
+std::string PathBeside(const std::string& file, const std::string& path);
+
 }  // namespace scaratune
