@@ -305,7 +305,31 @@ if(SCARATUNE_BUILD_TESTS)
     # (with them, ParetoStudy.ThreeObjectivesTakeTheEpsilonGrid took 7x as long under
     # the sanitizers).
     target_link_options(${name} PRIVATE "LINKER:--whole-archive" "$<TARGET_FILE:scaratune>" "LINKER:--no-whole-archive")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    if(SCARATUNE_SANITIZE)
+      # One ctest per suite, without the tests of tests/harden_skip.txt (cmake/suite_tests.cmake:
+      # a sanitized process takes 0.3 s to start).
+      if(name STREQUAL "scaratune_tests")
+        set(prefix "")
+      else()
+        set(prefix "${name}.")
+      endif()
+      set(suites_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_suites.cmake)
+      add_custom_command(OUTPUT ${suites_file}
+        COMMAND ${CMAKE_COMMAND} -D TEST_EXECUTABLE=$<TARGET_FILE:${name}> -D TEST_PREFIX=${prefix}
+                -D SKIP_FILE=${CMAKE_CURRENT_SOURCE_DIR}/tests/harden_skip.txt
+                -D WORKING_DIRECTORY=${CMAKE_CURRENT_BINARY_DIR} -D OUTPUT=${suites_file}
+                -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/suite_tests.cmake
+        DEPENDS ${name} ${CMAKE_CURRENT_SOURCE_DIR}/tests/harden_skip.txt
+                ${CMAKE_CURRENT_SOURCE_DIR}/cmake/suite_tests.cmake
+        COMMENT "Listing the suites of ${name}" VERBATIM)
+      add_custom_target(${name}_suites ALL DEPENDS ${suites_file})
+      file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_include.cmake
+           "if(EXISTS \"${suites_file}\")\n  include(\"${suites_file}\")\nelse()\n"
+           "  add_test(${name}_NOT_BUILT ${name}_NOT_BUILT)\nendif()\n")
+      set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/${name}_include.cmake)
+    else()
+      gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    endif()
   endfunction()
   file(GLOB SCARATUNE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
   # The allocation tests replace the global operator new, so each is a program of its own.
