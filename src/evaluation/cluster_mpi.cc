@@ -140,7 +140,7 @@ struct Cluster::Impl {
   bool stopped = false;  // a stop ended a batch: the job is ending, the workers with it
 };
 
-namespace {
+namespace cluster_mpi {
 
 // One batch being spread: an Execute call's, or one job's (RunJobs).
 struct Batch {
@@ -187,8 +187,6 @@ class FunnelExecutor : public RunExecutor {
  private:
   JobQueue* queue_;
 };
-
-}  // namespace
 
 class ClusterExecutor : public RunExecutor {
  public:
@@ -541,6 +539,8 @@ void ClusterExecutor::Spread(std::vector<Batch*> batches, JobQueue* queue) const
   impl_->stats.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+}  // namespace cluster_mpi
+
 Cluster::Cluster(int rank, int size) : impl_(std::make_unique<Impl>()), rank_(rank), size_(size) {}
 
 std::unique_ptr<Cluster> Cluster::Join(int* argc, char*** argv) {
@@ -644,7 +644,7 @@ std::optional<int> Cluster::Serve(int threads) {
 }
 
 std::shared_ptr<RunExecutor> Cluster::Executor(int threads, const std::atomic<bool>* stop) {
-  return std::make_shared<ClusterExecutor>(this, impl_.get(), threads, stop);
+  return std::make_shared<cluster_mpi::ClusterExecutor>(this, impl_.get(), threads, stop);
 }
 
 std::vector<std::string> Cluster::LostWorkers() const {

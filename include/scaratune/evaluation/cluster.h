@@ -68,6 +68,10 @@ struct ClusterStats {
   nlohmann::json ToJson() const;
 };
 
+namespace cluster_mpi {
+class ClusterExecutor;  // src/evaluation/cluster_mpi.cc
+}  // namespace cluster_mpi
+
 class Cluster {
  public:
   // MPI_Init_thread if launched by an MPI launcher and built with MPI; else null.
@@ -104,7 +108,7 @@ class Cluster {
 
  private:
   struct Impl;
-  friend class ClusterExecutor;
+  friend class cluster_mpi::ClusterExecutor;
   std::unique_ptr<Impl> impl_;
   int rank_ = 0;
   int size_ = 1;
