@@ -317,7 +317,8 @@ if(SCARATUNE_BUILD_TESTS)
       add_custom_command(OUTPUT ${suites_file}
         COMMAND ${CMAKE_COMMAND} -D TEST_EXECUTABLE=$<TARGET_FILE:${name}> -D TEST_PREFIX=${prefix}
                 -D SKIP_FILE=${CMAKE_CURRENT_SOURCE_DIR}/tests/harden_skip.txt
-                -D WORKING_DIRECTORY=${CMAKE_CURRENT_BINARY_DIR} -D OUTPUT=${suites_file}
+                -D WORKING_DIRECTORY=${CMAKE_CURRENT_BINARY_DIR} -D ENVIRONMENT=SCARATUNE_FIGURES=off
+                -D OUTPUT=${suites_file}
                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/suite_tests.cmake
         DEPENDS ${name} ${CMAKE_CURRENT_SOURCE_DIR}/tests/harden_skip.txt
                 ${CMAKE_CURRENT_SOURCE_DIR}/cmake/suite_tests.cmake
@@ -328,7 +329,7 @@ if(SCARATUNE_BUILD_TESTS)
            "  add_test(${name}_NOT_BUILT ${name}_NOT_BUILT)\nendif()\n")
       set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/${name}_include.cmake)
     else()
-      gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+      gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT SCARATUNE_FIGURES=off)
     endif()
   endfunction()
   file(GLOB SCARATUNE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
@@ -410,6 +411,11 @@ if(SCARATUNE_BUILD_TESTS)
              $<TARGET_FILE:scaratune_cli>)
   endif()
   # --- end of docs ---------------------------------------------------------------------
+  # The suite draws no figure (about 0.1 s of gnuplot each, hundreds of them): the tests of
+  # the figures turn them on for themselves (tests/test_util.h, ScopedEnvironment).
+  set(SCARATUNE_TEST_ENVIRONMENT SCARATUNE_FIGURES=off)
+  get_property(scaratune_tests_here DIRECTORY PROPERTY TESTS)
+  set_property(TEST ${scaratune_tests_here} APPEND PROPERTY ENVIRONMENT ${SCARATUNE_TEST_ENVIRONMENT})
 endif()
 
 # python/: the module `scaratune` (pybind11), if found; not in sanitized builds.

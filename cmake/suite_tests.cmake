@@ -1,5 +1,5 @@
 # cmake -D TEST_EXECUTABLE=... -D TEST_PREFIX=... -D SKIP_FILE=... -D WORKING_DIRECTORY=...
-#       -D OUTPUT=... -P suite_tests.cmake
+#       -D ENVIRONMENT=NAME=VALUE -D OUTPUT=... -P suite_tests.cmake
 #
 # The sanitized build's test discovery (CMakeLists.txt): one ctest per GoogleTest
 # suite instead of one per test. A sanitized process takes about 0.3 s to start
@@ -65,7 +65,8 @@ foreach(suite IN LISTS suites)
     list(JOIN "kept_${suite}" ":" filter)
   endif()
   string(APPEND script "add_test([==[${TEST_PREFIX}${suite}]==] [==[${TEST_EXECUTABLE}]==] [==[--gtest_filter=${filter}]==])\n"
-                       "set_tests_properties([==[${TEST_PREFIX}${suite}]==] PROPERTIES WORKING_DIRECTORY [==[${WORKING_DIRECTORY}]==])\n")
+                       "set_tests_properties([==[${TEST_PREFIX}${suite}]==] PROPERTIES WORKING_DIRECTORY [==[${WORKING_DIRECTORY}]==]\n"
+                       "                     ENVIRONMENT [==[${ENVIRONMENT}]==])\n")
 endforeach()
 file(WRITE "${OUTPUT}.tmp" "${script}")
 file(RENAME "${OUTPUT}.tmp" "${OUTPUT}")

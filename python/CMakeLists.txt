@@ -29,7 +29,8 @@ if(SCARATUNE_BUILD_TESTS)
   add_test(NAME python.pytest
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python.pytest PROPERTIES ENVIRONMENT
-    "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};SCARATUNE_SOURCE_DIR=${PROJECT_SOURCE_DIR};SCARATUNE_CLI=$<TARGET_FILE:scaratune_cli>")
+    "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};SCARATUNE_SOURCE_DIR=${PROJECT_SOURCE_DIR};SCARATUNE_CLI=$<TARGET_FILE:scaratune_cli>;SCARATUNE_FIGURES=off")
+  # (no figures, as in the rest of the suite: ../CMakeLists.txt)
   add_test(NAME python.import_from_prefix
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/prefix_test
                    -DMODULE_DIR=${SCARATUNE_PYTHON_INSTALL_DIR} -DPYTHON=${Python3_EXECUTABLE}

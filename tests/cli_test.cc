@@ -509,11 +509,24 @@ TEST_F(Cli, VersionResolveAndValidateSummary) {
             std::string::npos) << u.out;
 }
 
-// A saturated, chattering run: the applied-torque figures and a warning.
+// A saturated, chattering run: the applied-torque figures and a warning; with
+// SCARATUNE_FIGURES=off the same files but no figure.
 TEST_F(Cli, SimulateWarnsOfSaturationAndDrawsTheTorque) {
   Write("sat.json", R"({"name": "sat", "simulation": {"duration": 0.05, "output_step": 0.001},
     "scenarios": [{"name": "step", "reference": {"type": "step"}, "torque_limit": 1}],
     "controllers": [{"type": "backstepping"}]})");
+  {
+    const scaratune_test::ScopedEnvironment off("SCARATUNE_FIGURES", "off");
+    const CliResult r = Run("simulate sat.json --out off");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir_ + "/off/summary.json"));
+    EXPECT_TRUE(fs::exists(dir_ + "/off/step__backstepping.csv"));
+    for (const auto& entry : fs::directory_iterator(dir_ + "/off")) {
+      EXPECT_NE(entry.path().extension(), ".png") << entry.path();
+    }
+    EXPECT_EQ(r.err.find("gnuplot"), std::string::npos) << r.err;
+  }
+  const scaratune_test::ScopedEnvironment on("SCARATUNE_FIGURES", "on");
   const CliResult r = Run("simulate sat.json --out out");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("warning: step x backstepping, joint 1: torque at its limit "), std::string::npos) << r.err;

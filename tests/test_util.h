@@ -111,6 +111,32 @@ class TempDirTest : public ::testing::Test {
   std::string dir_;
 };
 
+// Sets an environment variable for the scope (the test's own process and the
+// commands it runs); restores what was there. The suite runs with
+// SCARATUNE_FIGURES=off (CMakeLists.txt); a test of the figures turns them on.
+class ScopedEnvironment {
+ public:
+  ScopedEnvironment(const std::string& name, const std::string& value) : name_(name) {
+    const char* old = std::getenv(name.c_str());
+    had_ = old != nullptr;
+    if (had_) old_ = old;
+    ::setenv(name.c_str(), value.c_str(), 1);
+  }
+  ~ScopedEnvironment() {
+    if (had_) {
+      ::setenv(name_.c_str(), old_.c_str(), 1);
+    } else {
+      ::unsetenv(name_.c_str());
+    }
+  }
+  ScopedEnvironment(const ScopedEnvironment&) = delete;
+  ScopedEnvironment& operator=(const ScopedEnvironment&) = delete;
+
+ private:
+  std::string name_, old_;
+  bool had_ = false;
+};
+
 struct CliResult {
   int code = -1;
   std::string out, err;

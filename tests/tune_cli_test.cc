@@ -428,6 +428,7 @@ TEST_F(TuneCli, CompareLabelsTheSidesAndOverlaysAnglesAndTorques) {
   b["controllers"][0]["k1"] = {40, 40};
   Write("one/study.json", a);
   Write("two/study.json", b);
+  const scaratune_test::ScopedEnvironment figures("SCARATUNE_FIGURES", "on");  // the suite runs without (CMakeLists.txt)
   const CliResult r = Run("compare one/study.json two/study.json --out cmp");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("A = one/study.json (study same"), std::string::npos) << r.out;

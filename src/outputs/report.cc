@@ -52,8 +52,14 @@ std::string CsvName(const Study& study, const RunRecord& run) {
   return study.scenarios[run.scenario].name + "__" + study.controllers[run.controller].name + ".csv";
 }
 
+bool FiguresOff() {
+  const char* figures = std::getenv("SCARATUNE_FIGURES");
+  return figures && std::string(figures) == "off";
+}
+
 bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings, int width,
                int height) {
+  if (FiguresOff()) return false;
   static const bool have_gnuplot = HaveGnuplot();
   if (!have_gnuplot) {
     *warnings += "gnuplot not found: " + Basename(png_path) + " skipped\n";
@@ -77,7 +83,6 @@ bool RenderPng(const std::string& plot_commands, const std::string& png_path, st
   FsyncFolder(dir);
   return true;
 }
-
 
 std::string VersionString() { return std::string(Version()) + " (git " + GitRevision() + ")"; }
 

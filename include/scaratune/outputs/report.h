@@ -68,7 +68,13 @@ std::string CsvName(const Study& study, const RunRecord& run);
 
 // Renders `plot_commands` (gnuplot, after terminal and output are set) into
 // `png_path` atomically. Returns false (with a warning) if gnuplot is
-// missing or fails.
+// missing or fails, and false without one when the environment variable
+// SCARATUNE_FIGURES is "off" (FiguresOff()).
+// True when the environment sets SCARATUNE_FIGURES=off: every command then writes its
+// files without the figures (about 0.1 s each with gnuplot), as for batch runs and
+// the test suite.
+bool FiguresOff();
+
 bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings, int width = 900,
                int height = 540);
 
