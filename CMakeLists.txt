@@ -93,6 +93,7 @@ add_library(scaratune
   src/model/regressor.cc
   src/model/sensor.cc
   src/model/urdf_chain.cc
+  src/model/urdf_robot.cc
   # simulation/
   src/simulation/integrator.cc
   src/simulation/simulator.cc
@@ -108,6 +109,7 @@ add_library(scaratune
   src/study/spec_log.cc
   src/study/spec_identification.cc
   src/study/identification_data.cc
+  src/study/spec_robot.cc
   src/study/spec_sensor.cc
   src/study/spec_term.cc
   src/study/spec_uncertainty.cc

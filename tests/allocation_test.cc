@@ -9,6 +9,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
+#include "scaratune/model/urdf.h"
 #include "scaratune/simulation/simulator.h"
 #include "counting_allocator.h"
 
@@ -25,11 +26,11 @@ using counting_allocator::Counting;
 // driven by hand so that the counting window holds only the step loops.
 template <typename T>
 long AllocationsInAdvance(const ControllerParams<T>& controller, const ScenarioOptions& scenario, double rtol,
-                          long* steps) {
+                          long* steps, const ControllerModel& model = ModelType::kPaper) {
   SimulationOptions options;
   options.integrator.rtol = rtol;
   options.integrator.atol = 1e-3 * rtol;
-  ClosedLoop<T> loop(ModelType::kPaper, controller, scenario);
+  ClosedLoop<T> loop(model, controller, scenario);
   const std::vector<double> breaks = Breakpoints(scenario, ControllerValues(controller), options.duration);
   std::vector<DiscreteState<T>> modes(breaks.size());
   DenseSolution<T, 4> solution;
@@ -75,6 +76,28 @@ TEST(AllocationTest, JetStepLoopAllocatesNothing) {
   c.backstepping.k1(0).v(0) = 1.0;
   long steps = 0;
   EXPECT_EQ(AllocationsInAdvance(c, ScenarioOptions(), 1e-6, &steps), 0);
+  EXPECT_GT(steps, 100);
+}
+
+// The same on a URDF robot (the paper's SCARA with gravity along its axes, so
+// that g(q) is computed and zero) as plant and controller model, and as the
+// plant only: the chain's dynamics and laws run on fixed-size storage.
+TEST(AllocationTest, RobotStepLoopAllocatesNothing) {
+  UrdfRobot robot;
+  robot.chain = ReadUrdfChain(std::string(SCARATUNE_SOURCE_DIR) + "/data/robots/paper_scara.urdf");
+  const auto shared = std::make_shared<const UrdfRobot>(robot);
+  ScenarioOptions s;
+  s.plant.robot = shared;
+  ControllerParams<double> c;
+  for (const ControllerModel& model : {ControllerModel(shared), ControllerModel(ModelType::kConsistent)}) {
+    long steps = 0;
+    EXPECT_EQ(AllocationsInAdvance(c, s, 1e-6, &steps, model), 0);
+    EXPECT_GT(steps, 100);
+  }
+  ControllerParams<Jet12> cj = CastGains<Jet12>(c);
+  cj.T_C.v(11) = 1.0;
+  long steps = 0;
+  EXPECT_EQ(AllocationsInAdvance(cj, s, 1e-6, &steps, ControllerModel(shared)), 0);
   EXPECT_GT(steps, 100);
 }
 

@@ -9,6 +9,7 @@ here from the URDF text (kdl_parser's rules: one segment per joint, the joint
 axis turned into the parent frame, the inertia turned into the link frame).
 """
 
+import json
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -226,3 +227,24 @@ def test_sequences_in_float_arrays_out():
         assert isinstance(v, np.ndarray) and v.dtype == np.float64 and v.shape == (2,)
     assert "scara" in repr(robot) and "2 joints" in repr(robot)
     assert robot.file.endswith("scara_flange.urdf")
+
+
+def test_load_study_of_a_robot_plant():
+    """A study whose plant is a URDF robot with a payload loads, from a file (the URDF beside it)
+    and from a dict (an absolute URDF path), and simulates; the payload slows the step."""
+    path = os.path.join(SOURCE, "studies", "robots", "scara_flange_payload.json")
+    study = scaratune.load_study(path)
+    assert study.name == "scara_flange_payload" and study.controllers == ["hybrid"]
+    with open(path) as f:
+        doc = json.load(f)
+    doc.pop("uncertainty")
+    doc["simulation"]["duration"] = 0.1
+    for block in ("plant", "controller_model"):
+        doc[block]["robot"] = robot_path("scara_flange.urdf")
+    heavy = scaratune.load_study(doc)
+    doc["plant"].pop("payload")
+    light = scaratune.load_study(doc)
+    (run_heavy,), (run_light,) = heavy.simulate(), light.simulate()
+    assert run_heavy["status"] == "ok" and run_light["status"] == "ok"
+    iae = [r["metrics"]["joints"][0]["iae"] for r in (run_heavy, run_light)]
+    assert iae[0] != iae[1]

@@ -8,6 +8,7 @@
 #include "scaratune/model/actuator.h"
 #include "scaratune/model/controllers.h"
 #include "scaratune/model/reference.h"
+#include "scaratune/model/urdf_robot.h"
 
 namespace scaratune {
 
@@ -93,6 +94,15 @@ bool PlantOptions::IsValid(std::string* error, std::string* field) const {
   }
   if (!(coulomb_velocity > 0.0) || !std::isfinite(coulomb_velocity)) {
     return check.Fail("coulomb_velocity", "coulomb_velocity must be a positive finite number", coulomb_velocity);
+  }
+  if (robot) {
+    std::string why;
+    if (!robot->chain.IsValid(&why)) return check.Fail("robot", why);
+    if (robot->chain.dof() != 2) {
+      return check.Fail("robot", "the robot has " + std::to_string(robot->chain.dof()) +
+                                     " moving joints; studies take 2 (n-joint studies are not yet supported)");
+    }
+    if (!robot->gravity.allFinite()) return check.Fail("robot", "gravity must be finite");
   }
   return true;
 }

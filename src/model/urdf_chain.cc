@@ -2,6 +2,7 @@
 // errors) → ParseModel (urdfdom, its console messages captured) → PathToTip →
 // ChainBuilder::Walk (fixed joints merged) → Chain::IsValid.
 #include "scaratune/model/urdf.h"
+#include "scaratune/model/urdf_robot.h"
 
 #include <cmath>
 #include <fstream>
@@ -307,14 +308,7 @@ class ChainBuilder {
     const Frame inertial_in_body = link_in_body * ToFrame(in.origin);
     const Eigen::Matrix3d I_k = inertial_in_body.R * I * inertial_in_body.R.transpose();
     const Eigen::Vector3d c_k = inertial_in_body.p;
-    const double m = body.mass + in.mass;
-    const Eigen::Vector3d c = (body.mass * body.com + in.mass * c_k) / m;
-    const auto shift = [](double mass, const Eigen::Vector3d& d) {
-      return Eigen::Matrix3d(mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose()));
-    };
-    body.inertia = body.inertia + shift(body.mass, body.com - c) + I_k + shift(in.mass, c_k - c);
-    body.mass = m;
-    body.com = c;
+    MergeRigidBody(in.mass, c_k, I_k, &body);
     has_inertial_.back() = true;
   }
 

@@ -388,12 +388,25 @@ std::string MetricsTable(const Study& study, const std::vector<RunRecord>& runs)
   return out.str();
 }
 
+namespace {
+
+// "paper", "consistent", or "robot arm.urdf" (with its payload's mass).
+std::string ModelName(ModelType type, const UrdfRobot* robot) {
+  if (!robot) return ToString(type);
+  std::string name = "robot " + robot->file;
+  if (robot->payload) name += " with a " + FormatNumber(robot->payload->mass) + " kg payload";
+  return name;
+}
+
+}  // namespace
+
 std::string StudySummary(const Study& study) {
   std::ostringstream out;
   const SimulationOptions& sim = study.simulation;
   out << "  name " << study.name << "; horizon " << FormatNumber(sim.duration) << " s, " << ToString(sim.integrator.type)
       << " integrator, rtol " << FormatNumber(sim.integrator.rtol) << ", atol " << FormatNumber(sim.integrator.atol)
-      << "; plant model " << ToString(study.plant.model) << ", controller model " << ToString(study.controller_model)
+      << "; plant model " << ModelName(study.plant.model, study.plant.robot.get()) << ", controller model "
+      << ModelName(study.controller_model.type, study.controller_model.robot.get())
       << "\n";
   for (const ScenarioOptions& sc : study.scenarios) {
     out << "  scenario " << sc.name << ": " << DescribeScenario(sc) << "\n";

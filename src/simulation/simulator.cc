@@ -89,7 +89,7 @@ void CheckSimulationOptions(const ScenarioOptions& scenario, const SimulationOpt
 }
 
 // The double instantiation is used everywhere; build it once here.
-template SimulationResult<double> Simulate<double>(ModelType, const ControllerParams<double>&,
+template SimulationResult<double> Simulate<double>(const ControllerModel&, const ControllerParams<double>&,
                                                    const ScenarioOptions&, const SimulationOptions&);
 
 }  // namespace scaratune

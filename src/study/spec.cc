@@ -57,8 +57,16 @@ void ReportRule(const JsonReader& r, const std::string& error, const std::string
 namespace {
 
 void ReadPlant(const JsonReader& r, const json& j, const std::string& p, PlantOptions* plant) {
-  r.CheckObject(j, p, {"model", "inertia_scale", "viscous_friction", "coulomb_friction", "coulomb_velocity"});
-  if (JsonReader::Has(j, "model")) plant->model = r.Choice<ModelType>(j["model"], p + "/model", "\"paper\", \"consistent\"");
+  r.CheckObject(j, p, {"model", "robot", "gravity", "tip", "payload", "inertia_scale", "viscous_friction",
+                       "coulomb_friction", "coulomb_velocity"});
+  if (JsonReader::Has(j, "model") && JsonReader::Has(j, "robot")) {
+    r.Fail(p + "/robot", "\"robot\" and \"model\" exclude each other: the plant is a URDF robot or a hand-coded model");
+  }
+  if (JsonReader::Has(j, "model")) {
+    plant->model = r.Choice<ModelType>(j["model"], p + "/model", "\"paper\", \"consistent\"");
+    plant->robot.reset();
+  }
+  if (HasRobotFields(j)) plant->robot = ReadRobot(r, j, p, plant->robot.get());
   if (JsonReader::Has(j, "inertia_scale")) plant->inertia_scale = r.Number(j["inertia_scale"], p + "/inertia_scale");
   if (JsonReader::Has(j, "viscous_friction"))
     plant->viscous_friction = NumberPair(r, j["viscous_friction"], p + "/viscous_friction");
@@ -247,11 +255,12 @@ void ReadController(const JsonReader& r, const json& j, const std::string& p, Co
 }  // namespace
 
 json PlantJson(const PlantOptions& p) {
-  return json{{"model", ToString(p.model)},
-              {"inertia_scale", p.inertia_scale},
-              {"viscous_friction", p.viscous_friction},
-              {"coulomb_friction", p.coulomb_friction},
-              {"coulomb_velocity", p.coulomb_velocity}};
+  json j = p.robot ? RobotJson(*p.robot) : json{{"model", ToString(p.model)}};
+  j["inertia_scale"] = p.inertia_scale;
+  j["viscous_friction"] = p.viscous_friction;
+  j["coulomb_friction"] = p.coulomb_friction;
+  j["coulomb_velocity"] = p.coulomb_velocity;
+  return j;
 }
 
 namespace {
@@ -422,8 +431,12 @@ Study ParseStudy(const json& doc, const std::string& file) {
   }
   if (JsonReader::Has(doc, "description")) r.String(doc["description"], "/description");
   if (JsonReader::Has(doc, "plant")) ReadPlant(r, doc["plant"], "/plant", &study.plant);
-  study.controller_model = study.plant.model;
-  if (JsonReader::Has(doc, "controller_model")) {
+  study.controller_model = study.plant.robot ? ControllerModel(study.plant.robot) : ControllerModel(study.plant.model);
+  if (JsonReader::Has(doc, "controller_model") && doc["controller_model"].is_object()) {
+    const json& cm = doc["controller_model"];
+    r.CheckObject(cm, "/controller_model", {"robot", "gravity", "tip", "payload"});
+    study.controller_model = ControllerModel(ReadRobot(r, cm, "/controller_model", nullptr));
+  } else if (JsonReader::Has(doc, "controller_model")) {
     study.controller_model = r.Choice<ModelType>(doc["controller_model"], "/controller_model", "\"paper\", \"consistent\"");
   }
   if (JsonReader::Has(doc, "simulation")) ReadSimulation(r, doc["simulation"], "/simulation", &study.simulation);
@@ -487,7 +500,8 @@ json ResolvedJson(const Study& study) {
   doc["version"] = study.version;
   doc["name"] = study.name;
   doc["plant"] = PlantJson(study.plant);
-  doc["controller_model"] = ToString(study.controller_model);
+  const ControllerModel& cm = study.controller_model;
+  doc["controller_model"] = cm.robot ? RobotJson(*cm.robot) : json(ToString(cm.type));
   const IntegratorOptions& in = study.simulation.integrator;
   json sim = {{"duration", study.simulation.duration}, {"output_step", study.simulation.output_step},
               {"rtol", in.rtol}, {"atol", in.atol}, {"integrator", ToString(in.type)}, {"max_steps", in.max_steps}};

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,17 @@ inline std::array<double, 2> NumberPair(const JsonReader& r, const nlohmann::jso
 
 // The plant block as written in resolved documents.
 nlohmann::json PlantJson(const PlantOptions& plant);
+
+// The robot fields of a plant block or of an object "controller_model" at
+// pointer `p` (spec_robot.cc): "robot", "gravity", "tip", "payload". Fields
+// left out keep `base`'s (a scenario's override of the study's robot); without
+// a base "robot" is required. The URDF is opened relative to the study file
+// (r.file()); its errors, a robot of other than 2 moving joints and a payload
+// that breaks a rule are reported at their pointers.
+bool HasRobotFields(const nlohmann::json& j);
+std::shared_ptr<const UrdfRobot> ReadRobot(const JsonReader& r, const nlohmann::json& j, const std::string& p,
+                                           const UrdfRobot* base);
+nlohmann::json RobotJson(const UrdfRobot& robot);
 
 // scenarios[i].sensor at pointer `p`.
 void ReadSensor(const JsonReader& r, const nlohmann::json& j, const std::string& p, SensorOptions* sensor);

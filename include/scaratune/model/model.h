@@ -9,7 +9,9 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "scaratune/core/scalar.h"
@@ -20,6 +22,28 @@ enum class ModelType { kPaper, kConsistent };
 
 const char* ToString(ModelType type);
 bool FromString(const std::string& name, ModelType* type);
+
+struct UrdfRobot;  // model/urdf_robot.h: a robot from its URDF, with payload and gravity
+
+// What the controller believes the robot is: one of the hand-coded models
+// above, or a robot from its URDF (then `type` is unused). Implicit from a
+// ModelType, so that a hand-coded model is written as before.
+struct ControllerModel {
+  ModelType type = ModelType::kPaper;
+  std::shared_ptr<const UrdfRobot> robot;
+
+  ControllerModel() = default;
+  ControllerModel(ModelType model_type) : type(model_type) {}  // NOLINT(google-explicit-constructor)
+  explicit ControllerModel(std::shared_ptr<const UrdfRobot> urdf_robot) : robot(std::move(urdf_robot)) {}
+};
+
+// The hand-coded model `type`, and no robot.
+inline bool operator==(const ControllerModel& model, ModelType type) { return !model.robot && model.type == type; }
+inline bool operator!=(const ControllerModel& model, ModelType type) { return !(model == type); }
+// The same hand-coded model, or the same robot object.
+inline bool operator==(const ControllerModel& a, const ControllerModel& b) {
+  return a.robot ? a.robot == b.robot : !b.robot && a.type == b.type;
+}
 
 template <typename T>
 Mat2<T> Inverse2(const Mat2<T>& m) {
@@ -77,6 +101,15 @@ ModelTerms<T> EvaluateModel(ModelType type, const Vec2<T>& q, const Vec2<T>& dq)
   return EvaluateModelAt<T>(type, sin(q(1)), cos(q(1)), dq);
 }
 
+// The hand-coded terms of a controller model (a robot's are chain_laws.h's
+// ChainModelTerms, which the closed loop evaluates): throws
+// std::invalid_argument for a robot.
+template <typename T>
+ModelTerms<T> EvaluateModel(const ControllerModel& model, const Vec2<T>& q, const Vec2<T>& dq) {
+  if (model.robot) throw std::invalid_argument("EvaluateModel: a URDF robot has no hand-coded terms");
+  return EvaluateModel<T>(model.type, q, dq);
+}
+
 // dM/dt along dq (for the skew-symmetry identity of the consistent model).
 template <typename T>
 Mat2<T> InertiaRate(const Vec2<T>& q, const Vec2<T>& dq) {
@@ -95,6 +128,9 @@ Mat2<T> InertiaRate(const Vec2<T>& q, const Vec2<T>& dq) {
 // controller believes in).
 struct PlantOptions {
   ModelType model = ModelType::kPaper;
+  // A robot from its URDF instead of the hand-coded `model` (then unused):
+  // M(q) q̈ = τ − C(q, q̇) q̇ − g(q) − friction, rigid_body_dynamics.h.
+  std::shared_ptr<const UrdfRobot> robot;
   double inertia_scale = 1.0;                   // multiplies M and C
   std::array<double, 2> viscous_friction{0, 0};  // N·m·s/rad per joint
   std::array<double, 2> coulomb_friction{0, 0};  // N·m per joint
@@ -102,16 +138,13 @@ struct PlantOptions {
 
   // The one rule (Simulate checks it, the spec reader reports it); *field
   // "inertia_scale", "viscous_friction/1", ...; *error as ActuatorOptions::IsValid's.
+  // A robot has 2 moving joints (*field "robot").
   bool IsValid(std::string* error, std::string* field = nullptr) const;
 };
 
-// Plant acceleration: M ddq = tau + tau_disturbance − C dq − friction(dq).
-// `terms` = EvaluateModel(plant.model, q, dq). The torque's scalar U may differ
-// from the state's T (double state, Jet torque: the acceleration's derivatives
-// with respect to what the torque depends on, at a fixed state).
-template <typename T, typename U>
-Vec2<Promoted<T, U>> PlantAcceleration(const PlantOptions& plant, const ModelTerms<T>& terms, const Vec2<T>& dq,
-                                       const Vec2<U>& tau_total) {
+// The joints' friction torques at dq: viscous plus tanh-smoothed Coulomb.
+template <typename T>
+Vec2<T> PlantFriction(const PlantOptions& plant, const Vec2<T>& dq) {
   using std::tanh;
   Vec2<T> friction;
   for (int j = 0; j < 2; ++j) {
@@ -120,9 +153,31 @@ Vec2<Promoted<T, U>> PlantAcceleration(const PlantOptions& plant, const ModelTer
       friction(j) += plant.coulomb_friction[j] * tanh(dq(j) / plant.coulomb_velocity);
     }
   }
+  return friction;
+}
+
+// Plant acceleration: M ddq = tau + tau_disturbance − C dq − friction(dq).
+// `terms` = EvaluateModel(plant.model, q, dq). The torque's scalar U may differ
+// from the state's T (double state, Jet torque: the acceleration's derivatives
+// with respect to what the torque depends on, at a fixed state).
+template <typename T, typename U>
+Vec2<Promoted<T, U>> PlantAcceleration(const PlantOptions& plant, const ModelTerms<T>& terms, const Vec2<T>& dq,
+                                       const Vec2<U>& tau_total) {
+  const Vec2<T> friction = PlantFriction(plant, dq);
   if (plant.inertia_scale == 1.0) return terms.Minv * (tau_total - terms.C * dq - friction);
   const Vec2<Promoted<T, U>> rhs = tau_total - plant.inertia_scale * (terms.C * dq) - friction;
   return terms.Minv * rhs / plant.inertia_scale;
+}
+
+// The same for a robot plant (plant.robot): M ddq = tau_total − bias − friction(dq)
+// with M = M(q) and bias = C(q, dq) dq + g(q) of the robot, both scaled by
+// plant.inertia_scale (every inertial parameter scaled alike).
+template <typename T, typename U>
+Vec2<Promoted<T, U>> PlantAcceleration(const PlantOptions& plant, const Mat2<T>& M, const Vec2<T>& bias,
+                                       const Vec2<T>& dq, const Vec2<U>& tau_total) {
+  const Vec2<T> friction = PlantFriction(plant, dq);
+  const Vec2<Promoted<T, U>> rhs = tau_total - plant.inertia_scale * bias - friction;
+  return Inverse2<T>(M) * rhs / plant.inertia_scale;
 }
 
 template <typename T>

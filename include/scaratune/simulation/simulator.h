@@ -3,6 +3,12 @@
 // instants, the horizon) so that no step straddles a known discontinuity.
 // The optional β re-trigger of the hybrid law (READING.md, Eq. (25)) is a
 // state event located on the dense output.
+//
+// The plant and the controller's model are each a hand-coded model (model.h)
+// or a 2-joint robot from its URDF (urdf_robot.h): then the robot's M(q) and
+// C(q, q̇) q̇ + g(q) drive the plant and the controller runs the chain laws
+// (chain_laws.h, with the controller model's gravity compensated). With
+// neither a robot, the right-hand side is the hand-coded one, bit for bit.
 #pragma once
 
 #include <array>
@@ -13,10 +19,13 @@
 #include <vector>
 
 #include "scaratune/model/actuator.h"
+#include "scaratune/model/chain_laws.h"
 #include "scaratune/model/controllers.h"
 #include "scaratune/model/model.h"
 #include "scaratune/model/reference.h"
+#include "scaratune/model/rigid_body_dynamics.h"
 #include "scaratune/model/sensor.h"
+#include "scaratune/model/urdf_robot.h"
 #include "scaratune/simulation/integrator.h"
 
 namespace scaratune {
@@ -108,12 +117,20 @@ class ClosedLoop {
   // x = (q, dq) and Rhs sets d(q)/dt = dq in every mode (integrator.h, PositionStates).
   static constexpr int kPositionStates = 2;
 
-  ClosedLoop(ModelType controller_model, const ControllerParams<T>& controller, const ScenarioOptions& scenario)
+  ClosedLoop(const ControllerModel& controller_model, const ControllerParams<T>& controller,
+             const ScenarioOptions& scenario)
       : controller_model_(controller_model),
         controller_(controller),
         values_(ControllerValues(controller)),
         jet_gains_(CastGains<Jet4>(values_)),
-        scenario_(scenario) {}
+        scenario_(scenario),
+        robot_(scenario.plant.robot || controller_model.robot) {
+    if (robot_) {
+      chain_controller_ = ToChainParams(controller_);
+      chain_values_ = ToChainParams(values_);
+      chain_jet_gains_ = ToChainParams(jet_gains_);
+    }
+  }
 
   void SetMode(const DiscreteState<T>* mode) { mode_ = mode; }
 
@@ -123,7 +140,12 @@ class ClosedLoop {
     in.q = x.template head<2>();
     in.dq = x.template tail<2>();
     in.ref = EvaluateReference(scenario_.reference, t);
-    return Saturate(scenario_.actuator, ControllerTorque(controller_model_, controller_, t, t1, in));
+    if (controller_model_.robot) {
+      return Saturate(scenario_.actuator,
+                      RobotControllerTorque<T, T, T>(RobotTerms(*controller_model_.robot, in.q, in.dq, controller_.type),
+                                                     chain_controller_, t, t1, in.q, in.dq, in.ref));
+    }
+    return Saturate(scenario_.actuator, ControllerTorque(controller_model_.type, controller_, t, t1, in));
   }
 
   // The torque the actuator applies (after saturation and hold, without disturbances).
@@ -148,17 +170,18 @@ class ClosedLoop {
         xj(i) = Jet4(xv(i), i);
       }
       const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+      if (controller_model_.robot) return RobotTorqueByChainRule(t, x, xv, xj, ref, mode);
       // sin q2 and cos q2 once; their Jet4 parts as sin and cos of a Jet would give them.
       const double s2 = std::sin(xv(1)), c2 = std::cos(xv(1));
       Jet4 s2_x(s2), c2_x(c2);
       s2_x.v(1) = c2;
       c2_x.v(1) = -s2;
       ControllerInput<double> in{xv.template head<2>(), xv.template tail<2>(), ref};
-      Vec2<T> tau = ControllerTorque<double, T, T>(EvaluateModelAt<double>(controller_model_, s2, c2, in.dq),
+      Vec2<T> tau = ControllerTorque<double, T, T>(EvaluateModelAt<double>(controller_model_.type, s2, c2, in.dq),
                                                    controller_, t, mode.t1, in);
       ControllerInput<Jet4> in_x{xj.template head<2>(), xj.template tail<2>(), ref};
       const Vec2<Jet4> tau_x = ControllerTorque<Jet4, double, double>(
-          EvaluateModelAt<Jet4>(controller_model_, s2_x, c2_x, in_x.dq), values_, t, Value(mode.t1), in_x);
+          EvaluateModelAt<Jet4>(controller_model_.type, s2_x, c2_x, in_x.dq), values_, t, Value(mode.t1), in_x);
       for (int j = 0; j < 2; ++j) {
         for (int i = 0; i < 4; ++i) tau(j).v += tau_x(j).v(i) * x(i).v;
       }
@@ -168,7 +191,7 @@ class ClosedLoop {
 
   // dx/dt in the mode set by SetMode.
   void Derivative(double t, const Vec4<T>& x, Vec4<T>* dx) const {
-    Rhs<T>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
+    Rhs<T>(controller_, chain_controller_, mode_->held_tau, mode_->t1, t, x, dx);
   }
 
   // dx/dt with the state held at values x: its derivative parts are ∂f/∂p, the
@@ -176,21 +199,21 @@ class ClosedLoop {
   // a Jet T; the integrator's forward sensitivities). The state's own terms
   // (sin q2, the model, friction) are evaluated in double.
   void ParameterDerivative(double t, const Vec4<double>& x, Vec4<T>* dx) const {
-    Rhs<double>(controller_, mode_->held_tau, mode_->t1, t, x, dx);
+    Rhs<double>(controller_, chain_controller_, mode_->held_tau, mode_->t1, t, x, dx);
   }
 
   // The same on values only (gains and held torque without derivative parts):
   // for T = double exactly Derivative; the integrator solves its stage
   // equations with it and carries derivative parts separately.
   void ValueDerivative(double t, const Vec4<double>& x, Vec4<double>* dx) const {
-    Rhs<double>(values_, HeldValues<double>(), Value(mode_->t1), t, x, dx);
+    Rhs<double>(values_, chain_values_, HeldValues<double>(), Value(mode_->t1), t, x, dx);
   }
 
   // ∂(dx/dt)/∂x on values, by forward-mode differentiation (ceres::Jet<double, 4>).
   void ValueJacobian(double t, const Vec4<double>& x, Eigen::Matrix4d* jac) const {
     Vec4<Jet4> xj, dj;
     for (int i = 0; i < 4; ++i) xj(i) = Jet4(x(i), i);
-    Rhs<Jet4>(jet_gains_, HeldValues<Jet4>(), Jet4(Value(mode_->t1)), t, xj, &dj);
+    Rhs<Jet4>(jet_gains_, chain_jet_gains_, HeldValues<Jet4>(), Jet4(Value(mode_->t1)), t, xj, &dj);
     for (int i = 0; i < 4; ++i) jac->row(i) = dj(i).v.transpose();
   }
 
@@ -214,7 +237,7 @@ class ClosedLoop {
     return T(t) - (e - T(Value(e))) / e_rate;
   }
 
-  ModelType controller_model() const { return controller_model_; }
+  const ControllerModel& controller_model() const { return controller_model_; }
   const ControllerParams<T>& controller() const { return controller_; }
   const ScenarioOptions& scenario() const { return scenario_; }
 
@@ -229,11 +252,12 @@ class ClosedLoop {
   // The right-hand side for a state of scalar X and gains (and held torque and
   // blend start) of scalar G; dx has the promoted scalar (G when X is double).
   template <typename X, typename G>
-  void Rhs(const ControllerParams<G>& gains, const Vec2<G>& held, const G& t1, double t, const Vec4<X>& x,
-           Vec4<Promoted<X, G>>* dx) const {
+  void Rhs(const ControllerParams<G>& gains, const ChainControllerParams<G>& chain_gains, const Vec2<G>& held,
+           const G& t1, double t, const Vec4<X>& x, Vec4<Promoted<X, G>>* dx) const {
     using std::cos;
     using std::sin;
     using R = Promoted<X, G>;
+    if (robot_) return RobotRhs<X, G>(gains, chain_gains, held, t1, t, x, dx);
     const Vec2<X> q = x.template head<2>();
     const Vec2<X> dq = x.template tail<2>();
     // sin q2 and cos q2 once for the controller's model and the plant's.
@@ -247,9 +271,9 @@ class ClosedLoop {
       in.q = q;
       in.dq = dq;
       in.ref = EvaluateReference(scenario_.reference, t);
-      const ModelTerms<X> terms = controller_model_ == scenario_.plant.model
+      const ModelTerms<X> terms = controller_model_.type == scenario_.plant.model
                                       ? plant_terms
-                                      : EvaluateModelAt<X>(controller_model_, s2, c2, dq);
+                                      : EvaluateModelAt<X>(controller_model_.type, s2, c2, dq);
       tau = Saturate(scenario_.actuator, ControllerTorque<X>(terms, gains, t, t1, in));
     }
     tau += mode_->disturbance.template cast<R>();
@@ -257,11 +281,116 @@ class ClosedLoop {
     dx->template tail<2>() = PlantAcceleration<X>(scenario_.plant, plant_terms, dq, tau);
   }
 
-  ModelType controller_model_;
+  // ---- The robot path (a URDF plant or controller model) ----
+
+  template <typename X>
+  static JointVector<X> Joints(const Vec2<X>& v) {
+    JointVector<X> out(2);
+    out(0) = v(0);
+    out(1) = v(1);
+    return out;
+  }
+
+  // The terms of a robot's model that the law `type` needs (chain_laws.h).
+  template <typename X>
+  static ChainModelTerms<X> RobotTerms(const UrdfRobot& robot, const Vec2<X>& q, const Vec2<X>& dq,
+                                       ControllerType type) {
+    return EvaluateChainModel(robot.chain, Joints(q), Joints(dq), robot.gravity, type);
+  }
+
+  // The chain laws' torque before saturation on the robot's `terms`.
+  template <typename X, typename G, typename B>
+  static Vec2<Promoted<X, G>> RobotControllerTorque(const ChainModelTerms<X>& terms,
+                                                    const ChainControllerParams<G>& gains, double t, const B& t1,
+                                                    const Vec2<X>& q, const Vec2<X>& dq, const ReferenceSample& ref) {
+    ChainControllerInput<X> in;
+    in.q = Joints(q);
+    in.dq = Joints(dq);
+    in.ref = ToChainReference(ref);
+    const JointVector<Promoted<X, G>> tau = ChainControllerTorque<X, G, B>(terms, gains, t, t1, in);
+    return Vec2<Promoted<X, G>>(tau(0), tau(1));
+  }
+
+  // AppliedTorqueByChainRule's chain rule on the robot's laws.
+  Vec2<T> RobotTorqueByChainRule(double t, const Vec4<T>& x, const Vec4<double>& xv, const Vec4<Jet4>& xj,
+                                 const ReferenceSample& ref, const DiscreteState<T>& mode) const {
+    const UrdfRobot& robot = *controller_model_.robot;
+    const Vec2<double> q = xv.template head<2>(), dq = xv.template tail<2>();
+    Vec2<T> tau = RobotControllerTorque<double, T, T>(RobotTerms(robot, q, dq, controller_.type), chain_controller_, t,
+                                                      mode.t1, q, dq, ref);
+    const Vec2<Jet4> q_x = xj.template head<2>(), dq_x = xj.template tail<2>();
+    const Vec2<Jet4> tau_x = RobotControllerTorque<Jet4, double, double>(
+        RobotTerms(robot, q_x, dq_x, controller_.type), chain_values_, t, Value(mode.t1), q_x, dq_x, ref);
+    if constexpr (!std::is_same_v<T, double>) {
+      for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 4; ++i) tau(j).v += tau_x(j).v(i) * x(i).v;
+      }
+    }
+    return Saturate(scenario_.actuator, tau);
+  }
+
+  // Rhs with a robot plant or controller model: the plant M q̈ = τ − C q̇ − g −
+  // friction (PlantAcceleration of M and the bias), the controller the chain
+  // laws; a robot both are evaluate its model once.
+  template <typename X, typename G>
+  void RobotRhs(const ControllerParams<G>& gains, const ChainControllerParams<G>& chain_gains, const Vec2<G>& held,
+                const G& t1, double t, const Vec4<X>& x, Vec4<Promoted<X, G>>* dx) const {
+    using R = Promoted<X, G>;
+    const Vec2<X> q = x.template head<2>();
+    const Vec2<X> dq = x.template tail<2>();
+    const UrdfRobot* plant_robot = scenario_.plant.robot.get();
+    const UrdfRobot* controller_robot = controller_model_.robot.get();
+    const bool shared = plant_robot != nullptr && plant_robot == controller_robot;
+    std::optional<ChainModelTerms<X>> terms;  // the controller's, with M and the bias if shared
+    Vec2<R> tau;
+    if (mode_->holding) {
+      tau = held.template cast<R>();
+    } else {
+      const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
+      if (controller_robot) {
+        terms.emplace(RobotTerms(*controller_robot, q, dq, shared ? ControllerType::kHybrid : gains.type));
+        tau = Saturate(scenario_.actuator, RobotControllerTorque<X, G, G>(*terms, chain_gains, t, t1, q, dq, ref));
+      } else {
+        ControllerInput<X> in;
+        in.q = q;
+        in.dq = dq;
+        in.ref = ref;
+        tau = Saturate(scenario_.actuator,
+                       ControllerTorque<X>(EvaluateModel<X>(controller_model_.type, q, dq), gains, t, t1, in));
+      }
+    }
+    tau += mode_->disturbance.template cast<R>();
+    dx->template head<2>() = dq.template cast<R>();
+    if (!plant_robot) {
+      dx->template tail<2>() =
+          PlantAcceleration<X>(scenario_.plant, EvaluateModel<X>(scenario_.plant.model, q, dq), dq, tau);
+      return;
+    }
+    Mat2<X> M;
+    Vec2<X> bias;
+    if (shared && terms) {
+      M << terms->M(0, 0), terms->M(0, 1), terms->M(1, 0), terms->M(1, 1);
+      bias << terms->bias(0), terms->bias(1);
+    } else {
+      JointMatrix<X> M_q;
+      JointVector<X> bias_q;
+      MassMatrixAndBiasForces(plant_robot->chain, Joints(q), Joints(dq), plant_robot->gravity, &M_q, &bias_q);
+      M << M_q(0, 0), M_q(0, 1), M_q(1, 0), M_q(1, 1);
+      bias << bias_q(0), bias_q(1);
+    }
+    dx->template tail<2>() = PlantAcceleration<X>(scenario_.plant, M, bias, dq, tau);
+  }
+
+  ControllerModel controller_model_;
   ControllerParams<T> controller_;
   ControllerParams<double> values_;   // value parts of controller_
   ControllerParams<Jet4> jet_gains_;  // values_ as constants of the Jacobian's Jets
   ScenarioOptions scenario_;
+  bool robot_ = false;  // a robot plant or controller model: RobotRhs
+  // The gains above as the chain laws take them (set when robot_).
+  ChainControllerParams<T> chain_controller_;
+  ChainControllerParams<double> chain_values_;
+  ChainControllerParams<Jet4> chain_jet_gains_;
   const DiscreteState<T>* mode_ = nullptr;
 };
 
@@ -355,7 +484,7 @@ void RunClosedLoop(ClosedLoop<T>& loop, const SimulationOptions& options, Integr
 void CheckSimulationOptions(const ScenarioOptions& scenario, const SimulationOptions& options);
 
 template <typename T>
-SimulationResult<T> Simulate(ModelType controller_model, const ControllerParams<T>& controller,
+SimulationResult<T> Simulate(const ControllerModel& controller_model, const ControllerParams<T>& controller,
                              const ScenarioOptions& scenario, const SimulationOptions& options) {
   CheckSimulationOptions(scenario, options);
   const auto start = std::chrono::steady_clock::now();

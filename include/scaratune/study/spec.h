@@ -41,7 +41,7 @@ struct Study {
   std::string name;
   std::string file;  // where it was read from ("" if built in memory)
   PlantOptions plant;
-  ModelType controller_model = ModelType::kPaper;
+  ControllerModel controller_model;  // the hand-coded model or a robot; default: the plant's
   SimulationOptions simulation;
   MetricsOptions metrics;
   std::vector<ScenarioOptions> scenarios;

@@ -52,7 +52,8 @@ class SampleSet {
   // gives, possibly with tuning values written in already).
   void Apply(std::size_t i, nlohmann::json* document) const;
   // The study of sample i on the resolved document `base`; throws SpecError if
-  // the rules reject the sampled values. `file` is used in messages only.
+  // the rules reject the sampled values. `file` names it in messages, and a
+  // robot's URDF path is relative to it.
   Study SampleStudy(std::size_t i, const nlohmann::json& base, const std::string& file) const;
 
  private:

@@ -1,0 +1,114 @@
+// The robot fields of a plant block and an object "controller_model":
+//   "robot": "arm.urdf" (relative to the study file), "gravity": [gx, gy, gz]
+//   (m/s², the root link's frame; default [0, 0, -9.81]), "tip": "link"
+//   (optional), "payload": {"mass", "com", "inertia", "link"}.
+#include "study/spec_blocks.h"
+
+#include "scaratune/model/urdf.h"
+#include "scaratune/model/urdf_robot.h"
+
+namespace scaratune {
+
+using nlohmann::json;
+
+namespace {
+
+// `file` as the study gives it, opened relative to the study file's folder.
+std::string PathBesideStudy(const std::string& study_file, const std::string& file) {
+  if (!file.empty() && file[0] == '/') return file;
+  const std::size_t slash = study_file.find_last_of('/');
+  if (slash == std::string::npos) return file;
+  return study_file.substr(0, slash + 1) + file;
+}
+
+Payload ReadPayload(const JsonReader& r, const json& j, const std::string& p) {
+  r.CheckObject(j, p, {"mass", "com", "inertia", "link"});
+  const auto number = [&](const json& v, const std::string& q) { return r.Number(v, q); };
+  Payload payload;
+  if (!JsonReader::Has(j, "mass")) r.Fail(p + "/mass", "missing; expected the payload's mass in kg");
+  payload.mass = r.Number(j["mass"], p + "/mass");
+  if (JsonReader::Has(j, "com")) {
+    const std::array<double, 3> c = r.Array<3>(j["com"], p + "/com", number);
+    payload.com = Eigen::Vector3d(c[0], c[1], c[2]);
+  }
+  if (JsonReader::Has(j, "inertia")) {
+    // URDF's order: ixx, ixy, ixz, iyy, iyz, izz.
+    const std::array<double, 6> i = r.Array<6>(j["inertia"], p + "/inertia", number);
+    payload.inertia << i[0], i[1], i[2], i[1], i[3], i[4], i[2], i[4], i[5];
+  }
+  if (JsonReader::Has(j, "link")) payload.link = r.String(j["link"], p + "/link");
+  return payload;
+}
+
+json PayloadJson(const Payload& payload) {
+  const Eigen::Matrix3d& I = payload.inertia;
+  json j = {{"mass", payload.mass},
+            {"com", {payload.com(0), payload.com(1), payload.com(2)}},
+            {"inertia", {I(0, 0), I(0, 1), I(0, 2), I(1, 1), I(1, 2), I(2, 2)}}};
+  if (!payload.link.empty()) j["link"] = payload.link;
+  return j;
+}
+
+}  // namespace
+
+bool HasRobotFields(const json& j) {
+  for (const char* key : {"robot", "gravity", "tip", "payload"}) {
+    if (JsonReader::Has(j, key)) return true;
+  }
+  return false;
+}
+
+std::shared_ptr<const UrdfRobot> ReadRobot(const JsonReader& r, const json& j, const std::string& p,
+                                           const UrdfRobot* base) {
+  UrdfRobot robot;
+  if (base) {
+    robot.file = base->file;
+    robot.tip = base->tip;
+    robot.gravity = base->gravity;
+    robot.payload = base->payload;
+  }
+  if (JsonReader::Has(j, "robot")) {
+    robot.file = r.String(j["robot"], p + "/robot");
+    if (robot.file.empty()) r.Fail(p + "/robot", "expected the path of a URDF file, got \"\"");
+  } else if (!base) {
+    const char* key = JsonReader::Has(j, "gravity") ? "gravity" : JsonReader::Has(j, "tip") ? "tip" : "payload";
+    r.Fail(p + "/" + key, std::string("\"") + key + "\" belongs to a robot: the block needs a \"robot\" (a URDF file)");
+  }
+  if (JsonReader::Has(j, "gravity")) {
+    const std::array<double, 3> g =
+        r.Array<3>(j["gravity"], p + "/gravity", [&](const json& v, const std::string& q) { return r.Number(v, q); });
+    robot.gravity = Eigen::Vector3d(g[0], g[1], g[2]);
+  }
+  if (JsonReader::Has(j, "tip")) robot.tip = r.String(j["tip"], p + "/tip");
+  if (JsonReader::Has(j, "payload")) robot.payload = ReadPayload(r, j["payload"], p + "/payload");
+  // Where a URDF error is reported: the robot's own key if given here, else the block.
+  const std::string at = JsonReader::Has(j, "robot") ? p + "/robot" : p;
+  try {
+    robot.chain = ReadUrdfChain(PathBesideStudy(r.file(), robot.file), robot.tip);
+  } catch (const RobotError& e) {
+    r.Fail(at, e.what());
+  }
+  if (robot.chain.dof() != 2) {
+    r.Fail(at, robot.file + ": the robot has " + std::to_string(robot.chain.dof()) +
+                   " moving joints; studies take 2 (n-joint studies are not yet supported)");
+  }
+  if (robot.payload) {
+    std::string error, field;
+    if (!AddPayload(*robot.payload, &robot.chain, &error, &field)) {
+      const std::string pp = p + "/payload";
+      // The field's pointer where the file gives it, else the payload block's.
+      r.Fail(JsonReader::Has(j, "payload") && JsonReader::Has(j["payload"], field.c_str()) ? pp + "/" + field : pp,
+             error);
+    }
+  }
+  return std::make_shared<const UrdfRobot>(std::move(robot));
+}
+
+json RobotJson(const UrdfRobot& robot) {
+  json j = {{"robot", robot.file}, {"gravity", {robot.gravity(0), robot.gravity(1), robot.gravity(2)}}};
+  if (!robot.tip.empty()) j["tip"] = robot.tip;
+  if (robot.payload) j["payload"] = PayloadJson(*robot.payload);
+  return j;
+}
+
+}  // namespace scaratune
