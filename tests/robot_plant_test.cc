@@ -4,22 +4,30 @@
 //  - gravity: a vertical 2-link arm against the textbook M(q) and g(q), held at rest by the
 //    backstepping law's g(q) and falling without it;
 //  - Jet gradients through the robot path against central differences;
-//  - the reader: payloads, write-back, uncertain payload pointers and bad input.
+//  - the reader: payloads, write-back, uncertain payload pointers and bad input;
+//  - files: tune's best_spec.json finds the study's robots from the results folder,
+//    and a robustness run reads its URDF once, not once per sample.
 #include <cmath>
 #include <fstream>
+#include <filesystem>
 #include <functional>
+#include <set>
 #include <string>
 
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "scaratune/core/files.h"
+#include "scaratune/evaluation/robustness.h"
 #include "scaratune/metrics/metrics.h"
+#include "scaratune/outputs/tuning_report.h"
 #include "scaratune/model/urdf.h"
 #include "scaratune/model/urdf_robot.h"
 #include "scaratune/simulation/simulator.h"
 #include "scaratune/study/spec.h"
 #include "scaratune/uncertainty/uncertainty.h"
+#include "test_util.h"
 
 namespace scaratune {
 namespace robot_plant_test {
@@ -287,5 +295,102 @@ TEST(RobotPlant, ReaderPayloadResolveUncertaintyAndErrors) {
   fails_at([](json& d) { d["scenarios"][0]["plant"] = {{"model", "paper"}, {"tip", "tool0"}}; },
            "/scenarios/0/plant/tip", "needs a \"robot\"");
 }
+
+// A study and its robot in a folder of their own: <dir>/robots/scara_flange.urdf
+// (a copy: a file no other test has read) and <dir>/studies/study.json, the
+// flange payload study with every robot path relative to it.
+class RobotPlantFiles : public scaratune_test::TempDirTest {
+ protected:
+  void SetUp() override {
+    TempDirTest::SetUp();
+    std::filesystem::create_directories(dir_ + "/robots");
+    std::filesystem::create_directories(dir_ + "/studies");
+    urdf_ = dir_ + "/robots/scara_flange.urdf";
+    scaratune_test::WriteText(urdf_, scaratune_test::ReadText(SourcePath("data/robots/scara_flange.urdf")));
+    doc_ = ReadJson(SourcePath("studies/robots/scara_flange_payload.json"));
+    doc_["plant"]["robot"] = "../robots/scara_flange.urdf";
+    doc_["controller_model"]["robot"] = "../robots/scara_flange.urdf";
+    study_file_ = dir_ + "/studies/study.json";
+  }
+  std::string Save() {
+    scaratune_test::WriteText(study_file_, doc_.dump(2));
+    return study_file_;
+  }
+  std::string urdf_, study_file_;
+  json doc_;
+};
+
+// tune writes best_spec.json into the results folder: its robot paths (the
+// plant's, a scenario plant's, the controller model's) are rewritten to name
+// the same URDF from there, and it loads as the same robots. Without
+// RelocatedDocument in WriteTuningOutputs the spec keeps "../robots/..." and
+// LoadStudy fails with "cannot open the file". RelocatedDocument keeps an
+// absolute path and moves the identification block's paths alike.
+TEST_F(RobotPlantFiles, BestSpecFindsTheRobotFromTheResultsFolder) {
+  doc_.erase("uncertainty");
+  doc_["scenarios"][0]["plant"] = {{"robot", "../robots/scara_flange.urdf"}, {"payload", {{"mass", 1.0}}}};
+  doc_["tuning"] = {{"parameters", {{{"path", "/controllers/0/T_C"}, {"lower", 0.01}, {"upper", 1.0}}}},
+                    {"objective", {{{"metric", "settling_time"}}}}};
+  const Study study = LoadStudy(Save());
+  TuningResult result;
+  result.baseline.values = result.best.values = {0.25};
+  std::string warnings;
+  WriteTuningOutputs(study, result, "ok", dir_ + "/results/run", &warnings);
+  const std::string best_spec = dir_ + "/results/run/best_spec.json";
+  const json written = ReadJson(best_spec);
+  EXPECT_EQ(written["plant"]["robot"], "../../robots/scara_flange.urdf");
+  EXPECT_EQ(written["controller_model"]["robot"], "../../robots/scara_flange.urdf");
+  EXPECT_EQ(written["scenarios"][0]["plant"]["robot"], "../../robots/scara_flange.urdf");
+  EXPECT_EQ(written["controllers"][0]["T_C"], 0.25);
+  Study again;
+  ASSERT_NO_THROW(again = LoadStudy(best_spec));
+  EXPECT_EQ(again.plant.robot->chain.bodies[1].inertia, study.plant.robot->chain.bodies[1].inertia);
+  EXPECT_EQ(again.scenarios[0].plant.robot->chain.bodies[1].mass, study.scenarios[0].plant.robot->chain.bodies[1].mass);
+  EXPECT_EQ(again.controller_model.robot->chain.bodies[1].mass, study.controller_model.robot->chain.bodies[1].mass);
+
+  const json moved = RelocatedDocument(
+      {{"plant", {{"robot", urdf_}}}, {"identification", {{"data", "log.csv"}, {"robot", "arm.urdf"}}}},
+      "a/b/study.json", "a/c/d/best_spec.json");
+  EXPECT_EQ(moved["plant"]["robot"], urdf_);
+  EXPECT_EQ(moved["identification"]["data"], "../../b/log.csv");
+  EXPECT_EQ(moved["identification"]["robot"], "../../b/arm.urdf");
+  EXPECT_EQ(PathBeside("a/c/d/best_spec.json", "../../b/log.csv"), "a/c/d/../../b/log.csv");
+}
+
+// The URDF is read once per study: a robustness run of 8 payload samples (each
+// sample's document parsed again, each plant with its own payload on a copy of
+// the one chain) opens the file once (UrdfFilesRead). Without the study
+// reader's cache it opens it 1 + 8 times. A file changed since is read again.
+TEST_F(RobotPlantFiles, RobustnessReadsTheUrdfOnce) {
+  doc_["uncertainty"]["samples"] = 8;
+  doc_["simulation"]["duration"] = 0.05;
+  const long before = UrdfFilesRead();
+  const Study study = LoadStudy(Save());
+  const SampleSet samples(study);
+  RobustnessOptions options;
+  options.threads = 2;
+  const RobustnessResult result = RunRobustness(study, samples, options);
+  EXPECT_EQ(UrdfFilesRead() - before, 1);
+  ASSERT_EQ(result.runs.size(), 1u);
+  ASSERT_EQ(result.runs[0].samples.size(), 8u);
+  std::set<double> iae;  // the payloads differ, so do the runs
+  for (const SampleOutcome& s : result.runs[0].samples) {
+    ASSERT_EQ(s.status, "ok") << s.message;
+    iae.insert(s.metrics->joints[1].iae);
+  }
+  EXPECT_EQ(iae.size(), 8u);
+
+  // The same file with another link mass (another size) is read again.
+  std::string text = scaratune_test::ReadText(urdf_);
+  const std::string link1_mass = "<mass value=\"1.0\"/>";
+  ASSERT_NE(text.find(link1_mass), std::string::npos);
+  text.replace(text.find(link1_mass), link1_mass.size(), "<mass value=\"2.125\"/>");
+  scaratune_test::WriteText(urdf_, text);
+  const Study changed = LoadStudy(study_file_);
+  EXPECT_EQ(UrdfFilesRead() - before, 2);
+  EXPECT_EQ(changed.controller_model.robot->chain.bodies[0].mass, 2.125);
+  EXPECT_EQ(study.controller_model.robot->chain.bodies[0].mass, 1.0);
+}
+
 }  // namespace robot_plant_test
 }  // namespace scaratune

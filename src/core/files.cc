@@ -23,6 +23,19 @@ std::string PathBeside(const std::string& file, const std::string& path) {
   return file.substr(0, file.find_last_of('/') + 1) + path;
 }
 
+std::string PathFrom(const std::string& file, const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(path, ec);
+  if (path.empty() || ec) return path;  // no working folder to start from: as given
+  const fs::path target = fs::weakly_canonical(absolute.parent_path(), ec) / absolute.filename();
+  if (ec) return absolute.lexically_normal().string();
+  const fs::path folder = fs::weakly_canonical(fs::absolute(Dirname(file)), ec);
+  if (ec) return target.string();
+  const fs::path relative = target.lexically_relative(folder);
+  return relative.empty() ? target.string() : relative.string();
+}
+
 std::string Basename(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? path : path.substr(slash + 1);

@@ -4,6 +4,7 @@
 #include "scaratune/model/urdf.h"
 #include "scaratune/model/urdf_robot.h"
 
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -379,9 +380,16 @@ Chain ParseUrdfChain(const std::string& xml, const std::string& tip, const std::
   return chain;
 }
 
+namespace {
+std::atomic<long> files_read{0};
+}  // namespace
+
+long UrdfFilesRead() { return files_read.load(); }
+
 Chain ReadUrdfChain(const std::string& path, const std::string& tip) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw RobotError(path, "", "cannot open the file");
+  ++files_read;
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw RobotError(path, "", "cannot read the file");

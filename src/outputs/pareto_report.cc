@@ -102,7 +102,8 @@ std::vector<std::string> WriteParetoOutputs(const Study& study, const ParetoResu
     for (double v : e.values) csv << ',' << FormatNumber(v, "%.17g");
     csv << "\n";
     const std::string spec = dir + "/front/" + std::to_string(i) + ".json";
-    WriteFileAtomic(spec, space.WriteInto(study.source, resolved, e.values).dump(2) + "\n");
+    WriteFileAtomic(spec,
+                    RelocatedDocument(space.WriteInto(study.source, resolved, e.values), study.file, spec).dump(2) + "\n");
     written.push_back(spec);
   }
   WriteFileAtomic(dir + "/front.csv", csv.str());

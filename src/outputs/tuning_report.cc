@@ -140,7 +140,9 @@ std::vector<std::string> WriteTuningOutputs(const Study& study, const TuningResu
   }
 
   const std::string best_spec = dir + "/best_spec.json";
-  json spec = space.WriteInto(study.source, ResolvedJson(study), result.best.values);
+  // Written where the results are: the study's relative paths rewritten to resolve from there.
+  const json spec =
+      RelocatedDocument(space.WriteInto(study.source, ResolvedJson(study), result.best.values), study.file, best_spec);
   WriteFileAtomic(best_spec, spec.dump(2) + "\n");
   written.push_back(best_spec);
   WriteFileAtomic(dir + "/best_gains.csv", BestGainsCsv(space, result.best.values));

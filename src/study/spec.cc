@@ -1,6 +1,7 @@
 #include "scaratune/study/spec.h"
 
 #include "core/json_reader.h"
+#include "scaratune/core/files.h"
 #include "scaratune/core/json_number.h"
 #include "study/spec_blocks.h"
 #include "study/spec_optimizer.h"
@@ -554,6 +555,28 @@ json ResolvedDocument(const Study& study) {
   json doc = ResolvedJson(study);
   for (const char* block : {"tuning", "pareto", "uncertainty"}) {
     if (study.source.contains(block)) doc[block] = study.source[block];
+  }
+  return doc;
+}
+
+json RelocatedDocument(const json& document, const std::string& study_file, const std::string& new_file) {
+  json doc = document;
+  const auto relocate = [&](json* block, const char* key) {
+    if (!block->is_object() || !block->contains(key) || !(*block)[key].is_string()) return;
+    json& path = (*block)[key];
+    const std::string given = path.get<std::string>();
+    if (!given.empty() && given[0] != '/') path = PathFrom(new_file, PathBeside(study_file, given));
+  };
+  if (doc.contains("plant")) relocate(&doc["plant"], "robot");
+  if (doc.contains("controller_model")) relocate(&doc["controller_model"], "robot");
+  if (doc.contains("scenarios") && doc["scenarios"].is_array()) {
+    for (json& scenario : doc["scenarios"]) {
+      if (scenario.is_object() && scenario.contains("plant")) relocate(&scenario["plant"], "robot");
+    }
+  }
+  if (doc.contains("identification")) {
+    relocate(&doc["identification"], "data");
+    relocate(&doc["identification"], "robot");
   }
   return doc;
 }

@@ -4,6 +4,13 @@
 //   (optional), "payload": {"mass", "com", "inertia", "link"}.
 #include "study/spec_blocks.h"
 
+#include <sys/stat.h>
+
+#include <map>
+#include <mutex>
+#include <tuple>
+
+#include "scaratune/core/files.h"
 #include "scaratune/model/urdf.h"
 #include "scaratune/model/urdf_robot.h"
 
@@ -13,12 +20,33 @@ using nlohmann::json;
 
 namespace {
 
-// `file` as the study gives it, opened relative to the study file's folder.
-std::string PathBesideStudy(const std::string& study_file, const std::string& file) {
-  if (!file.empty() && file[0] == '/') return file;
-  const std::size_t slash = study_file.find_last_of('/');
-  if (slash == std::string::npos) return file;
-  return study_file.substr(0, slash + 1) + file;
+// The chain of the URDF at `path` (as opened) to `tip`, read once per file in
+// a process: every uncertainty sample and tuning candidate parses its study
+// document again, and a payload merged into a copy (ReadRobot) is all that
+// differs. Keyed by the file's identity (device, inode) and the tip, and
+// valid while the file's size and modification time are those it was read
+// with (a file changed since is read again). Errors are not cached:
+// ReadUrdfChain throws them on every call.
+std::shared_ptr<const Chain> CachedUrdfChain(const std::string& path, const std::string& tip) {
+  struct ::stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::make_shared<const Chain>(ReadUrdfChain(path, tip));
+  struct Entry {
+    off_t size;
+    struct timespec mtime;
+    std::shared_ptr<const Chain> chain;
+  };
+  static std::mutex mutex;
+  static std::map<std::tuple<dev_t, ino_t, std::string>, Entry> cache;
+  const std::lock_guard<std::mutex> lock(mutex);
+  Entry& entry = cache[{st.st_dev, st.st_ino, tip}];
+  if (!entry.chain || entry.size != st.st_size || entry.mtime.tv_sec != st.st_mtim.tv_sec ||
+      entry.mtime.tv_nsec != st.st_mtim.tv_nsec) {
+    entry.chain.reset();  // a read that throws leaves no stale chain
+    entry.chain = std::make_shared<const Chain>(ReadUrdfChain(path, tip));
+    entry.size = st.st_size;
+    entry.mtime = st.st_mtim;
+  }
+  return entry.chain;
 }
 
 Payload ReadPayload(const JsonReader& r, const json& j, const std::string& p) {
@@ -84,7 +112,7 @@ std::shared_ptr<const UrdfRobot> ReadRobot(const JsonReader& r, const json& j, c
   // Where a URDF error is reported: the robot's own key if given here, else the block.
   const std::string at = JsonReader::Has(j, "robot") ? p + "/robot" : p;
   try {
-    robot.chain = ReadUrdfChain(PathBesideStudy(r.file(), robot.file), robot.tip);
+    robot.chain = *CachedUrdfChain(PathBeside(r.file(), robot.file), robot.tip);
   } catch (const RobotError& e) {
     r.Fail(at, e.what());
   }

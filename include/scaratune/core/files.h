@@ -30,4 +30,11 @@ std::string Basename(const std::string& path);
 // regression files' spec paths.
 std::string PathBeside(const std::string& file, const std::string& path);
 
+// The inverse: `path` (absolute, or relative to the working folder) relative
+// to `file`'s folder, through ".." where needed, so that PathBeside(file,
+// result) opens the same file (both folders with their symbolic links
+// resolved, as the kernel walks ".."; absolute when no relative path exists).
+// For a study written to another folder than its own (tune's best_spec.json).
+std::string PathFrom(const std::string& file, const std::string& path);
+
 }  // namespace scaratune

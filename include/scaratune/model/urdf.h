@@ -51,6 +51,11 @@ class RobotError : public std::runtime_error {
 // Reads the file at `path` (errors name it as given).
 Chain ReadUrdfChain(const std::string& path, const std::string& tip = "");
 
+// How many files ReadUrdfChain has opened in this process (all threads): a
+// study's robot is read once, not once per uncertainty sample or candidate
+// (the study reader caches it; tests count with this).
+long UrdfFilesRead();
+
 // The same from the text of a URDF; `file` names it in errors.
 Chain ParseUrdfChain(const std::string& xml, const std::string& tip = "", const std::string& file = "<string>");
 

@@ -80,6 +80,15 @@ nlohmann::json ResolvedJson(const Study& study);
 // study file gives them: what `scaratune resolve` prints, a file that reads
 // back as the same study.
 nlohmann::json ResolvedDocument(const Study& study);
+// `document`, a study document read from `study_file` (its source, a resolved
+// document, a tuning result's spec), as it is to be written to `new_file`:
+// the paths a study gives relative to its own file ("robot" of the plant, of
+// each scenario's plant and of an object "controller_model"; "data" and
+// "robot" of "identification"), when relative, rewritten to name the same
+// files from new_file's folder (PathFrom, core/files.h). tune's best_spec.json and
+// pareto's front/<i>.json, which live in the results folder.
+nlohmann::json RelocatedDocument(const nlohmann::json& document, const std::string& study_file,
+                                 const std::string& new_file);
 
 // Index of a scenario / controller by name, or -1.
 int ScenarioIndex(const Study& study, const std::string& name);
