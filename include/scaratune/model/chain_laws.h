@@ -344,15 +344,9 @@ template <typename S, typename T>
 ChainModelTerms<T> EvaluateChainModel(const ChainTpl<S>& chain, const JointVector<T>& q, const JointVector<T>& dq,
                                       const typename ChainTpl<S>::Vector3& gravity, ControllerType type) {
   ChainModelTerms<T> terms;
-  if (type == ControllerType::kPch) {
-    terms.M = MassMatrix(chain, q);
-  } else {
-    MassMatrixAndBiasForces(chain, q, dq, gravity, &terms.M, &terms.bias);
-  }
-  if (type != ControllerType::kBackstepping) {
-    terms.M_factor = chain_laws_internal::CholeskyFactor(terms.M);
-    terms.dHdq = dHdq(chain, q, dq, gravity);
-  }
+  const bool pch = type != ControllerType::kBackstepping, backstepping = type != ControllerType::kPch;
+  RigidBodyTerms(chain, q, dq, gravity, &terms.M, backstepping ? &terms.bias : nullptr, pch ? &terms.dHdq : nullptr);
+  if (pch) terms.M_factor = chain_laws_internal::CholeskyFactor(terms.M);
   return terms;
 }
 

@@ -13,7 +13,8 @@
 //  - GravityTorques = g(q): Table 5.1 with q̇ = q̈ = 0.
 //  - MassMatrix = M(q): the composite-rigid-body algorithm, RBDA Table 6.2.
 //  - MassMatrixAndBiasForces: both, sharing the joint transforms (the plant's
-//    right-hand side needs both at every step).
+//    right-hand side needs both at every step); RigidBodyTerms: any of M, the
+//    bias and ∂H/∂q on shared transforms (the chain laws').
 //  - dHdq: (∂H/∂q)_k = −½ q̇ᵀ (∂M/∂q_k) q̇ + g_k(q), the last term of the PCH
 //    law (paper Eq. (10); for the consistent SCARA it is h (q̇1² + q̇1 q̇2) in
 //    row 2). Exact, by an O(n) recursion rather than by differentiating M: in
@@ -80,6 +81,14 @@ void MassMatrixAndBiasForces(const ChainTpl<S>& chain, const JointVector<T, kMax
 template <typename S, typename T, int kMaxDof>
 JointVector<T, kMaxDof> dHdq(const ChainTpl<S>& chain, const JointVector<T, kMaxDof>& q,
                              const JointVector<T, kMaxDof>& dq, const typename ChainTpl<S>::Vector3& gravity);
+
+// Those of M(q), C(q, q̇) q̇ + g(q) and ∂H/∂q that are asked for (non-null),
+// from one set of joint transforms (the chain laws' terms at every step),
+// each equal to its function's above bit for bit.
+template <typename S, typename T, int kMaxDof>
+void RigidBodyTerms(const ChainTpl<S>& chain, const JointVector<T, kMaxDof>& q, const JointVector<T, kMaxDof>& dq,
+                    const typename ChainTpl<S>::Vector3& gravity, JointMatrix<T, kMaxDof>* M,
+                    JointVector<T, kMaxDof>* bias, JointVector<T, kMaxDof>* dH_dq);
 
 }  // namespace scaratune
 

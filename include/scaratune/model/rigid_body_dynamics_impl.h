@@ -197,6 +197,41 @@ JointMatrix<T, kMax> Crba(const ChainTpl<S>& chain, const BodyArray<Pose<T>, kMa
   return H;
 }
 
+// The dHdq recursion (rigid_body_dynamics.h) on given transforms.
+template <typename S, typename T, int kMax>
+JointVector<T, kMax> DHdqPasses(const ChainTpl<S>& chain, const BodyArray<Pose<T>, kMax>& X,
+                                const JointVector<T, kMax>& dq, const Vec3<S>& gravity) {
+  const int n = chain.dof();
+  // Forward pass: velocities v_i (Table 5.1) and, for g, the base acceleration
+  // −a_g in each body's frame; per body its momentum I_i v_i and the wrench
+  // I_i (−a_g) that holds it against gravity.
+  BodyArray<Motion<T>, kMax> v(n);
+  BodyArray<Force<T>, kMax> hc(n), fc(n);
+  Motion<T> v_parent{Vec3<T>::Zero(), Vec3<T>::Zero()};
+  Motion<T> a_parent{Vec3<T>::Zero(), -Cast<T>(gravity)};
+  for (int i = 0; i < n; ++i) {
+    const Inertia<S> I = BodyInertiaOf(chain.bodies[static_cast<std::size_t>(i)]);
+    v[i] = spatial::MotionToChild(X[i], v_parent) + JointMotion(chain.joints[static_cast<std::size_t>(i)], dq(i));
+    a_parent = spatial::MotionToChild(X[i], a_parent);
+    hc[i] = spatial::Apply(I, v[i]);
+    fc[i] = spatial::Apply(I, a_parent);
+    v_parent = v[i];
+  }
+  // Backward pass: accumulate h^c and the gravity wrenches beyond each joint;
+  // (∂H/∂q)_k = −(v_k × S_k) · h^c_k + S_kᵀ f^c_k.
+  JointVector<T, kMax> out(n);
+  for (int k = n - 1; k >= 0; --k) {
+    const ChainJointTpl<S>& joint = chain.joints[static_cast<std::size_t>(k)];
+    const Motion<T> vxS = spatial::Cross(v[k], JointMotion(joint, T(1.0)));
+    out(k) = -spatial::Dot(vxS, hc[k]) + JointForce(joint, fc[k]);
+    if (k > 0) {
+      hc[k - 1] = hc[k - 1] + spatial::ForceToParent(X[k], hc[k]);
+      fc[k - 1] = fc[k - 1] + spatial::ForceToParent(X[k], fc[k]);
+    }
+  }
+  return out;
+}
+
 }  // namespace rbd_internal
 
 template <typename S, typename T, int kMaxDof>
@@ -254,40 +289,24 @@ void MassMatrixAndBiasForces(const ChainTpl<S>& chain, const JointVector<T, kMax
 template <typename S, typename T, int kMaxDof>
 JointVector<T, kMaxDof> dHdq(const ChainTpl<S>& chain, const JointVector<T, kMaxDof>& q,
                              const JointVector<T, kMaxDof>& dq, const typename ChainTpl<S>::Vector3& gravity) {
-  using namespace rbd_internal;  // NOLINT: the steps above
-  CheckScalars<S, T>();
-  CheckSizes<S, kMaxDof>(chain, {q.size(), dq.size()}, "dHdq");
-  const int n = chain.dof();
-  BodyArray<Pose<T>, kMaxDof> X(n);
-  JointPoses(chain, q, &X);
-  // Forward pass: velocities v_i (Table 5.1) and, for g, the base acceleration
-  // −a_g in each body's frame; per body its momentum I_i v_i and the wrench
-  // I_i (−a_g) that holds it against gravity.
-  BodyArray<Motion<T>, kMaxDof> v(n);
-  BodyArray<Force<T>, kMaxDof> hc(n), fc(n);
-  Motion<T> v_parent{Vec3<T>::Zero(), Vec3<T>::Zero()};
-  Motion<T> a_parent{Vec3<T>::Zero(), -Cast<T>(gravity)};
-  for (int i = 0; i < n; ++i) {
-    const Inertia<S> I = BodyInertiaOf(chain.bodies[static_cast<std::size_t>(i)]);
-    v[i] = spatial::MotionToChild(X[i], v_parent) + JointMotion(chain.joints[static_cast<std::size_t>(i)], dq(i));
-    a_parent = spatial::MotionToChild(X[i], a_parent);
-    hc[i] = spatial::Apply(I, v[i]);
-    fc[i] = spatial::Apply(I, a_parent);
-    v_parent = v[i];
-  }
-  // Backward pass: accumulate h^c and the gravity wrenches beyond each joint;
-  // (∂H/∂q)_k = −(v_k × S_k) · h^c_k + S_kᵀ f^c_k.
-  JointVector<T, kMaxDof> out(n);
-  for (int k = n - 1; k >= 0; --k) {
-    const ChainJointTpl<S>& joint = chain.joints[static_cast<std::size_t>(k)];
-    const Motion<T> vxS = spatial::Cross(v[k], JointMotion(joint, T(1.0)));
-    out(k) = -spatial::Dot(vxS, hc[k]) + JointForce(joint, fc[k]);
-    if (k > 0) {
-      hc[k - 1] = hc[k - 1] + spatial::ForceToParent(X[k], hc[k]);
-      fc[k - 1] = fc[k - 1] + spatial::ForceToParent(X[k], fc[k]);
-    }
-  }
-  return out;
+  rbd_internal::CheckScalars<S, T>();
+  rbd_internal::CheckSizes<S, kMaxDof>(chain, {q.size(), dq.size()}, "dHdq");
+  rbd_internal::BodyArray<spatial::Pose<T>, kMaxDof> X(chain.dof());
+  rbd_internal::JointPoses(chain, q, &X);
+  return rbd_internal::DHdqPasses<S, T, kMaxDof>(chain, X, dq, gravity);
+}
+
+template <typename S, typename T, int kMaxDof>
+void RigidBodyTerms(const ChainTpl<S>& chain, const JointVector<T, kMaxDof>& q, const JointVector<T, kMaxDof>& dq,
+                    const typename ChainTpl<S>::Vector3& gravity, JointMatrix<T, kMaxDof>* M,
+                    JointVector<T, kMaxDof>* bias, JointVector<T, kMaxDof>* dH_dq) {
+  rbd_internal::CheckScalars<S, T>();
+  rbd_internal::CheckSizes<S, kMaxDof>(chain, {q.size(), dq.size()}, "RigidBodyTerms");
+  rbd_internal::BodyArray<spatial::Pose<T>, kMaxDof> X(chain.dof());
+  rbd_internal::JointPoses(chain, q, &X);
+  if (M) *M = rbd_internal::Crba(chain, X);
+  if (bias) *bias = rbd_internal::Rnea<S, T, kMaxDof>(chain, X, &dq, nullptr, gravity);
+  if (dH_dq) *dH_dq = rbd_internal::DHdqPasses<S, T, kMaxDof>(chain, X, dq, gravity);
 }
 
 }  // namespace scaratune

@@ -25,6 +25,15 @@
 
 #include <Eigen/Core>
 
+// The helpers are forced inline: each is a few flops on 3-vectors, called
+// several times per body in every pass of rigid_body_dynamics.h, and GCC keeps
+// them out of line otherwise (a third of a 2-joint right-hand side's time).
+#if defined(__GNUC__)
+#define SCARATUNE_SPATIAL_INLINE inline __attribute__((always_inline))
+#else
+#define SCARATUNE_SPATIAL_INLINE inline
+#endif
+
 namespace scaratune {
 namespace spatial {
 
@@ -68,7 +77,7 @@ struct Pose {
 
 // A b.
 template <typename A, typename B>
-Vec3<Product<A, B>> Mul(const Mat3<A>& M, const Vec3<B>& b) {
+SCARATUNE_SPATIAL_INLINE Vec3<Product<A, B>> Mul(const Mat3<A>& M, const Vec3<B>& b) {
   Vec3<Product<A, B>> out;
   for (int r = 0; r < 3; ++r) out(r) = M(r, 0) * b(0) + M(r, 1) * b(1) + M(r, 2) * b(2);
   return out;
@@ -76,7 +85,7 @@ Vec3<Product<A, B>> Mul(const Mat3<A>& M, const Vec3<B>& b) {
 
 // Aᵀ b.
 template <typename A, typename B>
-Vec3<Product<A, B>> MulTransposed(const Mat3<A>& M, const Vec3<B>& b) {
+SCARATUNE_SPATIAL_INLINE Vec3<Product<A, B>> MulTransposed(const Mat3<A>& M, const Vec3<B>& b) {
   Vec3<Product<A, B>> out;
   for (int r = 0; r < 3; ++r) out(r) = M(0, r) * b(0) + M(1, r) * b(1) + M(2, r) * b(2);
   return out;
@@ -84,7 +93,7 @@ Vec3<Product<A, B>> MulTransposed(const Mat3<A>& M, const Vec3<B>& b) {
 
 // A B.
 template <typename A, typename B>
-Mat3<Product<A, B>> Mul(const Mat3<A>& L, const Mat3<B>& M) {
+SCARATUNE_SPATIAL_INLINE Mat3<Product<A, B>> Mul(const Mat3<A>& L, const Mat3<B>& M) {
   Mat3<Product<A, B>> out;
   for (int c = 0; c < 3; ++c) {
     for (int r = 0; r < 3; ++r) out(r, c) = L(r, 0) * M(0, c) + L(r, 1) * M(1, c) + L(r, 2) * M(2, c);
@@ -93,12 +102,12 @@ Mat3<Product<A, B>> Mul(const Mat3<A>& L, const Mat3<B>& M) {
 }
 
 template <typename A, typename B>
-Product<A, B> Dot(const Vec3<A>& a, const Vec3<B>& b) {
+SCARATUNE_SPATIAL_INLINE Product<A, B> Dot(const Vec3<A>& a, const Vec3<B>& b) {
   return a(0) * b(0) + a(1) * b(1) + a(2) * b(2);
 }
 
 template <typename A, typename B>
-Vec3<Product<A, B>> Cross(const Vec3<A>& a, const Vec3<B>& b) {
+SCARATUNE_SPATIAL_INLINE Vec3<Product<A, B>> Cross(const Vec3<A>& a, const Vec3<B>& b) {
   Vec3<Product<A, B>> out;
   out(0) = a(1) * b(2) - a(2) * b(1);
   out(1) = a(2) * b(0) - a(0) * b(2);
@@ -108,7 +117,7 @@ Vec3<Product<A, B>> Cross(const Vec3<A>& a, const Vec3<B>& b) {
 
 // [a]×: the cross-product matrix, [a]× b = a × b.
 template <typename T>
-Mat3<T> Skew(const Vec3<T>& a) {
+SCARATUNE_SPATIAL_INLINE Mat3<T> Skew(const Vec3<T>& a) {
   Mat3<T> s;
   s << T(0.0), -a(2), a(1), a(2), T(0.0), -a(0), -a(1), a(0), T(0.0);
   return s;
@@ -118,38 +127,38 @@ Mat3<T> Skew(const Vec3<T>& a) {
 
 // iX_λ m.
 template <typename T>
-Motion<T> MotionToChild(const Pose<T>& X, const Motion<T>& m) {
+SCARATUNE_SPATIAL_INLINE Motion<T> MotionToChild(const Pose<T>& X, const Motion<T>& m) {
   return {MulTransposed(X.R, m.w), MulTransposed(X.R, Vec3<T>(m.v + Cross(m.w, X.p)))};
 }
 
 // λX_i* f.
 template <typename T>
-Force<T> ForceToParent(const Pose<T>& X, const Force<T>& f) {
+SCARATUNE_SPATIAL_INLINE Force<T> ForceToParent(const Pose<T>& X, const Force<T>& f) {
   const Vec3<T> Rf = Mul(X.R, f.f);
   return {Mul(X.R, f.n) + Cross(X.p, Rf), Rf};
 }
 
 // m1 × m2 (motion cross product).
 template <typename T>
-Motion<T> Cross(const Motion<T>& m1, const Motion<T>& m2) {
+SCARATUNE_SPATIAL_INLINE Motion<T> Cross(const Motion<T>& m1, const Motion<T>& m2) {
   return {Cross(m1.w, m2.w), Cross(m1.w, m2.v) + Cross(m1.v, m2.w)};
 }
 
 // m ×* f (force cross product).
 template <typename T>
-Force<T> CrossForce(const Motion<T>& m, const Force<T>& f) {
+SCARATUNE_SPATIAL_INLINE Force<T> CrossForce(const Motion<T>& m, const Force<T>& f) {
   return {Cross(m.w, f.n) + Cross(m.v, f.f), Cross(m.w, f.f)};
 }
 
 // m · f (power, or a joint torque when m is a joint axis).
 template <typename T>
-T Dot(const Motion<T>& m, const Force<T>& f) {
+SCARATUNE_SPATIAL_INLINE T Dot(const Motion<T>& m, const Force<T>& f) {
   return Dot(m.w, f.n) + Dot(m.v, f.f);
 }
 
 // I m for an inertia in the chain scalar S and a motion in T.
 template <typename S, typename T>
-Force<T> Apply(const Inertia<S>& I, const Motion<T>& m) {
+SCARATUNE_SPATIAL_INLINE Force<T> Apply(const Inertia<S>& I, const Motion<T>& m) {
   Force<T> out;
   out.n = Mul(I.I, m.w) + Cross(I.h, m.v);
   out.f = I.m * m.v - Cross(I.h, m.w);
@@ -157,19 +166,19 @@ Force<T> Apply(const Inertia<S>& I, const Motion<T>& m) {
 }
 
 template <typename T>
-Motion<T> operator+(const Motion<T>& a, const Motion<T>& b) {
+SCARATUNE_SPATIAL_INLINE Motion<T> operator+(const Motion<T>& a, const Motion<T>& b) {
   return {a.w + b.w, a.v + b.v};
 }
 
 template <typename T>
-Force<T> operator+(const Force<T>& a, const Force<T>& b) {
+SCARATUNE_SPATIAL_INLINE Force<T> operator+(const Force<T>& a, const Force<T>& b) {
   return {a.n + b.n, a.f + b.f};
 }
 
 // The inertia of a body from its mass, centre of mass c and Ī_c (about c):
 // h = m c, Ī_O = Ī_c + m (|c|² 1 − c cᵀ)  (parallel axes).
 template <typename S>
-Inertia<S> BodySpatialInertia(const S& mass, const Vec3<S>& c, const Mat3<S>& inertia_c) {
+SCARATUNE_SPATIAL_INLINE Inertia<S> BodySpatialInertia(const S& mass, const Vec3<S>& c, const Mat3<S>& inertia_c) {
   Inertia<S> out;
   out.m = mass;
   out.h = mass * c;
@@ -182,7 +191,7 @@ Inertia<S> BodySpatialInertia(const S& mass, const Vec3<S>& c, const Mat3<S>& in
 // parent's origin in the parent's axes. With u = R h:
 // Ī' = R Ī Rᵀ + 2 (u·p) 1 − u pᵀ − p uᵀ + m (|p|² 1 − p pᵀ), h' = u + m p.
 template <typename T>
-Inertia<T> InertiaToParent(const Pose<T>& X, const Inertia<T>& I) {
+SCARATUNE_SPATIAL_INLINE Inertia<T> InertiaToParent(const Pose<T>& X, const Inertia<T>& I) {
   Inertia<T> out;
   out.m = I.m;
   const Vec3<T> u = Mul(X.R, I.h);

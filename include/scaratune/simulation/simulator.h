@@ -341,15 +341,19 @@ class ClosedLoop {
     const UrdfRobot* plant_robot = scenario_.plant.robot.get();
     const UrdfRobot* controller_robot = controller_model_.robot.get();
     const bool shared = plant_robot != nullptr && plant_robot == controller_robot;
-    std::optional<ChainModelTerms<X>> terms;  // the controller's, with M and the bias if shared
+    // The controller's terms, with M and the bias if shared; initialised in
+    // place (a ChainModelTerms is ~900 bytes of fixed storage: no copy per call).
+    const bool evaluated = controller_robot != nullptr && !mode_->holding;
+    const ChainModelTerms<X> terms =
+        evaluated ? RobotTerms(*controller_robot, q, dq, shared ? ControllerType::kHybrid : gains.type)
+                  : ChainModelTerms<X>();
     Vec2<R> tau;
     if (mode_->holding) {
       tau = held.template cast<R>();
     } else {
       const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
       if (controller_robot) {
-        terms.emplace(RobotTerms(*controller_robot, q, dq, shared ? ControllerType::kHybrid : gains.type));
-        tau = Saturate(scenario_.actuator, RobotControllerTorque<X, G, G>(*terms, chain_gains, t, t1, q, dq, ref));
+        tau = Saturate(scenario_.actuator, RobotControllerTorque<X, G, G>(terms, chain_gains, t, t1, q, dq, ref));
       } else {
         ControllerInput<X> in;
         in.q = q;
@@ -368,9 +372,9 @@ class ClosedLoop {
     }
     Mat2<X> M;
     Vec2<X> bias;
-    if (shared && terms) {
-      M << terms->M(0, 0), terms->M(0, 1), terms->M(1, 0), terms->M(1, 1);
-      bias << terms->bias(0), terms->bias(1);
+    if (shared && evaluated) {
+      M << terms.M(0, 0), terms.M(0, 1), terms.M(1, 0), terms.M(1, 1);
+      bias << terms.bias(0), terms.bias(1);
     } else {
       JointMatrix<X> M_q;
       JointVector<X> bias_q;
