@@ -753,12 +753,10 @@ template std::array<double, 2> PeakTorque(const ClosedLoop<double>&, const Simul
                                                const SimulationResult<ceres::Jet<double, N>>&);           \
   template std::array<ceres::Jet<double, N>, 2> PeakTorque(const ClosedLoop<ceres::Jet<double, N>>&,       \
                                                            const SimulationResult<ceres::Jet<double, N>>&);
-SCARATUNE_ERROR_METRICS(1)
-SCARATUNE_ERROR_METRICS(2)
+// The widths the library's gradients use (GradientEvaluator: 4 and 12) and the tests' 3; each
+// width costs about 9 s of compile time here (the robot right-hand side included).
 SCARATUNE_ERROR_METRICS(3)
 SCARATUNE_ERROR_METRICS(4)
-SCARATUNE_ERROR_METRICS(6)
-SCARATUNE_ERROR_METRICS(8)
 SCARATUNE_ERROR_METRICS(12)
 #undef SCARATUNE_ERROR_METRICS
 

@@ -345,7 +345,7 @@ RunMetrics ComputeMetrics(const ClosedLoop<double>& loop, const SimulationResult
                           const MetricsOptions& options, const MetricSet& wanted = MetricSet::All());
 
 // The error metrics of a run (ComputeMetrics' definitions) on T = double or
-// ceres::Jet<double, N> (N = 1, 2, 3, 4, 6, 8, 12), the type a simulation ran
+// ceres::Jet<double, N> (N = 3, 4, 12: the gradients use 4 and 12), the type a simulation ran
 // on: with Jets, whose parts are ∂/∂p of the parameters the simulation
 // carried, each metric comes with its gradient, on the same dense solution
 // and the same quadrature as the values:
