@@ -140,11 +140,7 @@ class ClosedLoop {
     in.q = x.template head<2>();
     in.dq = x.template tail<2>();
     in.ref = EvaluateReference(scenario_.reference, t);
-    if (controller_model_.robot) {
-      return Saturate(scenario_.actuator,
-                      RobotControllerTorque<T, T, T>(RobotTerms(*controller_model_.robot, in.q, in.dq, controller_.type),
-                                                     chain_controller_, t, t1, in.q, in.dq, in.ref));
-    }
+    if (controller_model_.robot) return RobotSaturatedControl(t, x, t1);
     return Saturate(scenario_.actuator, ControllerTorque(controller_model_.type, controller_, t, t1, in));
   }
 
@@ -282,108 +278,37 @@ class ClosedLoop {
   }
 
   // ---- The robot path (a URDF plant or controller model) ----
+  // Defined in src/simulation/simulator.cc and instantiated there for the
+  // scalars in use (SCARATUNE_ROBOT_INSTANTIATE): RNEA, CRBA, dH/dq and the
+  // chain laws are compiled once, not in every translation unit that simulates.
 
   template <typename X>
-  static JointVector<X> Joints(const Vec2<X>& v) {
-    JointVector<X> out(2);
-    out(0) = v(0);
-    out(1) = v(1);
-    return out;
-  }
+  static JointVector<X> Joints(const Vec2<X>& v);
 
   // The terms of a robot's model that the law `type` needs (chain_laws.h).
   template <typename X>
   static ChainModelTerms<X> RobotTerms(const UrdfRobot& robot, const Vec2<X>& q, const Vec2<X>& dq,
-                                       ControllerType type) {
-    return EvaluateChainModel(robot.chain, Joints(q), Joints(dq), robot.gravity, type);
-  }
+                                       ControllerType type);
 
   // The chain laws' torque before saturation on the robot's `terms`.
   template <typename X, typename G, typename B>
   static Vec2<Promoted<X, G>> RobotControllerTorque(const ChainModelTerms<X>& terms,
                                                     const ChainControllerParams<G>& gains, double t, const B& t1,
-                                                    const Vec2<X>& q, const Vec2<X>& dq, const ReferenceSample& ref) {
-    ChainControllerInput<X> in;
-    in.q = Joints(q);
-    in.dq = Joints(dq);
-    in.ref = ToChainReference(ref);
-    const JointVector<Promoted<X, G>> tau = ChainControllerTorque<X, G, B>(terms, gains, t, t1, in);
-    return Vec2<Promoted<X, G>>(tau(0), tau(1));
-  }
+                                                    const Vec2<X>& q, const Vec2<X>& dq, const ReferenceSample& ref);
+
+  // SaturatedControl with a robot controller model.
+  Vec2<T> RobotSaturatedControl(double t, const Vec4<T>& x, const T& t1) const;
 
   // AppliedTorqueByChainRule's chain rule on the robot's laws.
   Vec2<T> RobotTorqueByChainRule(double t, const Vec4<T>& x, const Vec4<double>& xv, const Vec4<Jet4>& xj,
-                                 const ReferenceSample& ref, const DiscreteState<T>& mode) const {
-    const UrdfRobot& robot = *controller_model_.robot;
-    const Vec2<double> q = xv.template head<2>(), dq = xv.template tail<2>();
-    Vec2<T> tau = RobotControllerTorque<double, T, T>(RobotTerms(robot, q, dq, controller_.type), chain_controller_, t,
-                                                      mode.t1, q, dq, ref);
-    const Vec2<Jet4> q_x = xj.template head<2>(), dq_x = xj.template tail<2>();
-    const Vec2<Jet4> tau_x = RobotControllerTorque<Jet4, double, double>(
-        RobotTerms(robot, q_x, dq_x, controller_.type), chain_values_, t, Value(mode.t1), q_x, dq_x, ref);
-    if constexpr (!std::is_same_v<T, double>) {
-      for (int j = 0; j < 2; ++j) {
-        for (int i = 0; i < 4; ++i) tau(j).v += tau_x(j).v(i) * x(i).v;
-      }
-    }
-    return Saturate(scenario_.actuator, tau);
-  }
+                                 const ReferenceSample& ref, const DiscreteState<T>& mode) const;
 
   // Rhs with a robot plant or controller model: the plant M q̈ = τ − C q̇ − g −
   // friction (PlantAcceleration of M and the bias), the controller the chain
   // laws; a robot both are evaluate its model once.
   template <typename X, typename G>
   void RobotRhs(const ControllerParams<G>& gains, const ChainControllerParams<G>& chain_gains, const Vec2<G>& held,
-                const G& t1, double t, const Vec4<X>& x, Vec4<Promoted<X, G>>* dx) const {
-    using R = Promoted<X, G>;
-    const Vec2<X> q = x.template head<2>();
-    const Vec2<X> dq = x.template tail<2>();
-    const UrdfRobot* plant_robot = scenario_.plant.robot.get();
-    const UrdfRobot* controller_robot = controller_model_.robot.get();
-    const bool shared = plant_robot != nullptr && plant_robot == controller_robot;
-    // The controller's terms, with M and the bias if shared; initialised in
-    // place (a ChainModelTerms is ~900 bytes of fixed storage: no copy per call).
-    const bool evaluated = controller_robot != nullptr && !mode_->holding;
-    const ChainModelTerms<X> terms =
-        evaluated ? RobotTerms(*controller_robot, q, dq, shared ? ControllerType::kHybrid : gains.type)
-                  : ChainModelTerms<X>();
-    Vec2<R> tau;
-    if (mode_->holding) {
-      tau = held.template cast<R>();
-    } else {
-      const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
-      if (controller_robot) {
-        tau = Saturate(scenario_.actuator, RobotControllerTorque<X, G, G>(terms, chain_gains, t, t1, q, dq, ref));
-      } else {
-        ControllerInput<X> in;
-        in.q = q;
-        in.dq = dq;
-        in.ref = ref;
-        tau = Saturate(scenario_.actuator,
-                       ControllerTorque<X>(EvaluateModel<X>(controller_model_.type, q, dq), gains, t, t1, in));
-      }
-    }
-    tau += mode_->disturbance.template cast<R>();
-    dx->template head<2>() = dq.template cast<R>();
-    if (!plant_robot) {
-      dx->template tail<2>() =
-          PlantAcceleration<X>(scenario_.plant, EvaluateModel<X>(scenario_.plant.model, q, dq), dq, tau);
-      return;
-    }
-    Mat2<X> M;
-    Vec2<X> bias;
-    if (shared && evaluated) {
-      M << terms.M(0, 0), terms.M(0, 1), terms.M(1, 0), terms.M(1, 1);
-      bias << terms.bias(0), terms.bias(1);
-    } else {
-      JointMatrix<X> M_q;
-      JointVector<X> bias_q;
-      MassMatrixAndBiasForces(plant_robot->chain, Joints(q), Joints(dq), plant_robot->gravity, &M_q, &bias_q);
-      M << M_q(0, 0), M_q(0, 1), M_q(1, 0), M_q(1, 1);
-      bias << bias_q(0), bias_q(1);
-    }
-    dx->template tail<2>() = PlantAcceleration<X>(scenario_.plant, M, bias, dq, tau);
-  }
+                const G& t1, double t, const Vec4<X>& x, Vec4<Promoted<X, G>>* dx) const;
 
   ControllerModel controller_model_;
   ControllerParams<T> controller_;
