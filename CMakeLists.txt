@@ -90,6 +90,7 @@ add_library(scaratune
   src/model/chain.cc
   src/model/chain_laws.cc
   src/model/model.cc
+  src/model/planar_pair.cc
   src/model/regressor.cc
   src/model/sensor.cc
   src/model/urdf_chain.cc
@@ -154,8 +155,8 @@ add_library(scaratune
   src/outputs/robustness_report.cc
   src/outputs/tuning_report.cc)
 add_library(scaratune::scaratune ALIAS scaratune)
-# 56 sources in 4 batches, so that 2 or 4 cores stay busy.
-set_target_properties(scaratune PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 14)
+# 64 sources in 4 batches of 16 (version.cc is compiled alone, below).
+set_target_properties(scaratune PROPERTIES UNITY_BUILD ${SCARATUNE_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 16)
 target_include_directories(scaratune PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The modules' private headers (src/<module>/*.h), included as "<module>/name.h".

@@ -11,6 +11,14 @@
 //    weighs on both alike; counters ours_ns, kdl_ns, ratio (the headline).
 //  - BM_Ours_Jet12: ours in ceres::Jet<double, 12> (for scale, no KDL twin).
 // Every case cycles through the same 64 random states. Times are CPU time.
+//
+// And the paper's SCARA through the URDF path (issue 28's target: within 1.2×
+// of the hand-coded path): BM_ScaraPaths simulates studies/paper/
+// methods_step_consistent.json's three controllers (one study evaluation) with
+// the hand-coded consistent model, with data/robots/paper_scara.urdf as plant
+// and controller model (its planar-pair closed form, model/planar_pair.h), and
+// with that robot on the recursive algorithms (the pair taken away), in
+// alternation; counters hand_ms, urdf_ms, recursive_ms and the ratios to hand.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -26,6 +34,9 @@
 
 #include "scaratune/model/rigid_body_dynamics.h"
 #include "scaratune/model/urdf.h"
+#include "scaratune/model/urdf_robot.h"
+#include "scaratune/simulation/simulator.h"
+#include "scaratune/study/spec.h"
 
 namespace {
 
@@ -197,6 +208,50 @@ void BM_Ours_Jet12(benchmark::State& state) {
   }
 }
 
+// One evaluation of the study: each controller's simulation of its one scenario.
+void SimulateStudy(const Study& study) {
+  for (const ControllerSpec& controller : study.controllers) {
+    const SimulationResult<double> r =
+        Simulate<double>(study.controller_model, controller.params, study.scenarios[0], study.simulation);
+    if (r.status != SolverStatus::kOk) std::fprintf(stderr, "dynamics_bench: %s\n", r.message.c_str());
+    benchmark::DoNotOptimize(r.t_stop);
+  }
+}
+
+void BM_ScaraPaths(benchmark::State& state) {
+  const std::string file = std::string(SCARATUNE_SOURCE_DIR) + "/studies/paper/methods_step_consistent.json";
+  const Study hand = LoadStudy(file);
+  nlohmann::json doc = ResolvedDocument(hand);
+  doc["plant"] = {{"robot", "../../data/robots/paper_scara.urdf"}};
+  doc.erase("controller_model");
+  const Study urdf = ParseStudy(doc, file);
+  if (!urdf.plant.robot->planar_pair) state.SkipWithError("paper_scara.urdf has no planar pair");
+  Study recursive = urdf;
+  auto robot = std::make_shared<UrdfRobot>(*urdf.plant.robot);
+  robot->planar_pair.reset();
+  recursive.plant.robot = recursive.controller_model.robot = robot;
+  for (ScenarioOptions& scenario : recursive.scenarios) scenario.plant.robot = robot;
+  double hand_ns = 0.0, urdf_ns = 0.0, recursive_ns = 0.0;
+  for (auto _ : state) {
+    const double t0 = CpuNanoseconds();
+    SimulateStudy(hand);
+    const double t1 = CpuNanoseconds();
+    SimulateStudy(urdf);
+    const double t2 = CpuNanoseconds();
+    SimulateStudy(recursive);
+    const double t3 = CpuNanoseconds();
+    hand_ns += t1 - t0;
+    urdf_ns += t2 - t1;
+    recursive_ns += t3 - t2;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["hand_ms"] = 1e-6 * hand_ns / n;
+  state.counters["urdf_ms"] = 1e-6 * urdf_ns / n;
+  state.counters["recursive_ms"] = 1e-6 * recursive_ns / n;
+  state.counters["urdf_ratio"] = urdf_ns / hand_ns;
+  state.counters["recursive_ratio"] = recursive_ns / hand_ns;
+}
+
 // Keeps the median (or the only) CPU time and counters per benchmark.
 std::map<std::string, double>& Results() {
   static std::map<std::string, double> results;
@@ -236,6 +291,14 @@ void PrintSummary() {
     std::printf("  interleaved: ours %.1f ns, KDL %.1f ns, ratio %.3f (target <= 0.5)\n",
                 get("BM_Interleaved:ours_ns"), get("BM_Interleaved:kdl_ns"), get("BM_Interleaved:ratio"));
   }
+  if (get("BM_ScaraPaths:urdf_ratio") > 0.0) {
+    std::printf("\nThe paper's SCARA, methods_step_consistent (3 simulations), CPU time per study:\n");
+    std::printf("  hand-coded consistent model       %8.3f ms\n", get("BM_ScaraPaths:hand_ms"));
+    std::printf("  paper_scara.urdf, planar pair     %8.3f ms   %.3f x hand-coded (target <= 1.2)\n",
+                get("BM_ScaraPaths:urdf_ms"), get("BM_ScaraPaths:urdf_ratio"));
+    std::printf("  paper_scara.urdf, recursive       %8.3f ms   %.3f x hand-coded\n", get("BM_ScaraPaths:recursive_ms"),
+                get("BM_ScaraPaths:recursive_ratio"));
+  }
 }
 
 }  // namespace
@@ -245,6 +308,7 @@ BENCHMARK(BM_Ours_Fused);
 BENCHMARK(BM_Kdl_ChainDynParam);
 BENCHMARK(BM_Interleaved)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Ours_Jet12);
+BENCHMARK(BM_ScaraPaths)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);

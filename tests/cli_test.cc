@@ -486,7 +486,7 @@ TEST_F(Cli, VersionResolveAndValidateSummary) {
   const CliResult r = Run("resolve good.json");
   ASSERT_EQ(r.code, 0) << r.err;
   const json doc = json::parse(r.out);
-  EXPECT_EQ(doc.at(json::json_pointer("/controllers/0/backstepping/k1/0")), 1000.0);  // the paper's k1 (READING.md)
+  EXPECT_EQ(doc.at(json::json_pointer("/controllers/0/backstepping/k1/0")), 1000.0);  // the paper's k1 (model-and-laws.md)
   EXPECT_EQ(doc.at(json::json_pointer("/controllers/0/T_C")), 0.3);
   EXPECT_EQ(doc.at(json::json_pointer("/simulation/rtol")), 1e-6);
   const CliResult val = Run("validate good.json");

@@ -28,7 +28,7 @@ struct Sampler {
 };
 
 // Paper Eq. (10) with the printed k_p11..k_v22, in long double, for either model
-// (M from READING.md; the last term per READING.md).
+// (M and the last term as docs/explanation/model-and-laws.md reads them).
 Eigen::Vector2d Eq10(ModelType type, const PchGains<double>& g, const ControllerInput<double>& in) {
   const LD q2 = in.q(1);
   const LD M11 = 0.006012L * std::cos(q2) - 0.00507L * std::sin(q2) + 0.065L;
@@ -49,7 +49,7 @@ Eigen::Vector2d Eq10(ModelType type, const PchGains<double>& g, const Controller
   const LD e1 = (LD)in.q(0) - in.ref.qd(0), e2 = (LD)in.q(1) - in.ref.qd(1);
   const LD de1 = (LD)in.dq(0) - in.ref.dqd(0), de2 = (LD)in.dq(1) - in.ref.dqd(1);
   const LD dq1 = in.dq(0), dq2 = in.dq(1);
-  // READING.md: C12 in Eq. (10) read as the coefficient −0.0008934 sin q2 (paper model);
+  // docs/explanation/model-and-laws.md: C12 in Eq. (10) read as the coefficient −0.0008934 sin q2 (paper model);
   // the consistent model's exact dH/dq2 coefficient is h.
   const LD c12 = type == ModelType::kPaper ? -0.0008934L * std::sin(q2)
                                            : 0.003006L * std::sin(q2) + 0.002535L * std::cos(q2);

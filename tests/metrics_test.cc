@@ -80,7 +80,7 @@ double Bisect(const std::function<double(double)>& f, double a, double b) {
   return 0.5 * (a + b);
 }
 
-// Inertia matrix of paper Eq. (1), transcribed from READING.md (not from model.h).
+// Inertia matrix of paper Eq. (1), transcribed from the paper as model-and-laws.md gives it (not from model.h).
 void PaperInertia(double q2, double M[2][2]) {
   M[0][0] = 0.006012 * std::cos(q2) - 0.00507 * std::sin(q2) + 0.065;
   M[0][1] = M[1][0] = 0.003006 * std::cos(q2) - 0.002535 * std::sin(q2) + 0.02934;

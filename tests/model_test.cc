@@ -26,7 +26,7 @@ struct StateSampler {
   Eigen::Vector2d DQ() { return Eigen::Vector2d(speed(rng), speed(rng)); }
 };
 
-// M(q) written out from READING.md ("Plant, Eq. (1)"), independently of model.h.
+// M(q) written out from docs/explanation/model-and-laws.md ("Plant, Eq. (1)"), independently of model.h.
 Eigen::Matrix2d PrintedInertia(double q2) {
   Eigen::Matrix2d m;
   m(0, 0) = 0.006012 * std::cos(q2) - 0.00507 * std::sin(q2) + 0.065;
@@ -36,7 +36,7 @@ Eigen::Matrix2d PrintedInertia(double q2) {
   return m;
 }
 
-// h of READING.md: dM11/dq2 = −2h, dM12/dq2 = −h.
+// h of docs/explanation/model-and-laws.md: dM11/dq2 = −2h, dM12/dq2 = −h.
 double H(double q2) { return 0.003006 * std::sin(q2) + 0.002535 * std::cos(q2); }
 
 TEST(ModelTest, InertiaMatchesPrintedCoefficientsForBothModels) {
@@ -52,7 +52,7 @@ TEST(ModelTest, InertiaMatchesPrintedCoefficientsForBothModels) {
   }
 }
 
-// Every entry of C of both models pinned to READING.md's printed coefficients
+// Every entry of C of both models pinned to the printed coefficients
 // at many states (the exact-model closed-loop tests use one C in plant and
 // controller, so an error in C12 or C21 would cancel there).
 TEST(ModelTest, CoriolisMatchesPrintedCoefficientsForBothModels) {
@@ -75,7 +75,7 @@ TEST(ModelTest, CoriolisMatchesPrintedCoefficientsForBothModels) {
         EXPECT_NEAR(tc.C(r, c), consistent(r, c), 1e-16 * (1.0 + std::abs(consistent(r, c))));
       }
     }
-    // dH/dq of the consistent model: h (dq1² + dq1 dq2) in the second row (READING.md).
+    // dH/dq of the consistent model: h (dq1² + dq1 dq2) in the second row (docs/explanation/model-and-laws.md).
     EXPECT_EQ(tc.dHdq(0), 0.0);
     const double dh2 = h * (dq(0) * dq(0) + dq(0) * dq(1));
     EXPECT_NEAR(tc.dHdq(1), dh2, 1e-15 * (1.0 + std::abs(dh2)));
@@ -221,7 +221,7 @@ TEST(ModelTest, DHdqOfConsistentModelIsGradientOfHamiltonian) {
 }
 
 TEST(ModelTest, DHdqOfPaperModelIsPrintedC12Coefficient) {
-  // READING.md: the second row of Eq. (10)'s last term is −0.0008934 sin q2 (dq1² + dq1 dq2).
+  // docs/explanation/model-and-laws.md: the second row of Eq. (10)'s last term is −0.0008934 sin q2 (dq1² + dq1 dq2).
   StateSampler s;
   for (int i = 0; i < 200; ++i) {
     const Eigen::Vector2d q = s.Q(), dq = s.DQ();

@@ -166,7 +166,7 @@ TEST(ParameterSpace, SpecParametersCarryTheirInitialValuesAndScale) {
   const ParameterSpace space(study.tuning->parameters);
   ASSERT_EQ(space.size(), 1u);
   EXPECT_EQ(space[0].scale, ParameterScale::kLog);
-  EXPECT_EQ(space.InitialValues(), std::vector<double>{200000.0});  // the paper's K_P_PCH1 (READING.md)
+  EXPECT_EQ(space.InitialValues(), std::vector<double>{200000.0});  // the paper's K_P_PCH1 (model-and-laws.md)
   EXPECT_EQ(space.ValuesJson({12345.0}), json({{"/controllers/0/pch/KP/0", 12345.0}}));
 }
 

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <set>
 #include <string>
 
@@ -62,6 +63,30 @@ void ExpectNumbersNear(const json& a, const json& b, double rel, double floor, c
   }
 }
 
+// The study with its robots' planar pairs taken away (model/planar_pair.h), so
+// that it simulates on the recursive algorithms; a robot shared by the plant
+// and the controller's model stays shared.
+std::shared_ptr<const UrdfRobot> WithoutPlanarPair(const std::shared_ptr<const UrdfRobot>& robot) {
+  if (!robot) return robot;
+  auto copy = std::make_shared<UrdfRobot>(*robot);
+  copy->planar_pair.reset();
+  return copy;
+}
+
+Study OnTheRecursivePath(Study study) {
+  std::map<const UrdfRobot*, std::shared_ptr<const UrdfRobot>> copies;  // each robot once
+  const auto recursive = [&](std::shared_ptr<const UrdfRobot>& robot) {
+    if (!robot) return;
+    auto& copy = copies[robot.get()];
+    if (!copy) copy = WithoutPlanarPair(robot);
+    robot = copy;
+  };
+  recursive(study.plant.robot);
+  recursive(study.controller_model.robot);
+  for (ScenarioOptions& scenario : study.scenarios) recursive(scenario.plant.robot);
+  return study;
+}
+
 json MetricsOf(const Study& study, std::size_t controller) {
   const ControllerParams<double>& c = study.controllers[controller].params;
   const ScenarioOptions& scenario = study.scenarios[0];
@@ -89,10 +114,15 @@ TEST(RobotPlant, PaperScaraUrdfReproducesTheConsistentStudy) {
   const Study robot = ParseStudy(doc, file);
   ASSERT_TRUE(robot.plant.robot);
   ASSERT_TRUE(robot.controller_model.robot);  // the plant's, by default
+  ASSERT_TRUE(robot.plant.robot->planar_pair);  // the closed form, and the recursive algorithms:
+  const Study recursive = OnTheRecursivePath(robot);
+  ASSERT_FALSE(recursive.plant.robot->planar_pair);
   ASSERT_EQ(robot.controllers.size(), 3u);
   for (std::size_t c = 0; c < robot.controllers.size(); ++c) {
     SCOPED_TRACE(robot.controllers[c].name);
-    ExpectNumbersNear(MetricsOf(robot, c), MetricsOf(consistent, c), 1e-9, kAtol, "");
+    const json expected = MetricsOf(consistent, c);
+    ExpectNumbersNear(MetricsOf(robot, c), expected, 1e-9, kAtol, "planar pair");
+    ExpectNumbersNear(MetricsOf(recursive, c), expected, 1e-9, kAtol, "recursive");
   }
   doc["controller_model"] = "consistent";
   const Study plant_only = ParseStudy(doc, file);
@@ -174,6 +204,72 @@ TEST(RobotPlant, VerticalArmIsHeldByTheGravityTermAndFallsWithoutIt) {
   EXPECT_GT(drift(ControllerModel(blind)), 0.05);   // falls (the weak law pulls it back slowly)
 }
 
+// The same arm on its planar pair's closed form (as the study reader builds it):
+// at rest on the target without the g(q) term it falls with the textbook
+// q̈ = −M⁻¹ g, and a hybrid step from rest ends where the recursive path's does.
+// A sign error in the closed form's u(φ) term of g2 fails the first check (and
+// FindPlanarPair's own check, which then finds no pair).
+TEST(RobotPlant, VerticalArmOnItsPlanarPairMatchesTheRecursivePath) {
+  const Eigen::Vector3d gravity(0.0, 0.0, -kG);
+  const auto with_pair = [](std::shared_ptr<const UrdfRobot> robot) {
+    auto copy = std::make_shared<UrdfRobot>(*robot);
+    copy->planar_pair = FindPlanarPair(copy->chain, copy->gravity);
+    EXPECT_TRUE(copy->planar_pair);
+    return std::shared_ptr<const UrdfRobot>(copy);
+  };
+  const auto plant_recursive = VerticalArm(gravity), blind_recursive = VerticalArm(Eigen::Vector3d::Zero());
+  const auto plant = with_pair(plant_recursive), blind = with_pair(blind_recursive);
+  ASSERT_TRUE(plant->planar_pair && plant->planar_pair->gravity);
+  ASSERT_TRUE(blind->planar_pair && !blind->planar_pair->gravity);
+  const Eigen::Vector2d q0(0.3, -0.7);
+  ScenarioOptions scenario;
+  scenario.reference.type = ReferenceType::kStep;
+  scenario.reference.target = {q0(0), q0(1)};
+  scenario.initial_state = {q0(0), q0(1), 0.0, 0.0};
+  scenario.plant.robot = plant;
+  ControllerParams<double> bs;
+  bs.type = ControllerType::kBackstepping;
+  bs.backstepping.k1 = Eigen::Vector2d(2.0, 2.0);
+  bs.backstepping.k2 = Eigen::Vector2d(2.0, 2.0);
+  const double c1 = std::cos(q0(0)), c12 = std::cos(q0(0) + q0(1)), c2 = std::cos(q0(1));
+  const double g2 = kM2 * kC2 * kG * c12, g1 = (kM1 * kC1 + kM2 * kL1) * kG * c1 + g2;
+  Eigen::Matrix2d M;
+  M(0, 0) = kM1 * kC1 * kC1 + kM2 * (kL1 * kL1 + kC2 * kC2 + 2 * kL1 * kC2 * c2) + kI1 + kI2;
+  M(0, 1) = M(1, 0) = kM2 * (kC2 * kC2 + kL1 * kC2 * c2) + kI2;
+  M(1, 1) = kM2 * kC2 * kC2 + kI2;
+  const Eigen::Vector2d fall = -M.inverse() * Eigen::Vector2d(g1, g2);
+  ClosedLoop<double> loop(ControllerModel(blind), bs, scenario);
+  DiscreteState<double> mode;
+  loop.SetMode(&mode);
+  Eigen::Vector4d x0(q0(0), q0(1), 0.0, 0.0), dx;
+  loop.Derivative(0.0, x0, &dx);
+  for (int j = 0; j < 2; ++j) EXPECT_NEAR(dx(2 + j), fall(j), 1e-12 * fall.norm()) << "joint " << j + 1;
+
+  // A hybrid step to (1, 0.5) from rest at q0, on both paths.
+  ControllerParams<double> hybrid;
+  hybrid.type = ControllerType::kHybrid;
+  hybrid.T_C = 0.05;
+  hybrid.backstepping.k1 = hybrid.backstepping.k2 = Eigen::Vector2d(20.0, 20.0);
+  hybrid.pch.KP = Eigen::Vector2d(30.0, 30.0);
+  hybrid.pch.KD = Eigen::Vector2d(3.0, 3.0);
+  hybrid.pch.a = Eigen::Vector3d(0.5, 0.01, 0.2);
+  scenario.reference.target = {1.0, 0.5};
+  SimulationOptions sim;
+  sim.duration = 0.5;
+  sim.integrator.rtol = 1e-10;
+  sim.integrator.atol = 1e-12;
+  const auto end_state = [&](const std::shared_ptr<const UrdfRobot>& robot) {
+    ScenarioOptions s = scenario;
+    s.plant.robot = robot;
+    const SimulationResult<double> r = Simulate<double>(ControllerModel(robot), hybrid, s, sim);
+    EXPECT_EQ(r.status, SolverStatus::kOk) << r.message;
+    return Eigen::Vector4d(r.solution.Evaluate(sim.duration));
+  };
+  const Eigen::Vector4d closed = end_state(plant), recursive = end_state(plant_recursive);
+  EXPECT_GT(std::abs(closed(0) - q0(0)), 0.1);  // it moved
+  EXPECT_LE((closed - recursive).cwiseAbs().maxCoeff(), 1e-8) << closed.transpose() << " vs " << recursive.transpose();
+}
+
 // ∂(IAE of joint 1)/∂(k1_1, KP_1, T_C) of a short hybrid step on the flanged
 // SCARA with a payload (gentle gains, so that both laws act), by Jets through
 // the robot path, against central differences.
@@ -186,30 +282,35 @@ TEST(RobotPlant, JetGradientsThroughTheRobotMatchCentralDifferences) {
       {"scenarios", {{{"name", "step"}, {"reference", {{"type", "step"}, {"target", {0.5, -0.4}}}}}}},
       {"controllers", {{{"type", "hybrid"}, {"T_C", 0.02}, {"backstepping", {{"k1", {50, 50}}, {"k2", {100, 100}}}},
                         {"pch", {{"KP", {20, 20}}, {"KD", {2, 2}}, {"a", {0.05, 0.0001, 0.0001}}}}}}}};
-  const Study study = ParseStudy(doc, "gradient_robot.json");
-  const ScenarioOptions& scenario = study.scenarios[0];
-  const ControllerParams<double>& base = study.controllers[0].params;
-  const auto gain = [](auto& c, int i) -> auto& {
-    return i == 0 ? c.backstepping.k1(0) : i == 1 ? c.pch.KP(0) : c.T_C;
-  };
-  ControllerParams<Jet3> cj = CastGains<Jet3>(base);
-  for (int i = 0; i < 3; ++i) gain(cj, i).v[i] = 1.0;
-  const SimulationResult<Jet3> jet = Simulate<Jet3>(study.controller_model, cj, scenario, study.simulation);
-  ASSERT_EQ(jet.status, SolverStatus::kOk) << jet.message;
-  const Jet3 iae = ComputeErrorMetrics(jet, scenario, study.metrics)[0].iae;
-  const auto iae_at = [&](const ControllerParams<double>& p) {
-    const SimulationResult<double> r = Simulate<double>(study.controller_model, p, scenario, study.simulation);
-    EXPECT_EQ(r.status, SolverStatus::kOk) << r.message;
-    return ComputeMetrics(ClosedLoop<double>(study.controller_model, p, scenario), r, study.metrics).joints[0].iae;
-  };
-  for (int i = 0; i < 3; ++i) {
-    const double h = 1e-4 * gain(base, i);
-    ControllerParams<double> up = base, down = base;
-    gain(up, i) += h;
-    gain(down, i) -= h;
-    const double difference = (iae_at(up) - iae_at(down)) / (2 * h);
-    EXPECT_NEAR(iae.v[i], difference, 1e-5 * std::abs(difference)) << "parameter " << i;
-    EXPECT_GT(std::abs(difference), 1e-6 * iae.a / gain(base, i)) << "parameter " << i << " hardly matters";
+  const Study parsed = ParseStudy(doc, "gradient_robot.json");
+  ASSERT_TRUE(parsed.plant.robot->planar_pair);
+  for (const bool planar : {true, false}) {
+    SCOPED_TRACE(planar ? "planar pair" : "recursive");
+    const Study study = planar ? parsed : OnTheRecursivePath(parsed);
+    const ScenarioOptions& scenario = study.scenarios[0];
+    const ControllerParams<double>& base = study.controllers[0].params;
+    const auto gain = [](auto& c, int i) -> auto& {
+      return i == 0 ? c.backstepping.k1(0) : i == 1 ? c.pch.KP(0) : c.T_C;
+    };
+    ControllerParams<Jet3> cj = CastGains<Jet3>(base);
+    for (int i = 0; i < 3; ++i) gain(cj, i).v[i] = 1.0;
+    const SimulationResult<Jet3> jet = Simulate<Jet3>(study.controller_model, cj, scenario, study.simulation);
+    ASSERT_EQ(jet.status, SolverStatus::kOk) << jet.message;
+    const Jet3 iae = ComputeErrorMetrics(jet, scenario, study.metrics)[0].iae;
+    const auto iae_at = [&](const ControllerParams<double>& p) {
+      const SimulationResult<double> r = Simulate<double>(study.controller_model, p, scenario, study.simulation);
+      EXPECT_EQ(r.status, SolverStatus::kOk) << r.message;
+      return ComputeMetrics(ClosedLoop<double>(study.controller_model, p, scenario), r, study.metrics).joints[0].iae;
+    };
+    for (int i = 0; i < 3; ++i) {
+      const double h = 1e-4 * gain(base, i);
+      ControllerParams<double> up = base, down = base;
+      gain(up, i) += h;
+      gain(down, i) -= h;
+      const double difference = (iae_at(up) - iae_at(down)) / (2 * h);
+      EXPECT_NEAR(iae.v[i], difference, 1e-5 * std::abs(difference)) << "parameter " << i;
+      EXPECT_GT(std::abs(difference), 1e-6 * iae.a / gain(base, i)) << "parameter " << i << " hardly matters";
+    }
   }
 }
 

@@ -8,7 +8,7 @@
 
 namespace scaratune_test {
 
-// M(q) of paper Eq. (1) as printed (READING.md).
+// M(q) of paper Eq. (1) as printed (docs/explanation/model-and-laws.md).
 inline Eigen::Matrix2d PaperM(double q2) {
   Eigen::Matrix2d m;
   m(0, 0) = 0.006012 * std::cos(q2) - 0.00507 * std::sin(q2) + 0.065;

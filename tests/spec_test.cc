@@ -80,7 +80,7 @@ TEST(SpecDefaults, HybridControllerHasPaperGains) {
   EXPECT_EQ(c.name, "hybrid");  // a controller without a name is named after its type
   const ControllerParams<double>& p = c.params;
   EXPECT_EQ(p.type, ControllerType::kHybrid);
-  // READING.md, "PCH controller": K_P = (200000, 20000), K_D = (10000, 1), a = (0.05, 1e-4, 1e-4).
+  // The paper's PCH gains (model-and-laws.md): K_P = (200000, 20000), K_D = (10000, 1), a = (0.05, 1e-4, 1e-4).
   EXPECT_EQ(p.pch.KP(0), 200000.0);
   EXPECT_EQ(p.pch.KP(1), 20000.0);
   EXPECT_EQ(p.pch.KD(0), 10000.0);
@@ -484,7 +484,7 @@ TEST(SpecErrors, TuningParameterPathMustNameANumber) {
     d["tuning"] = {{"parameters", {{{"path", "/controllers/0/T_C"}, {"lower", 0.01}, {"upper", 1.0}}}},
                    {"objective", {{{"metric", "ise"}, {"joint", "sum"}}}}};
   });
-  EXPECT_EQ(ParseStudy(good, kFile).tuning->parameters.at(0).initial, 0.3);  // the paper's T_C (READING.md)
+  EXPECT_EQ(ParseStudy(good, kFile).tuning->parameters.at(0).initial, 0.3);  // the paper's T_C (model-and-laws.md)
 }
 
 // A pointer that names no numeric field suggests the nearest one: the

@@ -129,6 +129,7 @@ std::shared_ptr<const UrdfRobot> ReadRobot(const JsonReader& r, const json& j, c
              error);
     }
   }
+  robot.planar_pair = FindPlanarPair(robot.chain, robot.gravity);
   return std::make_shared<const UrdfRobot>(std::move(robot));
 }
 

@@ -2,10 +2,10 @@
 // (chain.h), in their matrix form with the controller model's gravity
 // compensated, on the chain the controller believes (which may differ from
 // the plant's):
-//  - backstepping, paper Eq. (21) for a general reference (READING.md):
+//  - backstepping, paper Eq. (21) for a general reference (docs/explanation/model-and-laws.md):
 //      e1 = q − qd,  x2d = −K1 e1 + q̇d,  e2 = q̇ − x2d,  ẋ2d = −K1 (q̇ − q̇d) + q̈d,
 //      τ_BS = M(q) (−K2 e2 + ẋ2d) + C(q, q̇) q̇ + g(q);
-//  - PCH, paper Eq. (10) in its matrix form (READING.md):
+//  - PCH, paper Eq. (10) in its matrix form (docs/explanation/model-and-laws.md):
 //      τ_PCH = −Md M(q)⁻¹ K_P e − K_D Md⁻¹ M(q) ė + ∂H/∂q,   e = q − qd,
 //      (∂H/∂q)_k = −½ q̇ᵀ (∂M/∂q_k) q̇ + g_k(q)   (rigid_body_dynamics.h, dHdq);
 //  - hybrid, paper Eqs. (25)–(26), as in controllers.h:

@@ -1,7 +1,7 @@
 // The paper's three control laws, templated on the scalar type so that the
 // gains (and T_C) can carry ceres::Jet derivatives.
-//  - backstepping, paper Eq. (21) for a general reference (READING.md);
-//  - PCH, paper Eq. (10) in its matrix form (READING.md):
+//  - backstepping, paper Eq. (21) for a general reference (docs/explanation/model-and-laws.md);
+//  - PCH, paper Eq. (10) in its matrix form (docs/explanation/model-and-laws.md):
 //      tau = −Md M^{-1} K_P (q − qd) − K_D Md^{-1} M (dq − dqd) + dH/dq;
 //  - hybrid, paper Eqs. (25)–(26): tau = c_PCH tau_PCH + c_BS tau_BS with
 //      c_BS = exp(−(t − t1)/T_C), c_PCH = 1 − c_BS for t ≥ t1, c_BS = 1 before.
@@ -92,7 +92,9 @@ Vec2<Promoted<T, G>> BacksteppingTorque(const ModelTerms<T>& terms, const Backst
   const Vec2<R> x2d = -g.k1.cwiseProduct(e1) + in.ref.dqd.template cast<T>();
   const Vec2<R> e2 = in.dq - x2d;
   const Vec2<R> dx2d = -g.k1.cwiseProduct(in.dq - in.ref.dqd.template cast<T>()) + in.ref.ddqd.template cast<T>();
-  return terms.M * (-g.k2.cwiseProduct(e2) + dx2d) + terms.C * in.dq;
+  Vec2<R> tau = terms.M * (-g.k2.cwiseProduct(e2) + dx2d) + terms.C * in.dq;
+  if (terms.has_gravity) tau += terms.g.template cast<R>();  // + g(q): a robot's gravity compensated
+  return tau;
 }
 
 template <typename T>

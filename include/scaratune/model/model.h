@@ -61,10 +61,14 @@ struct ModelTerms {
   Mat2<T> M;     // inertia, kg·m²
   Mat2<T> Minv;  // M⁻¹ (for the PCH law and the plant)
   Mat2<T> C;     // Coriolis/centripetal, so that C dq is the torque, N·m
-  Vec2<T> dHdq;  // velocity-dependent term of paper Eq. (10), N·m
+  Vec2<T> dHdq;  // velocity-dependent term of paper Eq. (10), N·m (with g when has_gravity)
+  // g(q), N·m, for a robot in a gravity field (planar_pair.h); the hand-coded
+  // models have none, and the laws and the plant add it only when set.
+  Vec2<T> g;
+  bool has_gravity = false;
 };
 
-// paper Eq. (1); dHdq is the last term of Eq. (10) as READING.md reads it.
+// paper Eq. (1); dHdq is the last term of Eq. (10) as docs/explanation/model-and-laws.md reads it.
 // The same from s2 = sin q2 and c2 = cos q2 (so that one right-hand side
 // evaluates them once for the controller's model and the plant's).
 template <typename T>
@@ -156,7 +160,8 @@ Vec2<T> PlantFriction(const PlantOptions& plant, const Vec2<T>& dq) {
   return friction;
 }
 
-// Plant acceleration: M ddq = tau + tau_disturbance − C dq − friction(dq).
+// Plant acceleration: M ddq = tau + tau_disturbance − C dq − g − friction(dq)
+// (g only when terms.has_gravity).
 // `terms` = EvaluateModel(plant.model, q, dq). The torque's scalar U may differ
 // from the state's T (double state, Jet torque: the acceleration's derivatives
 // with respect to what the torque depends on, at a fixed state).
@@ -164,6 +169,11 @@ template <typename T, typename U>
 Vec2<Promoted<T, U>> PlantAcceleration(const PlantOptions& plant, const ModelTerms<T>& terms, const Vec2<T>& dq,
                                        const Vec2<U>& tau_total) {
   const Vec2<T> friction = PlantFriction(plant, dq);
+  if (terms.has_gravity) {
+    const Vec2<T> bias = terms.C * dq + terms.g;
+    const Vec2<Promoted<T, U>> rhs = tau_total - plant.inertia_scale * bias - friction;
+    return terms.Minv * rhs / plant.inertia_scale;
+  }
   if (plant.inertia_scale == 1.0) return terms.Minv * (tau_total - terms.C * dq - friction);
   const Vec2<Promoted<T, U>> rhs = tau_total - plant.inertia_scale * (terms.C * dq) - friction;
   return terms.Minv * rhs / plant.inertia_scale;

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include "scaratune/model/chain.h"
+#include "scaratune/model/planar_pair.h"
 
 namespace scaratune {
 
@@ -34,6 +35,10 @@ struct UrdfRobot {
   Eigen::Vector3d gravity = Eigen::Vector3d(0.0, 0.0, -9.81);  // a_g, m/s², root frame
   std::optional<Payload> payload;
   Chain chain;  // as read, with the payload merged
+  // The chain's closed form if it is a planar pair (planar_pair.h): the closed
+  // loop then takes M, C and g from it. Set by the study reader; a robot
+  // without it (one built by hand) takes the recursive algorithms.
+  std::optional<PlanarPair> planar_pair;
 };
 
 // Adds a body of mass m, centre of mass c and inertia Ī_c (about c, body

@@ -1,14 +1,17 @@
 // Closed loop = plant + controller + actuator + scenario, integrated from
 // breakpoint to breakpoint (blend start t1, disturbance edges, sample
 // instants, the horizon) so that no step straddles a known discontinuity.
-// The optional β re-trigger of the hybrid law (READING.md, Eq. (25)) is a
+// The optional β re-trigger of the hybrid law (docs/explanation/model-and-laws.md, Eq. (25)) is a
 // state event located on the dense output.
 //
 // The plant and the controller's model are each a hand-coded model (model.h)
-// or a 2-joint robot from its URDF (urdf_robot.h): then the robot's M(q) and
-// C(q, q̇) q̇ + g(q) drive the plant and the controller runs the chain laws
-// (chain_laws.h, with the controller model's gravity compensated). With
-// neither a robot, the right-hand side is the hand-coded one, bit for bit.
+// or a 2-joint robot from its URDF (urdf_robot.h). A robot with a planar
+// pair (two parallel revolute axes, planar_pair.h) gives its closed-form M,
+// C and g to the hand-coded right-hand side and laws; any other robot's M(q)
+// and C(q, q̇) q̇ + g(q) drive the plant by the recursive algorithms and the
+// controller runs the chain laws (chain_laws.h); both compensate the
+// controller model's gravity. With neither a robot, the right-hand side is
+// the hand-coded one, bit for bit.
 #pragma once
 
 #include <array>
@@ -124,7 +127,11 @@ class ClosedLoop {
         values_(ControllerValues(controller)),
         jet_gains_(CastGains<Jet4>(values_)),
         scenario_(scenario),
-        robot_(scenario.plant.robot || controller_model.robot) {
+        plant_source_(SourceOf(scenario_.plant.model, scenario_.plant.robot.get())),
+        controller_source_(SourceOf(controller_model_.type, controller_model_.robot.get())),
+        same_source_(plant_source_.pair ? plant_source_.pair == controller_source_.pair
+                                        : !controller_source_.pair && plant_source_.type == controller_source_.type),
+        robot_((scenario_.plant.robot && !plant_source_.pair) || (controller_model_.robot && !controller_source_.pair)) {
     if (robot_) {
       chain_controller_ = ToChainParams(controller_);
       chain_values_ = ToChainParams(values_);
@@ -140,8 +147,13 @@ class ClosedLoop {
     in.q = x.template head<2>();
     in.dq = x.template tail<2>();
     in.ref = EvaluateReference(scenario_.reference, t);
-    if (controller_model_.robot) return RobotSaturatedControl(t, x, t1);
-    return Saturate(scenario_.actuator, ControllerTorque(controller_model_.type, controller_, t, t1, in));
+    if (controller_model_.robot && !controller_source_.pair) return RobotSaturatedControl(t, x, t1);
+    using std::cos;
+    using std::sin;
+    const T q2 = in.q(1);
+    return Saturate(scenario_.actuator,
+                    ControllerTorque<T>(TermsAt<T>(controller_source_, sin(q2), cos(q2), in.q, in.dq), controller_, t,
+                                        t1, in));
   }
 
   // The torque the actuator applies (after saturation and hold, without disturbances).
@@ -166,18 +178,18 @@ class ClosedLoop {
         xj(i) = Jet4(xv(i), i);
       }
       const ReferenceSample ref = EvaluateReference(scenario_.reference, t);
-      if (controller_model_.robot) return RobotTorqueByChainRule(t, x, xv, xj, ref, mode);
+      if (controller_model_.robot && !controller_source_.pair) return RobotTorqueByChainRule(t, x, xv, xj, ref, mode);
       // sin q2 and cos q2 once; their Jet4 parts as sin and cos of a Jet would give them.
       const double s2 = std::sin(xv(1)), c2 = std::cos(xv(1));
       Jet4 s2_x(s2), c2_x(c2);
       s2_x.v(1) = c2;
       c2_x.v(1) = -s2;
       ControllerInput<double> in{xv.template head<2>(), xv.template tail<2>(), ref};
-      Vec2<T> tau = ControllerTorque<double, T, T>(EvaluateModelAt<double>(controller_model_.type, s2, c2, in.dq),
+      Vec2<T> tau = ControllerTorque<double, T, T>(TermsAt<double>(controller_source_, s2, c2, in.q, in.dq),
                                                    controller_, t, mode.t1, in);
       ControllerInput<Jet4> in_x{xj.template head<2>(), xj.template tail<2>(), ref};
       const Vec2<Jet4> tau_x = ControllerTorque<Jet4, double, double>(
-          EvaluateModelAt<Jet4>(controller_model_.type, s2_x, c2_x, in_x.dq), values_, t, Value(mode.t1), in_x);
+          TermsAt<Jet4>(controller_source_, s2_x, c2_x, in_x.q, in_x.dq), values_, t, Value(mode.t1), in_x);
       for (int j = 0; j < 2; ++j) {
         for (int i = 0; i < 4; ++i) tau(j).v += tau_x(j).v(i) * x(i).v;
       }
@@ -258,7 +270,7 @@ class ClosedLoop {
     const Vec2<X> dq = x.template tail<2>();
     // sin q2 and cos q2 once for the controller's model and the plant's.
     const X s2 = sin(q(1)), c2 = cos(q(1));
-    const ModelTerms<X> plant_terms = EvaluateModelAt<X>(scenario_.plant.model, s2, c2, dq);
+    const ModelTerms<X> plant_terms = TermsAt<X>(plant_source_, s2, c2, q, dq);
     Vec2<R> tau;
     if (mode_->holding) {
       tau = held.template cast<R>();
@@ -267,9 +279,7 @@ class ClosedLoop {
       in.q = q;
       in.dq = dq;
       in.ref = EvaluateReference(scenario_.reference, t);
-      const ModelTerms<X> terms = controller_model_.type == scenario_.plant.model
-                                      ? plant_terms
-                                      : EvaluateModelAt<X>(controller_model_.type, s2, c2, dq);
+      const ModelTerms<X> terms = same_source_ ? plant_terms : TermsAt<X>(controller_source_, s2, c2, q, dq);
       tau = Saturate(scenario_.actuator, ControllerTorque<X>(terms, gains, t, t1, in));
     }
     tau += mode_->disturbance.template cast<R>();
@@ -277,7 +287,29 @@ class ClosedLoop {
     dx->template tail<2>() = PlantAcceleration<X>(scenario_.plant, plant_terms, dq, tau);
   }
 
-  // ---- The robot path (a URDF plant or controller model) ----
+  // Where the hand-coded right-hand side takes a model's terms from: the
+  // paper's or the consistent model, or a robot's planar-pair closed form
+  // (planar_pair.h). A robot without one takes the robot path below.
+  struct TermSource {
+    ModelType type = ModelType::kPaper;
+    const PlanarPair* pair = nullptr;  // into the robot, which the options share
+  };
+
+  static TermSource SourceOf(ModelType type, const UrdfRobot* robot) {
+    TermSource source;
+    source.type = type;
+    if (robot && robot->planar_pair) source.pair = &*robot->planar_pair;
+    return source;
+  }
+
+  template <typename X>
+  static ModelTerms<X> TermsAt(const TermSource& source, const X& s2, const X& c2, const Vec2<X>& q,
+                               const Vec2<X>& dq) {
+    if (source.pair) return EvaluatePlanarPairAt<X>(*source.pair, s2, c2, q, dq);
+    return EvaluateModelAt<X>(source.type, s2, c2, dq);
+  }
+
+  // ---- The robot path (a URDF plant or controller model without a planar pair) ----
   // Defined in src/simulation/simulator.cc and instantiated there for the
   // scalars in use (SCARATUNE_ROBOT_INSTANTIATE): RNEA, CRBA, dH/dq and the
   // chain laws are compiled once, not in every translation unit that simulates.
@@ -315,7 +347,9 @@ class ClosedLoop {
   ControllerParams<double> values_;   // value parts of controller_
   ControllerParams<Jet4> jet_gains_;  // values_ as constants of the Jacobian's Jets
   ScenarioOptions scenario_;
-  bool robot_ = false;  // a robot plant or controller model: RobotRhs
+  TermSource plant_source_, controller_source_;
+  bool same_source_ = false;  // the controller's model is the plant's: its terms once
+  bool robot_ = false;        // a robot plant or controller model without a planar pair: RobotRhs
   // The gains above as the chain laws take them (set when robot_).
   ChainControllerParams<T> chain_controller_;
   ChainControllerParams<double> chain_values_;
