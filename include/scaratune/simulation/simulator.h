@@ -464,4 +464,18 @@ SimulationResult<T> Simulate(const ControllerModel& controller_model, const Cont
   return result;
 }
 
+// Compiled once, in simulator.cc, for the scalars that the library and its
+// tests simulate on (double, and the Jets of 3, 4 and 12 parameters): the
+// closed loop's Radau IIA integrator is the heaviest template of the library,
+// and every translation unit that simulated used to instantiate it again.
+// Another scalar is instantiated where it is used.
+#define SCARATUNE_SIMULATE_DECLARATION(...)                                                                  \
+  extern template SimulationResult<__VA_ARGS__> Simulate(const ControllerModel&, const ControllerParams<__VA_ARGS__>&, \
+                                                         const ScenarioOptions&, const SimulationOptions&);
+SCARATUNE_SIMULATE_DECLARATION(double)
+SCARATUNE_SIMULATE_DECLARATION(ceres::Jet<double, 3>)
+SCARATUNE_SIMULATE_DECLARATION(ceres::Jet<double, 4>)
+SCARATUNE_SIMULATE_DECLARATION(ceres::Jet<double, 12>)
+#undef SCARATUNE_SIMULATE_DECLARATION
+
 }  // namespace scaratune
