@@ -107,6 +107,32 @@ TEST(ReportTables, ColumnsFollowTheReferenceTypeWithUnits) {
   }
 }
 
+// A robot plant's joints go by their URDF names in the table and the figures'
+// titles; the hand-coded model's by number.
+TEST(ReportTables, ARobotsJointsGoByTheirUrdfNames) {
+  const Study robot = ParseStudy(json::parse(R"({
+    "name": "named_joints",
+    "plant": {"robot": "data/robots/scara_flange.urdf"},
+    "simulation": {"duration": 0.05, "output_step": 0.01},
+    "scenarios": [{"name": "step", "reference": {"type": "step", "target": [0.2, 0.1]}}],
+    "controllers": [{"type": "backstepping", "k1": 20, "k2": 400}]})"),
+                                 std::string(SCARATUNE_SOURCE_DIR) + "/named_joints.json");
+  EXPECT_EQ(JointLabels(robot.scenarios[0]), (std::vector<std::string>{"joint1", "joint2"}));
+  const std::vector<RunRecord> runs = SimulateStudy(robot, 1);
+  const std::string table = MetricsTable(robot, runs);
+  EXPECT_NE(table.find(" joint  "), std::string::npos) << table;
+  EXPECT_NE(table.find(" joint1 "), std::string::npos) << table;
+  EXPECT_NE(table.find(" joint2 "), std::string::npos) << table;
+  const std::vector<Figure> figures = SimulationFigures(robot, runs, "/out");
+  const Figure* q2 = Find(figures, "step_q2.png");
+  ASSERT_NE(q2, nullptr);
+  EXPECT_NE(q2->commands.find(", joint 2 (joint2)'"), std::string::npos) << q2->commands;
+
+  const Study hand = TwoScenarios();
+  EXPECT_EQ(JointLabels(hand.scenarios[0]), (std::vector<std::string>{"1", "2"}));
+  EXPECT_NE(MetricsTable(hand, SimulateStudy(hand, 1)).find(" jnt "), std::string::npos);
+}
+
 TEST(ReportWarnings, SaturationAndChatteringAboveTheThresholdsOnly) {
   const Study study = TwoScenarios();
   RunMetrics m;

@@ -397,6 +397,64 @@ TEST(RobotPlant, ReaderPayloadResolveUncertaintyAndErrors) {
            "/scenarios/0/plant/tip", "needs a \"robot\"");
 }
 
+// "links": new numbers for a moving link's body (its fixed links merged, before
+// the payload), written back by resolve for every moving link, so that
+// /plant/links/<name>/mass is an uncertainty target; bad input at its pointer.
+TEST(RobotPlant, LinksSetABodysNumbersAndAreUncertaintyTargets) {
+  const std::string file = SourcePath("studies/robots/scara_flange_payload.json");
+  json doc = ReadJson(file);
+  doc["plant"]["links"] = {{"link2", {{"mass", 0.9}, {"com", {0.1, 0.0, -0.01}}}}};
+  const Study study = ParseStudy(doc, file);
+  const Chain& urdf = study.controller_model.robot->chain;  // the controller keeps the URDF's numbers
+  const Chain& plant = study.plant.robot->chain;
+  const BodyInertia& link2 = study.plant.robot->link_bodies[1];
+  EXPECT_EQ(link2.mass, 0.9);
+  EXPECT_EQ(link2.com, Eigen::Vector3d(0.1, 0.0, -0.01));
+  EXPECT_EQ(link2.inertia, urdf.bodies[1].inertia);  // not given: the URDF's (flange merged)
+  EXPECT_NEAR(plant.bodies[1].mass, 0.9 + 0.5, 1e-15);  // then the payload
+  EXPECT_EQ(plant.bodies[0].mass, urdf.bodies[0].mass);
+  EXPECT_TRUE(study.plant.robot->planar_pair);
+
+  // resolve writes every moving link's numbers; read again, the same robot.
+  const json resolved = ResolvedDocument(study);
+  ASSERT_TRUE(resolved["plant"]["links"].contains("link1"));
+  EXPECT_EQ(resolved["plant"]["links"]["link2"]["mass"], 0.9);
+  EXPECT_EQ(resolved["controller_model"]["links"]["link2"]["mass"].get<double>(), urdf.bodies[1].mass);
+  const Study again = ParseStudy(resolved, file);
+  EXPECT_EQ(again.plant.robot->chain.bodies[1].inertia, plant.bodies[1].inertia);
+  EXPECT_EQ(again.plant.robot->chain.bodies[1].com, plant.bodies[1].com);
+  EXPECT_EQ(ResolvedJson(again), ResolvedJson(study));
+
+  // An uncertain link mass reaches the plant of each sample, not the controller's model.
+  json uncertain = ReadJson(file);
+  uncertain["uncertainty"]["parameters"][0] = {
+      {"path", "/plant/links/link1/mass"}, {"distribution", "uniform"}, {"min", 0.8}, {"max", 1.2}};
+  const Study u = ParseStudy(uncertain, file);
+  const SampleSet samples(u);
+  const Study sample = samples.SampleStudy(2, ResolvedJson(u), u.file);
+  const double mass = samples.values(2)[0];
+  EXPECT_NE(mass, u.plant.robot->chain.bodies[0].mass);
+  EXPECT_EQ(sample.plant.robot->chain.bodies[0].mass, mass);
+  EXPECT_EQ(sample.controller_model.robot->chain.bodies[0].mass, u.plant.robot->chain.bodies[0].mass);
+
+  const auto fails_at = [&](const json& links, const std::string& pointer, const std::string& words) {
+    json bad = ReadJson(file);
+    bad["plant"]["links"] = links;
+    try {
+      ParseStudy(bad, file);
+      ADD_FAILURE() << "accepted; expected an error at " << pointer;
+    } catch (const SpecError& e) {
+      EXPECT_EQ(e.pointer(), pointer) << e.what();
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  };
+  fails_at({{"flange", {{"mass", 1.0}}}}, "/plant/links/flange", "unknown link 'flange'");  // merged, not moving
+  fails_at({{"link2", {{"mass", 0.0}}}}, "/plant/links/link2/mass", "positive");
+  fails_at({{"link2", {{"inertia", {1, 0, 0, 0.1, 0, 0.1}}}}}, "/plant/links/link2/inertia", "triangle inequality");
+  fails_at({{"link2", {{"volume", 1.0}}}}, "/plant/links/link2/volume", "volume");
+  fails_at(json::array({1}), "/plant/links", "expected an object");
+}
+
 // A study and its robot in a folder of their own: <dir>/robots/scara_flange.urdf
 // (a copy: a file no other test has read) and <dir>/studies/study.json, the
 // flange payload study with every robot path relative to it.

@@ -55,4 +55,43 @@ bool AddPayload(const Payload& payload, Chain* chain, std::string* error, std::s
   return true;
 }
 
+bool SetLinkInertials(const std::map<std::string, LinkInertial>& links, Chain* chain, std::string* error,
+                      std::string* link, std::string* field) {
+  for (const auto& [name, numbers] : links) {
+    const auto fail = [&](const char* at, const std::string& why) {
+      *error = why;
+      *link = name;
+      *field = at;
+      return false;
+    };
+    BodyInertia* body = nullptr;
+    for (BodyInertia& b : chain->bodies) {
+      if (b.link == name) body = &b;
+    }
+    if (!body) {
+      std::string names;
+      for (const std::string& n : chain->LinkNames()) names += (names.empty() ? "'" : ", '") + n + "'";
+      return fail("", "unknown link '" + name + "': \"links\" takes the chain's moving links (" + names + ")");
+    }
+    if (numbers.mass) {
+      if (!(*numbers.mass > 0.0) || !std::isfinite(*numbers.mass)) {
+        std::ostringstream m;
+        m << *numbers.mass;
+        return fail("mass", "a link's mass must be positive and finite, got " + m.str());
+      }
+      body->mass = *numbers.mass;
+    }
+    if (numbers.com) {
+      if (!numbers.com->allFinite()) return fail("com", "a link's centre of mass must be finite");
+      body->com = *numbers.com;
+    }
+    if (numbers.inertia) {
+      std::string why;
+      if (!CheckRotationalInertia(*numbers.inertia, /*definite=*/true, &why)) return fail("inertia", "link " + why);
+      body->inertia = *numbers.inertia;
+    }
+  }
+  return true;
+}
+
 }  // namespace scaratune

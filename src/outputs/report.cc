@@ -209,7 +209,9 @@ std::vector<Figure> SimulationFigures(const Study& study, const std::vector<RunR
       const std::string file = scenario.name + (kind == 'e' ? "_e" : kind == 'q' ? "_q" : "_tau") + js + ".png";
       std::ostringstream gp;
       gp << "set datafile separator ','\nset key below\nset grid\n" << TimeAxis(study, step) << "set title '"
-         << study.name << ": " << scenario.name << ", joint " << j << "' noenhanced\n";
+         << study.name << ": " << scenario.name << ", joint " << j
+         << (scenario.plant.robot ? " (" + scenario.plant.robot->chain.joints[j - 1].name + ")" : std::string())
+         << "' noenhanced\n";
       std::string plots;
       if (kind == 'e') {
         gp << "set ylabel 'e" << js << " = q" << js << " - q" << js << "d [rad]'\n";
@@ -363,24 +365,34 @@ std::string DescribeScenario(const ScenarioOptions& sc) {
   return out;
 }
 
+std::vector<std::string> JointLabels(const ScenarioOptions& scenario) {
+  if (scenario.plant.robot) return scenario.plant.robot->chain.JointNames();
+  return {"1", "2"};
+}
+
 std::string MetricsTable(const Study& study, const std::vector<RunRecord>& runs) {
   std::ostringstream out;
   for (std::size_t s = 0; s < study.scenarios.size(); ++s) {
     const ScenarioOptions& scenario = study.scenarios[s];
     const std::vector<Column> columns = ColumnsFor(scenario);
+    // The joints by number, or a robot's by its URDF names.
+    const std::vector<std::string> joints = JointLabels(scenario);
+    std::size_t joint_width = 3;
+    for (const std::string& name : joints) joint_width = std::max(joint_width, name.size());
     std::size_t name_width = 10;
     for (const RunRecord& r : runs) {
       if (r.scenario == s) name_width = std::max(name_width, study.controllers[r.controller].name.size());
     }
     out << "scenario " << scenario.name << ": " << DescribeScenario(scenario) << "\n";
-    out << Pad("controller", name_width, true) << "  " << Pad("status", 9, true) << " jnt";
+    out << Pad("controller", name_width, true) << "  " << Pad("status", 9, true) << " "
+        << Pad(scenario.plant.robot ? "joint" : "jnt", joint_width);
     for (const Column& c : columns) out << " " << Pad(c.header, std::max<std::size_t>(10, std::strlen(c.header)));
     out << " " << Pad("steps", 8) << "\n";
     for (const RunRecord& r : runs) {
       if (r.scenario != s) continue;
       for (int j = 0; j < 2; ++j) {
         out << Pad(j == 0 ? study.controllers[r.controller].name : "", name_width, true) << "  "
-            << Pad(j == 0 ? ToString(r.result.status) : "", 9, true) << " " << Pad(std::to_string(j + 1), 3);
+            << Pad(j == 0 ? ToString(r.result.status) : "", 9, true) << " " << Pad(joints[j], joint_width);
         for (const Column& c : columns) {
           out << " " << Pad(r.metrics ? c.value(*r.metrics, j) : std::string("-"),
                             std::max<std::size_t>(10, std::strlen(c.header)));

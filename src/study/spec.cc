@@ -58,7 +58,7 @@ void ReportRule(const JsonReader& r, const std::string& error, const std::string
 namespace {
 
 void ReadPlant(const JsonReader& r, const json& j, const std::string& p, PlantOptions* plant) {
-  r.CheckObject(j, p, {"model", "robot", "gravity", "tip", "payload", "inertia_scale", "viscous_friction",
+  r.CheckObject(j, p, {"model", "robot", "gravity", "tip", "payload", "links", "inertia_scale", "viscous_friction",
                        "coulomb_friction", "coulomb_velocity"});
   if (JsonReader::Has(j, "model") && JsonReader::Has(j, "robot")) {
     r.Fail(p + "/robot", "\"robot\" and \"model\" exclude each other: the plant is a URDF robot or a hand-coded model");
@@ -435,7 +435,7 @@ Study ParseStudy(const json& doc, const std::string& file) {
   study.controller_model = study.plant.robot ? ControllerModel(study.plant.robot) : ControllerModel(study.plant.model);
   if (JsonReader::Has(doc, "controller_model") && doc["controller_model"].is_object()) {
     const json& cm = doc["controller_model"];
-    r.CheckObject(cm, "/controller_model", {"robot", "gravity", "tip", "payload"});
+    r.CheckObject(cm, "/controller_model", {"robot", "gravity", "tip", "payload", "links"});
     study.controller_model = ControllerModel(ReadRobot(r, cm, "/controller_model", nullptr));
   } else if (JsonReader::Has(doc, "controller_model")) {
     study.controller_model = r.Choice<ModelType>(doc["controller_model"], "/controller_model", "\"paper\", \"consistent\"");

@@ -1,7 +1,8 @@
 // The robot fields of a plant block and an object "controller_model":
 //   "robot": "arm.urdf" (relative to the study file), "gravity": [gx, gy, gz]
 //   (m/s², the root link's frame; default [0, 0, -9.81]), "tip": "link"
-//   (optional), "payload": {"mass", "com", "inertia", "link"}.
+//   (optional), "payload": {"mass", "com", "inertia", "link"}, "links":
+//   {"<moving link>": {"mass", "com", "inertia"}} (new numbers for its body).
 #include "study/spec_blocks.h"
 
 #include <sys/stat.h>
@@ -49,6 +50,16 @@ std::shared_ptr<const Chain> CachedUrdfChain(const std::string& path, const std:
   return entry.chain;
 }
 
+// URDF's order: ixx, ixy, ixz, iyy, iyz, izz.
+Eigen::Matrix3d InertiaFromJson(const JsonReader& r, const json& j, const std::string& p) {
+  const std::array<double, 6> i = r.Array<6>(j, p, [&](const json& v, const std::string& q) { return r.Number(v, q); });
+  Eigen::Matrix3d inertia;
+  inertia << i[0], i[1], i[2], i[1], i[3], i[4], i[2], i[4], i[5];
+  return inertia;
+}
+
+json InertiaJson(const Eigen::Matrix3d& I) { return {I(0, 0), I(0, 1), I(0, 2), I(1, 1), I(1, 2), I(2, 2)}; }
+
 Payload ReadPayload(const JsonReader& r, const json& j, const std::string& p) {
   r.CheckObject(j, p, {"mass", "com", "inertia", "link"});
   const auto number = [&](const json& v, const std::string& q) { return r.Number(v, q); };
@@ -59,20 +70,43 @@ Payload ReadPayload(const JsonReader& r, const json& j, const std::string& p) {
     const std::array<double, 3> c = r.Array<3>(j["com"], p + "/com", number);
     payload.com = Eigen::Vector3d(c[0], c[1], c[2]);
   }
-  if (JsonReader::Has(j, "inertia")) {
-    // URDF's order: ixx, ixy, ixz, iyy, iyz, izz.
-    const std::array<double, 6> i = r.Array<6>(j["inertia"], p + "/inertia", number);
-    payload.inertia << i[0], i[1], i[2], i[1], i[3], i[4], i[2], i[4], i[5];
-  }
+  if (JsonReader::Has(j, "inertia")) payload.inertia = InertiaFromJson(r, j["inertia"], p + "/inertia");
   if (JsonReader::Has(j, "link")) payload.link = r.String(j["link"], p + "/link");
   return payload;
 }
 
+// "links": {"<name>": {"mass", "com", "inertia"}}, merged over `links` (a
+// scenario's plant starts from the study's).
+void ReadLinks(const JsonReader& r, const json& j, const std::string& p, std::map<std::string, LinkInertial>* links) {
+  if (!j.is_object()) r.Fail(p, "expected an object of moving links' names, got " + j.dump());
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string q = p + "/" + PointerToken(it.key());
+    const json& v = it.value();
+    r.CheckObject(v, q, {"mass", "com", "inertia"});
+    LinkInertial& link = (*links)[it.key()];
+    if (JsonReader::Has(v, "mass")) link.mass = r.Number(v["mass"], q + "/mass");
+    if (JsonReader::Has(v, "com")) {
+      const std::array<double, 3> c =
+          r.Array<3>(v["com"], q + "/com", [&](const json& x, const std::string& at) { return r.Number(x, at); });
+      link.com = Eigen::Vector3d(c[0], c[1], c[2]);
+    }
+    if (JsonReader::Has(v, "inertia")) link.inertia = InertiaFromJson(r, v["inertia"], q + "/inertia");
+  }
+}
+
+// Every body's numbers, so that each is a pointer target of the uncertainty block.
+json LinksJson(const std::vector<BodyInertia>& bodies) {
+  json j = json::object();
+  for (const BodyInertia& b : bodies) {
+    j[b.link] = {{"mass", b.mass}, {"com", {b.com(0), b.com(1), b.com(2)}}, {"inertia", InertiaJson(b.inertia)}};
+  }
+  return j;
+}
+
 json PayloadJson(const Payload& payload) {
-  const Eigen::Matrix3d& I = payload.inertia;
   json j = {{"mass", payload.mass},
             {"com", {payload.com(0), payload.com(1), payload.com(2)}},
-            {"inertia", {I(0, 0), I(0, 1), I(0, 2), I(1, 1), I(1, 2), I(2, 2)}}};
+            {"inertia", InertiaJson(payload.inertia)}};
   if (!payload.link.empty()) j["link"] = payload.link;
   return j;
 }
@@ -80,7 +114,7 @@ json PayloadJson(const Payload& payload) {
 }  // namespace
 
 bool HasRobotFields(const json& j) {
-  for (const char* key : {"robot", "gravity", "tip", "payload"}) {
+  for (const char* key : {"robot", "gravity", "tip", "payload", "links"}) {
     if (JsonReader::Has(j, key)) return true;
   }
   return false;
@@ -94,12 +128,16 @@ std::shared_ptr<const UrdfRobot> ReadRobot(const JsonReader& r, const json& j, c
     robot.tip = base->tip;
     robot.gravity = base->gravity;
     robot.payload = base->payload;
+    robot.links = base->links;
   }
   if (JsonReader::Has(j, "robot")) {
     robot.file = r.String(j["robot"], p + "/robot");
     if (robot.file.empty()) r.Fail(p + "/robot", "expected the path of a URDF file, got \"\"");
   } else if (!base) {
-    const char* key = JsonReader::Has(j, "gravity") ? "gravity" : JsonReader::Has(j, "tip") ? "tip" : "payload";
+    const char* key = JsonReader::Has(j, "gravity") ? "gravity"
+                      : JsonReader::Has(j, "tip")   ? "tip"
+                      : JsonReader::Has(j, "links") ? "links"
+                                                    : "payload";
     r.Fail(p + "/" + key, std::string("\"") + key + "\" belongs to a robot: the block needs a \"robot\" (a URDF file)");
   }
   if (JsonReader::Has(j, "gravity")) {
@@ -109,6 +147,7 @@ std::shared_ptr<const UrdfRobot> ReadRobot(const JsonReader& r, const json& j, c
   }
   if (JsonReader::Has(j, "tip")) robot.tip = r.String(j["tip"], p + "/tip");
   if (JsonReader::Has(j, "payload")) robot.payload = ReadPayload(r, j["payload"], p + "/payload");
+  if (JsonReader::Has(j, "links")) ReadLinks(r, j["links"], p + "/links", &robot.links);
   // Where a URDF error is reported: the robot's own key if given here, else the block.
   const std::string at = JsonReader::Has(j, "robot") ? p + "/robot" : p;
   try {
@@ -120,6 +159,17 @@ std::shared_ptr<const UrdfRobot> ReadRobot(const JsonReader& r, const json& j, c
     r.Fail(at, robot.file + ": the robot has " + std::to_string(robot.chain.dof()) +
                    " moving joints; studies take 2 (n-joint studies are not yet supported)");
   }
+  if (!robot.links.empty()) {
+    std::string error, link, field;
+    if (!SetLinkInertials(robot.links, &robot.chain, &error, &link, &field)) {
+      // The field's pointer where this block gives it, else the link's, else the block's.
+      const std::string pl = p + "/links", pk = pl + "/" + PointerToken(link);
+      const bool here = JsonReader::Has(j, "links") && j["links"].contains(link);
+      r.Fail(!here ? pl : !field.empty() && JsonReader::Has(j["links"][link], field.c_str()) ? pk + "/" + field : pk,
+             robot.file + ": " + error);
+    }
+  }
+  robot.link_bodies = robot.chain.bodies;
   if (robot.payload) {
     std::string error, field;
     if (!AddPayload(*robot.payload, &robot.chain, &error, &field)) {
@@ -137,6 +187,7 @@ json RobotJson(const UrdfRobot& robot) {
   json j = {{"robot", robot.file}, {"gravity", {robot.gravity(0), robot.gravity(1), robot.gravity(2)}}};
   if (!robot.tip.empty()) j["tip"] = robot.tip;
   if (robot.payload) j["payload"] = PayloadJson(*robot.payload);
+  j["links"] = LinksJson(robot.link_bodies);
   return j;
 }
 

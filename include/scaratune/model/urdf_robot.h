@@ -8,9 +8,11 @@
 // robot of exactly 2 moving joints (MakeUrdfRobot says so otherwise).
 #pragma once
 
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -29,12 +31,24 @@ struct Payload {
   std::string link;  // a moving body's link or the tip link; "" = the tip link
 };
 
+// New numbers for the body that a moving link's joint moves (the link with the
+// links fixed to it merged, body frame = the link's URDF frame), replacing the
+// URDF's: a study's "links" block. What is absent keeps the URDF's numbers.
+struct LinkInertial {
+  std::optional<double> mass;               // kg
+  std::optional<Eigen::Vector3d> com;       // m, the link's frame
+  std::optional<Eigen::Matrix3d> inertia;   // kg·m², about the centre of mass, link axes
+};
+
 struct UrdfRobot {
   std::string file;  // as the study gives it (relative to the study file)
   std::string tip;   // the tip link asked for; "" = the one leaf
   Eigen::Vector3d gravity = Eigen::Vector3d(0.0, 0.0, -9.81);  // a_g, m/s², root frame
   std::optional<Payload> payload;
-  Chain chain;  // as read, with the payload merged
+  std::map<std::string, LinkInertial> links;  // by moving link's name, as the study gives them
+  // The bodies with the links' numbers, before the payload (what `resolve` writes as "links").
+  std::vector<BodyInertia> link_bodies;
+  Chain chain;  // as read, with the links' numbers and the payload merged
   // The chain's closed form if it is a planar pair (planar_pair.h): the closed
   // loop then takes M, C and g from it. Set by the study reader; a robot
   // without it (one built by hand) takes the recursive algorithms.
@@ -56,5 +70,14 @@ void MergeRigidBody(double mass, const Eigen::Vector3d& com, const Eigen::Matrix
 // mass, an inertia that is not symmetric positive semi-definite or breaks the
 // triangle inequality.
 bool AddPayload(const Payload& payload, Chain* chain, std::string* error, std::string* field);
+
+// The chain with each of `links`' numbers in place of its body's. False for
+// one that breaks a rule, with the link's name in *link, "mass", "com",
+// "inertia" or "" (the link itself) in *field and the reason in *error: a
+// name that is no moving link's, a mass that is not positive and finite, a
+// non-finite centre of mass, an inertia that is not symmetric positive
+// definite or breaks the triangle inequality.
+bool SetLinkInertials(const std::map<std::string, LinkInertial>& links, Chain* chain, std::string* error,
+                      std::string* link, std::string* field);
 
 }  // namespace scaratune

@@ -78,9 +78,12 @@ bool FiguresOff();
 bool RenderPng(const std::string& plot_commands, const std::string& png_path, std::string* warnings, int width = 900,
                int height = 540);
 
+// The joints as tables name them: "1", "2", or a robot plant's URDF joint names.
+std::vector<std::string> JointLabels(const ScenarioOptions& scenario);
+
 // Plain-text tables of the main metrics, for the console: one per scenario,
 // with the columns its reference type (and disturbances, torque limit) makes
-// meaningful, units in the headers.
+// meaningful, units in the headers; a robot's joints by their URDF names.
 std::string MetricsTable(const Study& study, const std::vector<RunRecord>& runs);
 
 // "step to [1, 1] rad", "cosine qd = [1, 0.5] - [1, 0.5] cos(3.14159 t) rad".
