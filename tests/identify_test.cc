@@ -271,5 +271,29 @@ TEST_F(Identify, EveryBadLogNamesFileAndLineAndTheCliWritesNothing) {
   // (A good log through the CLI, and its output against the schema: the ctest docs.output_schemas.)
 }
 
+// Without "robot", the block takes the plant's URDF (the file, not the plant's
+// payload) and the plant's gravity; with neither, an error at /identification/robot.
+TEST_F(Identify, TheRobotDefaultsToThePlantsUrdf) {
+  const std::string urdf = RobotPath("scara_flange.urdf");
+  const std::string plant = R"({"name": "plant_robot", "plant": {"robot": ")" + urdf +
+                            R"(", "gravity": [0, -9.81, 0], "payload": {"mass": 0.5}},
+    "scenarios": [{"name": "s", "reference": {"type": "step"}}], "controllers": [{"type": "backstepping"}],
+    "identification": {"data": "log.csv"}})";
+  const Study study = LoadStudy(Write("plant_robot.json", plant));
+  ASSERT_TRUE(study.identification);
+  EXPECT_EQ(study.identification->robot, urdf);
+  EXPECT_EQ(study.identification->gravity, (std::array<double, 3>{0.0, -9.81, 0.0}));
+  EXPECT_EQ(ResolvedDocument(study)["identification"]["robot"], urdf);  // resolve writes it out
+  const std::string bare = R"({"name": "no_robot", "scenarios": [{"name": "s", "reference": {"type": "step"}}],
+    "controllers": [{"type": "backstepping"}], "identification": {"data": "log.csv"}})";
+  try {
+    LoadStudy(Write("no_robot.json", bare));
+    ADD_FAILURE() << "accepted an identification block without a robot";
+  } catch (const SpecError& e) {
+    EXPECT_EQ(e.pointer(), "/identification/robot") << e.what();
+    EXPECT_NE(std::string(e.what()).find("a plant with a \"robot\""), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace identify_test
 }  // namespace scaratune

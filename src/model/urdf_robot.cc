@@ -57,7 +57,9 @@ bool AddPayload(const Payload& payload, Chain* chain, std::string* error, std::s
 
 bool SetLinkInertials(const std::map<std::string, LinkInertial>& links, Chain* chain, std::string* error,
                       std::string* link, std::string* field) {
-  for (const auto& [name, numbers] : links) {
+  for (const auto& entry : links) {
+    const std::string& name = entry.first;  // named, not a structured binding: a lambda below captures it
+    const LinkInertial& numbers = entry.second;
     const auto fail = [&](const char* at, const std::string& why) {
       *error = why;
       *link = name;

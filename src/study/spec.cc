@@ -471,7 +471,8 @@ Study ParseStudy(const json& doc, const std::string& file) {
   }
   if (JsonReader::Has(doc, "identification")) {
     study.identification.emplace();
-    ReadIdentification(r, doc["identification"], "/identification", file, &*study.identification);
+    ReadIdentification(r, doc["identification"], "/identification", file, study.plant.robot.get(),
+                       &*study.identification);
   }
   if (JsonReader::Has(doc, "uncertainty")) ReadUncertainty(r, doc["uncertainty"], "/uncertainty", &study);
   if (JsonReader::Has(doc, "tuning")) {

@@ -74,9 +74,10 @@ void ReadLog(const JsonReader& r, const nlohmann::json& j, const std::string& p,
 nlohmann::json LogJson(const LogOptions& log);
 
 // The top-level "identification" block at pointer `p` (spec_identification.cc):
-// paths resolved against `study_file`'s folder, the robot read for the unknowns' names.
+// paths resolved against `study_file`'s folder, the robot read for the unknowns'
+// names; without a "robot", the plant's URDF file and gravity (`plant_robot`).
 void ReadIdentification(const JsonReader& r, const nlohmann::json& j, const std::string& p,
-                        const std::string& study_file, IdentificationOptions* o);
+                        const std::string& study_file, const UrdfRobot* plant_robot, IdentificationOptions* o);
 nlohmann::json IdentificationJson(const IdentificationOptions& o);
 
 // tuning.optimizer with `"library": "ceres"`, at pointer `p` (spec_ceres.cc).

@@ -97,15 +97,18 @@ std::vector<std::string> ExpandUnknowns(const JsonReader& r, const json& j, cons
 }  // namespace
 
 void ReadIdentification(const JsonReader& r, const json& j, const std::string& p, const std::string& study_file,
-                        IdentificationOptions* o) {
+                        const UrdfRobot* plant_robot, IdentificationOptions* o) {
   r.CheckObject(j, p, {"data", "robot", "unknowns", "method", "filter", "noise", "gravity"});
   if (!JsonReader::Has(j, "data")) r.Fail(p + "/data", "missing; expected the log CSV, relative to the study file");
   o->data = r.String(j["data"], p + "/data");
-  if (!JsonReader::Has(j, "robot")) {
-    r.Fail(p + "/robot", "missing; expected the robot's URDF, relative to the study file (plant.robot is not yet "
-                         "read by identify)");
+  if (JsonReader::Has(j, "robot")) {
+    o->robot = r.String(j["robot"], p + "/robot");
+  } else if (plant_robot) {  // the plant's URDF (its file, without the study's payload or links), and its gravity
+    o->robot = plant_robot->file;
+    for (int i = 0; i < 3; ++i) o->gravity[static_cast<std::size_t>(i)] = plant_robot->gravity(i);
+  } else {
+    r.Fail(p + "/robot", "missing; expected the robot's URDF, relative to the study file (or a plant with a \"robot\")");
   }
-  o->robot = r.String(j["robot"], p + "/robot");
   o->data_path = PathBeside(study_file, o->data);
   o->robot_path = PathBeside(study_file, o->robot);
   if (JsonReader::Has(j, "method")) {

@@ -1,8 +1,8 @@
 // The study's "identification" block: what `scaratune identify` fits, from
 // which log, with which robot (docs/reference/study-format.md).
 //
-// The robot is a URDF path here because a study's plant cannot yet be a URDF
-// robot; once it can (plant.robot), "robot" will default to it. The chain's
+// The robot is a URDF path (by default the plant's, plant.robot: the file as
+// the vendor gives it, without the study's payload or links). The chain's
 // joint and link names give the unknowns' names (model/regressor.h):
 // "<link>.<m|mx|my|mz|Ixx|Ixy|Iyy|Ixz|Iyz|Izz>" and "<joint>.<Fv|Fc>".
 #pragma once
