@@ -98,6 +98,7 @@ add_library(scaratune
   # simulation/
   src/simulation/integrator.cc
   src/simulation/simulator.cc
+  src/simulation/simulate_instances.cc
   # metrics/
   src/metrics/metrics.cc
   # study/
@@ -169,6 +170,10 @@ target_compile_definitions(scaratune PUBLIC JSON_DIAGNOSTICS=1)
 set_source_files_properties(src/core/version.cc PROPERTIES COMPILE_DEFINITIONS "SCARATUNE_VERSION=\"${PROJECT_VERSION}\""
                             INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_dependencies(scaratune scaratune_revision)
+# The closed loop's Simulate<T> instantiations (simulator.h declares them extern)
+# alone, not in a unity batch, where GCC's inliner met its unit-growth limits and
+# left the integrator's steps about 20 % slower (simulate_instances.cc).
+set_source_files_properties(src/simulation/simulate_instances.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # -Wno-array-bounds: GCC 12 false positives inside nlohmann::json (GCC bug 106199 family).
 target_compile_options(scaratune PRIVATE -Wall -Wextra "$<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds;-Wno-stringop-overflow>")
 # Eigen's EIGEN_STRONG_INLINE is a plain `inline` on GCC and Clang, and GCC then

@@ -239,14 +239,4 @@ SCARATUNE_ROBOT_INSTANTIATE_JET(12)
 #undef SCARATUNE_ROBOT_MEMBERS
 #undef SCARATUNE_ROBOT_RHS
 
-// The scalars that simulator.h declares extern: compiled here only.
-#define SCARATUNE_SIMULATE_DEFINITION(T)                                                        \
-  template SimulationResult<T> Simulate(const ControllerModel&, const ControllerParams<T>&, \
-                                        const ScenarioOptions&, const SimulationOptions&);
-SCARATUNE_SIMULATE_DEFINITION(double)
-SCARATUNE_SIMULATE_DEFINITION(simulator_robot::Jet<3>)
-SCARATUNE_SIMULATE_DEFINITION(simulator_robot::Jet<4>)
-SCARATUNE_SIMULATE_DEFINITION(simulator_robot::Jet<12>)
-#undef SCARATUNE_SIMULATE_DEFINITION
-
 }  // namespace scaratune
