@@ -464,7 +464,7 @@ SimulationResult<T> Simulate(const ControllerModel& controller_model, const Cont
   return result;
 }
 
-// Compiled once, in simulator.cc, for the scalars that the library and its
+// Compiled once, in simulate_instances.cc, for the scalars that the library and its
 // tests simulate on (double, and the Jets of 3, 4 and 12 parameters): the
 // closed loop's Radau IIA integrator is the heaviest template of the library,
 // and every translation unit that simulated used to instantiate it again.
