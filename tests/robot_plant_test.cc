@@ -160,22 +160,26 @@ std::shared_ptr<const UrdfRobot> VerticalArm(const Eigen::Vector3d& gravity) {
   return std::make_shared<const UrdfRobot>(robot);
 }
 
-TEST(RobotPlant, VerticalArmIsHeldByTheGravityTermAndFallsWithoutIt) {
-  const Eigen::Vector3d gravity(0.0, 0.0, -kG);
-  const auto plant = VerticalArm(gravity);
-  const auto blind = VerticalArm(Eigen::Vector3d::Zero());  // the controller ignores gravity
-  const Eigen::Vector2d q0(0.3, -0.7);
+// A step to q0 from rest at q0, on `plant`.
+ScenarioOptions RestingOn(const std::shared_ptr<const UrdfRobot>& plant, const Eigen::Vector2d& q0) {
   ScenarioOptions scenario;
   scenario.reference.type = ReferenceType::kStep;
   scenario.reference.target = {q0(0), q0(1)};
   scenario.initial_state = {q0(0), q0(1), 0.0, 0.0};
   scenario.plant.robot = plant;
+  return scenario;
+}
+
+ControllerParams<double> WeakBackstepping() {
   ControllerParams<double> bs;
   bs.type = ControllerType::kBackstepping;
   bs.backstepping.k1 = Eigen::Vector2d(2.0, 2.0);
   bs.backstepping.k2 = Eigen::Vector2d(2.0, 2.0);
+  return bs;
+}
 
-  // At rest on the target, the law without g(q) applies no torque: q̈ = −M⁻¹ g, textbook.
+// The loop's q̈ at rest at q0 is the textbook −M⁻¹ g(q0) (its law compensates no gravity).
+void ExpectTextbookFall(ClosedLoop<double> loop, const Eigen::Vector2d& q0) {
   const double c1 = std::cos(q0(0)), c12 = std::cos(q0(0) + q0(1)), c2 = std::cos(q0(1));
   const double g2 = kM2 * kC2 * kG * c12, g1 = (kM1 * kC1 + kM2 * kL1) * kG * c1 + g2;
   Eigen::Matrix2d M;
@@ -183,12 +187,22 @@ TEST(RobotPlant, VerticalArmIsHeldByTheGravityTermAndFallsWithoutIt) {
   M(0, 1) = M(1, 0) = kM2 * (kC2 * kC2 + kL1 * kC2 * c2) + kI2;
   M(1, 1) = kM2 * kC2 * kC2 + kI2;
   const Eigen::Vector2d fall = -M.inverse() * Eigen::Vector2d(g1, g2);
-  ClosedLoop<double> loop(ControllerModel(blind), bs, scenario);
   DiscreteState<double> mode;
   loop.SetMode(&mode);
   Eigen::Vector4d x0(q0(0), q0(1), 0.0, 0.0), dx;
   loop.Derivative(0.0, x0, &dx);
   for (int j = 0; j < 2; ++j) EXPECT_NEAR(dx(2 + j), fall(j), 1e-12 * fall.norm()) << "joint " << j + 1;
+}
+
+TEST(RobotPlant, VerticalArmIsHeldByTheGravityTermAndFallsWithoutIt) {
+  const Eigen::Vector3d gravity(0.0, 0.0, -kG);
+  const auto plant = VerticalArm(gravity);
+  const auto blind = VerticalArm(Eigen::Vector3d::Zero());  // the controller ignores gravity
+  const Eigen::Vector2d q0(0.3, -0.7);
+  const ScenarioOptions scenario = RestingOn(plant, q0);
+  const ControllerParams<double> bs = WeakBackstepping();
+  // At rest on the target, the law without g(q) applies no torque: q̈ = −M⁻¹ g, textbook.
+  ExpectTextbookFall(ClosedLoop<double>(ControllerModel(blind), bs, scenario), q0);
 
   SimulationOptions sim;
   sim.duration = 0.5;
@@ -222,28 +236,8 @@ TEST(RobotPlant, VerticalArmOnItsPlanarPairMatchesTheRecursivePath) {
   ASSERT_TRUE(plant->planar_pair && plant->planar_pair->gravity);
   ASSERT_TRUE(blind->planar_pair && !blind->planar_pair->gravity);
   const Eigen::Vector2d q0(0.3, -0.7);
-  ScenarioOptions scenario;
-  scenario.reference.type = ReferenceType::kStep;
-  scenario.reference.target = {q0(0), q0(1)};
-  scenario.initial_state = {q0(0), q0(1), 0.0, 0.0};
-  scenario.plant.robot = plant;
-  ControllerParams<double> bs;
-  bs.type = ControllerType::kBackstepping;
-  bs.backstepping.k1 = Eigen::Vector2d(2.0, 2.0);
-  bs.backstepping.k2 = Eigen::Vector2d(2.0, 2.0);
-  const double c1 = std::cos(q0(0)), c12 = std::cos(q0(0) + q0(1)), c2 = std::cos(q0(1));
-  const double g2 = kM2 * kC2 * kG * c12, g1 = (kM1 * kC1 + kM2 * kL1) * kG * c1 + g2;
-  Eigen::Matrix2d M;
-  M(0, 0) = kM1 * kC1 * kC1 + kM2 * (kL1 * kL1 + kC2 * kC2 + 2 * kL1 * kC2 * c2) + kI1 + kI2;
-  M(0, 1) = M(1, 0) = kM2 * (kC2 * kC2 + kL1 * kC2 * c2) + kI2;
-  M(1, 1) = kM2 * kC2 * kC2 + kI2;
-  const Eigen::Vector2d fall = -M.inverse() * Eigen::Vector2d(g1, g2);
-  ClosedLoop<double> loop(ControllerModel(blind), bs, scenario);
-  DiscreteState<double> mode;
-  loop.SetMode(&mode);
-  Eigen::Vector4d x0(q0(0), q0(1), 0.0, 0.0), dx;
-  loop.Derivative(0.0, x0, &dx);
-  for (int j = 0; j < 2; ++j) EXPECT_NEAR(dx(2 + j), fall(j), 1e-12 * fall.norm()) << "joint " << j + 1;
+  ScenarioOptions scenario = RestingOn(plant, q0);
+  ExpectTextbookFall(ClosedLoop<double>(ControllerModel(blind), WeakBackstepping(), scenario), q0);
 
   // A hybrid step to (1, 0.5) from rest at q0, on both paths.
   ControllerParams<double> hybrid;

@@ -11,10 +11,7 @@ namespace scaratune {
 #define SCARATUNE_SIMULATE_DEFINITION(...)                                                                    \
   template SimulationResult<__VA_ARGS__> Simulate(const ControllerModel&, const ControllerParams<__VA_ARGS__>&, \
                                                   const ScenarioOptions&, const SimulationOptions&);
-SCARATUNE_SIMULATE_DEFINITION(double)
-SCARATUNE_SIMULATE_DEFINITION(ceres::Jet<double, 3>)
-SCARATUNE_SIMULATE_DEFINITION(ceres::Jet<double, 4>)
-SCARATUNE_SIMULATE_DEFINITION(ceres::Jet<double, 12>)
+SCARATUNE_SIMULATE_SCALARS(SCARATUNE_SIMULATE_DEFINITION)
 #undef SCARATUNE_SIMULATE_DEFINITION
 
 }  // namespace scaratune

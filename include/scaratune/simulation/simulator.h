@@ -469,13 +469,14 @@ SimulationResult<T> Simulate(const ControllerModel& controller_model, const Cont
 // closed loop's Radau IIA integrator is the heaviest template of the library,
 // and every translation unit that simulated used to instantiate it again.
 // Another scalar is instantiated where it is used.
+// The one list of those scalars, for the declarations here and the
+// definitions there: X(scalar) for each.
+#define SCARATUNE_SIMULATE_SCALARS(X) \
+  X(double) X(ceres::Jet<double, 3>) X(ceres::Jet<double, 4>) X(ceres::Jet<double, 12>)
 #define SCARATUNE_SIMULATE_DECLARATION(...)                                                                  \
   extern template SimulationResult<__VA_ARGS__> Simulate(const ControllerModel&, const ControllerParams<__VA_ARGS__>&, \
                                                          const ScenarioOptions&, const SimulationOptions&);
-SCARATUNE_SIMULATE_DECLARATION(double)
-SCARATUNE_SIMULATE_DECLARATION(ceres::Jet<double, 3>)
-SCARATUNE_SIMULATE_DECLARATION(ceres::Jet<double, 4>)
-SCARATUNE_SIMULATE_DECLARATION(ceres::Jet<double, 12>)
+SCARATUNE_SIMULATE_SCALARS(SCARATUNE_SIMULATE_DECLARATION)
 #undef SCARATUNE_SIMULATE_DECLARATION
 
 }  // namespace scaratune
